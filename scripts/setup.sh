@@ -5,8 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(build-essential cmake libsundials-dev libeigen3-dev libboost-program-options-dev
-          libyaml-cpp-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev gnuplot-nox)
+packages=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libboost-program-options-dev
+          libyaml-cpp-dev nlohmann-json3-dev libmuparser-dev libopenmpi-dev openmpi-bin
+          libgtest-dev libbenchmark-dev gnuplot-nox)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
