@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "plants/plant.h"
 
@@ -51,6 +52,43 @@ class CvodeIntegrator {
 
   const IntegratorStats& stats() const { return stats_; }
   const Plant& plant() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  IntegratorStats stats_;
+};
+
+/// Integrates many plants as ONE ODE system over an interval: `copies` columns (episodes) of the
+/// stacked state of `plants` (column-major, state_dim rows per column, inputs likewise), so that
+/// CVODE's per-step overhead is paid once for all of them. The Newton systems are block-diagonal
+/// and solved with SUNDIALS' band solver (half-bandwidth max n_i - 1) for BDF; Adams uses
+/// fixed-point iteration (no linear solve; for non-stiff plants).
+///
+/// Error control: CVODE's weighted RMS norm over the whole vector would let one plant's error hide
+/// among thousands of others, so the weights are scaled by sqrt(size / n_max): the norm is then at
+/// least the root-sum-square of the per-plant RMS errors, and every plant meets rtol |x| + atol at
+/// least as strictly as when integrated on its own. Columns marked in `skip` are left untouched.
+/// Results depend on which columns are integrated together (adaptive steps are shared), never on
+/// threads: callers batch over fixed work units.
+class CvodeBatchIntegrator {
+ public:
+  /// `plants` in stacked order (each must outlive the integrator).
+  CvodeBatchIntegrator(std::vector<const Plant*> plants, int copies, std::string label, IntegratorOptions options = {});
+  ~CvodeBatchIntegrator();
+  CvodeBatchIntegrator(CvodeBatchIntegrator&&) noexcept;
+  CvodeBatchIntegrator& operator=(CvodeBatchIntegrator&&) noexcept;
+
+  /// Advances columns c < columns of x (state_dim x copies) with u (input_dim x copies) held, for
+  /// every c with skip[c] == 0. Throws wcs::NumericalError on failure, leaving x unchanged.
+  void Integrate(double t0, double dt, const double* u, double* x, const unsigned char* skip, int columns);
+
+  /// The first interval after this estimates CVODE's initial step afresh; later intervals start
+  /// with that step. Call at the start of every fixed work unit (results must not depend on what
+  /// a thread integrated before).
+  void ForgetHistory();
+
+  const IntegratorStats& stats() const { return stats_; }
 
  private:
   struct Impl;

@@ -1,5 +1,7 @@
 #include "policy/myopic_optimal.h"
 
+#include <vector>
+
 #include <algorithm>
 #include <cmath>
 
@@ -37,11 +39,18 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
     for (int i = 0; i < m; ++i) p[i] = p_max / m;
     return;
   }
+  // log(h_i D_i) once per instant, not once per bisection step (the bisection's logarithms were
+  // 90% of the evaluation's time; same values, so the same result to the bit).
+  constexpr int kStack = 64;
+  double log_w_stack[kStack];
+  std::vector<double> log_w_heap(m > kStack ? m : 0);
+  double* log_w = m > kStack ? log_w_heap.data() : log_w_stack;
+  for (int i = 0; i < m; ++i) log_w[i] = (h[i] > 0 && D[i] > 0) ? std::log(h[i] * D[i]) : 0.0;
   auto total = [&](double log_nu) {
     double s = 0.0;
     for (int i = 0; i < m; ++i) {
       if (h[i] > 0 && D[i] > 0) {
-        const double gap = std::log(h[i] * D[i]) - log_nu;
+        const double gap = log_w[i] - log_nu;
         if (gap > 0) s += gap / h[i];
       }
     }
@@ -58,7 +67,7 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   double s = 0.0;
   for (int i = 0; i < m; ++i) {
     double v = 0.0;
-    if (h[i] > 0 && D[i] > 0) v = std::max(0.0, (std::log(h[i] * D[i]) - log_nu) / h[i]);
+    if (h[i] > 0 && D[i] > 0) v = std::max(0.0, (log_w[i] - log_nu) / h[i]);
     p[i] = v;
     s += v;
   }

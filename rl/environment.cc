@@ -78,8 +78,14 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
   if (sys_.spec().dynamics == Dynamics::kNonlinear) {
-    for (const PlantModel& pm : sys_.plants())
+    std::vector<const plants::Plant*> models;
+    for (const PlantModel& pm : sys_.plants()) {
       integrators_.emplace_back(*pm.plant, pm.name, sys_.spec().integrator);
+      models.push_back(pm.plant.get());
+    }
+    batch_ = std::make_unique<plants::CvodeBatchIntegrator>(models, capacity, "the batch of " + std::to_string(capacity) +
+                                                            " episodes", sys_.spec().integrator);
+    skip_.assign(capacity, 0);
   }
 }
 
@@ -87,6 +93,14 @@ plants::IntegratorStats Environment::integrator_stats() const {
   plants::IntegratorStats total;
   for (const auto& integ : integrators_) {
     const auto& s = integ.stats();
+    total.steps += s.steps;
+    total.rhs_evals += s.rhs_evals;
+    total.jac_evals += s.jac_evals;
+    total.error_test_fails += s.error_test_fails;
+    total.nonlinear_fails += s.nonlinear_fails;
+  }
+  if (batch_) {
+    const auto& s = batch_->stats();
     total.steps += s.steps;
     total.rhs_evals += s.rhs_evals;
     total.jac_evals += s.jac_evals;
@@ -105,6 +119,7 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   t_ = 0;
   seed_ = seed;
   first_ = first_episode;
+  if (batch_) batch_->ForgetHistory();
   const int nx = sys_.state_dim();
   Vector z(nx);
   for (int e = 0; e < n; ++e) {
@@ -153,8 +168,20 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   const auto& pms = sys_.plants();
   const auto& xc = spec.controller_uses_observation ? x_obs_ : x_;
 
+  const int nu = sys_.input_dim();
+  // Scalar plants (n = q = 1) take loops over their row with scalar coefficients: Eigen's
+  // dynamic-size products of 1 x 1 matrices were a sixth of a step's instructions (callgrind).
+  auto scalar = [](const PlantModel& pm) { return pm.n == 1 && pm.q == 1; };
+
   // Commanded inputs for every plant and episode: u = u* - K (x_c - x*).
   for (const PlantModel& pm : pms) {
+    if (scalar(pm)) {
+      const double k = -pm.K(0, 0), x0 = pm.x_op[0], u0 = pm.u_op[0];
+      const double* xr = xc.data() + pm.offset;
+      double* ur = u_cmd_.data() + pm.input_offset;
+      for (int e = 0; e < n_; ++e) ur[Eigen::Index{e} * nu] = k * (xr[Eigen::Index{e} * nx] - x0) + u0;
+      continue;
+    }
     auto d = dx_.block(pm.offset, 0, pm.n, n_);
     d = xc.block(pm.offset, 0, pm.n, n_).colwise() - pm.x_op;
     auto u = u_cmd_.block(pm.input_offset, 0, pm.q, n_);
@@ -182,7 +209,14 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   // Dynamics over one sample period.
   if (spec.dynamics == Dynamics::kNonlinear) {
     const double t0 = t_ * spec.sample_period;
-    for (int i = 0; i < m; ++i) {
+    for (int e = 0; e < n_; ++e) skip_[e] = diverged_[e];
+    bool batched = true;
+    try {
+      batch_->Integrate(t0, spec.sample_period, u_applied_.data(), x_.data(), skip_.data(), n_);
+    } catch (const NumericalError&) {
+      batched = false;  // x_ is unchanged: redo plant by plant below, which names the failing plant
+    }
+    for (int i = 0; i < m && !batched; ++i) {
       const PlantModel& pm = pms[i];
       for (int e = 0; e < n_; ++e) {
         if (diverged_[e]) continue;
@@ -198,6 +232,17 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
     }
   } else {
     for (const PlantModel& pm : pms) {
+      if (scalar(pm)) {
+        const double a = pm.discretisation.A(0, 0), b = pm.discretisation.B(0, 0), x0 = pm.x_op[0], u0 = pm.u_op[0];
+        const double* xr = x_.data() + pm.offset;
+        const double* ur = u_applied_.data() + pm.input_offset;
+        double* nr = next_.data() + pm.offset;
+        for (int e = 0; e < n_; ++e) {
+          const Eigen::Index ix = Eigen::Index{e} * nx;
+          nr[ix] = (a * (xr[ix] - x0) + b * (ur[Eigen::Index{e} * nu] - u0)) + x0;
+        }
+        continue;
+      }
       auto d = dx_.block(pm.offset, 0, pm.n, n_);
       auto nb = next_.block(pm.offset, 0, pm.n, n_);
       d = x_.block(pm.offset, 0, pm.n, n_).colwise() - pm.x_op;
@@ -221,6 +266,19 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   }
   cost_.head(n_).setZero();
   for (const PlantModel& pm : pms) {
+    if (pm.n == 1) {
+      const double w = pm.W_factor(0, 0), q = pm.cost_Q(0, 0), x0 = pm.x_op[0];
+      double* xr = x_.data() + pm.offset;
+      const double* dr = dx_.data() + pm.offset;
+      double* cost = cost_.data();
+      for (int e = 0; e < n_; ++e) {
+        const Eigen::Index ix = Eigen::Index{e} * nx;
+        xr[ix] += w * dr[ix];
+        const double d = xr[ix] - x0;
+        cost[e] += d * (q * d);
+      }
+      continue;
+    }
     auto xb = x_.block(pm.offset, 0, pm.n, n_);
     auto d = dx_.block(pm.offset, 0, pm.n, n_);
     auto qd = next_.block(pm.offset, 0, pm.n, n_);

@@ -111,6 +111,10 @@ class Environment {
   Vector cost_;
   std::vector<unsigned char> diverged_;
   std::vector<plants::CvodeIntegrator> integrators_;  // one per plant, nonlinear mode only
+  // Nonlinear mode: all plants of all columns as one ODE system (the fast path); on failure the
+  // step is redone plant by plant with integrators_, which names the culprit.
+  std::unique_ptr<plants::CvodeBatchIntegrator> batch_;
+  std::vector<unsigned char> skip_;
 };
 
 }  // namespace wcs::rl

@@ -1,0 +1,127 @@
+// Google Benchmark suite of wcs (docs/performance.md). Run: build/bench/wcs_benchmarks
+// Counters: sample_steps/s (episodes x steps per second), plant_steps/s (x m), FLOP/s where the
+// workload has a flop count. Threads default to 2 (the reference machine's cores); override with
+// WCS_BENCH_THREADS.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+#include "bench/workloads.h"
+
+namespace {
+
+using wcs::bench::EnvStepWorkload;
+using wcs::bench::EvaluateWorkload;
+using wcs::bench::MlpWorkload;
+using wcs::bench::TrainWorkload;
+using wcs::rl::Dynamics;
+
+int Threads() {
+  if (const char* s = std::getenv("WCS_BENCH_THREADS")) return std::max(1, std::atoi(s));
+  return 2;
+}
+
+void Rates(benchmark::State& state, double sample_steps, int m) {
+  state.counters["sample_steps/s"] = benchmark::Counter(sample_steps, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["plant_steps/s"] = benchmark::Counter(sample_steps * m, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// One environment step per episode of a batch; arg 0: batch size, arg 1: plants m.
+template <int kMode>
+void BM_EnvStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0)), m = static_cast<int>(state.range(1));
+  constexpr int kSteps = 10;
+  wcs::rl::ScenarioSpec spec = kMode == 0 ? wcs::bench::PaperNoisySpec(m)
+                                          : wcs::bench::PendulumSpec(m, kMode == 1 ? Dynamics::kLinearised
+                                                                                   : Dynamics::kNonlinear);
+  if (kMode == 3) spec.integrator.method = wcs::plants::IntegratorOptions::Method::kAdams;
+  EnvStepWorkload w(spec, batch);
+  for (auto _ : state) w.Run(kSteps);
+  Rates(state, static_cast<double>(w.sample_steps(kSteps)), m);
+  if (kMode >= 2) {
+    const double intervals = static_cast<double>(state.iterations()) * kSteps;
+    state.counters["cvode_steps/interval"] = static_cast<double>(w.env().integrator_stats().steps) / intervals;
+    state.counters["rhs/interval"] = static_cast<double>(w.env().integrator_stats().rhs_evals) / intervals;
+  }
+}
+void BM_EnvStepLinear(benchmark::State& s) { BM_EnvStep<0>(s); }
+void BM_EnvStepLinearised(benchmark::State& s) { BM_EnvStep<1>(s); }
+void BM_EnvStepNonlinear(benchmark::State& s) { BM_EnvStep<2>(s); }
+void BM_EnvStepNonlinearAdams(benchmark::State& s) { BM_EnvStep<3>(s); }
+BENCHMARK(BM_EnvStepLinear)->ArgsProduct({{1, 16, 128, 1024}, {10}})->ArgsProduct({{128}, {100, 1000}});
+BENCHMARK(BM_EnvStepLinearised)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
+BENCHMARK(BM_EnvStepNonlinear)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
+BENCHMARK(BM_EnvStepNonlinearAdams)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
+
+void BM_MlpForward(benchmark::State& state) {
+  MlpWorkload w(static_cast<int>(state.range(0)));
+  for (auto _ : state) w.Forward();
+  state.counters["FLOP/s"] = benchmark::Counter(w.forward_flops(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(state.range(0)), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_MlpForward)->Arg(1)->Arg(50)->Arg(250)->Arg(1000)->Arg(4000);
+
+void BM_MlpForwardBackward(benchmark::State& state) {
+  MlpWorkload w(static_cast<int>(state.range(0)));
+  for (auto _ : state) w.ForwardBackward();
+  state.counters["FLOP/s"] = benchmark::Counter(w.forward_flops() + w.backward_flops(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(state.range(0)), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_MlpForwardBackward)->Arg(1)->Arg(50)->Arg(250)->Arg(1000)->Arg(4000);
+
+// One REINFORCE iteration on paper-noisy with m plants; args: m, episodes, horizon.
+void BM_TrainIteration(benchmark::State& state) {
+  TrainWorkload w(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), static_cast<int>(state.range(2)), Threads());
+  w.Iterate();  // first iteration allocates the workspaces
+  for (auto _ : state) w.Iterate();
+  Rates(state, static_cast<double>(w.sample_steps()), w.m());
+  state.counters["FLOP/s"] = benchmark::Counter(w.flops(), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_TrainIteration)
+    ->Args({10, 300, 10})
+    ->Args({10, 300, 40})
+    ->Args({10, 30, 10})
+    ->Args({10, 3000, 10})
+    ->Args({100, 300, 10})
+    ->Args({1000, 300, 10})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// Evaluation: 2000 test episodes x 40 steps for the four policies of `wcs reproduce`.
+void BM_Evaluate(benchmark::State& state) {
+  EvaluateWorkload w(10, 2000, 40, Threads());
+  for (auto _ : state) w.Run();
+  Rates(state, static_cast<double>(w.sample_steps(4)), 10);
+}
+BENCHMARK(BM_Evaluate)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Simulation alone (equal allocation) against the number of plants: 300 episodes x 10 steps.
+void BM_SimulationScaling(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  EnvStepWorkload w(wcs::bench::PaperNoisySpec(m), 300);
+  for (auto _ : state) w.Run(10);
+  Rates(state, static_cast<double>(w.sample_steps(10)), m);
+}
+BENCHMARK(BM_SimulationScaling)->Arg(10)->Arg(30)->Arg(100)->Arg(300)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// Peak double-precision rate of one core: 0 = SSE2 mul + add (the default build's instructions),
+// 1 = AVX-512 FMA (skipped without AVX-512F).
+void BM_PeakFlops(benchmark::State& state) {
+  const std::string isa = state.range(0) == 0 ? "sse2" : "avx512";
+  if (isa == "avx512" && !wcs::bench::HasAvx512()) {
+    state.SkipWithError("no AVX-512F on this CPU");
+    return;
+  }
+  constexpr long kIters = 10000000;
+  double flops = 0;
+  for (auto _ : state) flops = wcs::bench::PeakFlopKernel(isa, kIters);
+  state.counters["FLOP/s"] = benchmark::Counter(flops, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PeakFlops)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
