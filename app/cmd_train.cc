@@ -1,9 +1,12 @@
 // wcs train: learn an allocation policy with REINFORCE on a scenario.
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -52,41 +55,125 @@ class Progress {
   double busy_ = 0.0;
 };
 
+// Set by SIGINT/SIGTERM; the training loop polls it after every iteration, checkpoints and stops.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void OnStopSignal(int sig) { g_stop_signal = sig; }
+
+// Installs the handlers for the lifetime of the object and restores the previous ones after.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = OnStopSignal;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGINT, &sa, &old_int_);
+    ::sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// Files of a training run: --out refuses a directory holding any of them unless --force.
+const std::vector<std::string> kRunFiles = {"checkpoint.json", "train.csv", "policy.json", "train-summary.json"};
+
 }  // namespace
 
 int RunTrain(const Args& args) {
   po::options_description options("options");
-  std::string scenario_path, out_dir;
-  long long seed = -1;
+  std::string scenario_path, out_dir, resume_dir;
+  long long seed = -1, checkpoint_every = 50, max_bad_steps = 20;
   LearnerFlags learner_flags;
   int threads = 1;
   options.add_options()
-      ("scenario", po::value(&scenario_path)->required(), "scenario file (YAML); its learner: section sets the options")
-      ("out", po::value(&out_dir)->required(), "output directory: train.csv, timing.csv, policy.json, scenario.yaml, summary.json")
+      ("scenario", po::value(&scenario_path), "scenario file (YAML); its learner: section sets the options [with --resume: DIR/scenario.yaml]")
+      ("out", po::value(&out_dir), "output directory: train.csv, timing.csv, policy.json, scenario.yaml, train-summary.json")
       ("seed", po::value(&seed), "training seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
+      ("checkpoint-every", po::value(&checkpoint_every)->default_value(checkpoint_every),
+       "write DIR/checkpoint.json every K iterations (0: only on SIGINT/SIGTERM)")
+      ("resume", po::value(&resume_dir), "continue the interrupted run in DIR from its checkpoint.json (same scenario and flags)")
+      ("force", "overwrite the results of an earlier run in --out")
+      ("max-bad-steps", po::value(&max_bad_steps)->default_value(max_bad_steps),
+       "stop after N consecutive skipped updates (non-finite gradient or every episode diverged); 0: never")
       ("quiet", "no progress output");
   learner_flags.Add(options, /*training_shape=*/true);
+  std::vector<std::string> overrides;
+  AddSetOption(options, &overrides);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("train", "SCENARIO --out DIR [--iterations N] [--seed S] [--threads K]", args, options, positional, vm))
+  if (!ParseCommandLine("train", "SCENARIO --out DIR [--iterations N] [--seed S] [--threads K] [--set KEY.PATH=VALUE ...]\n"
+                        "       wcs train --resume DIR [SCENARIO and the same flags]", args, options, positional, vm))
     return 0;
   learner_flags.Validate(vm);
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
-  CheckOutputDirectory(out_dir);
+  WCS_REQUIRE(checkpoint_every >= 0 && checkpoint_every <= 10000000, "--checkpoint-every must be in [0, 1e7], got " << checkpoint_every);
+  WCS_REQUIRE(max_bad_steps >= 0 && max_bad_steps <= 10000000, "--max-bad-steps must be in [0, 1e7], got " << max_bad_steps);
+  const bool resume = vm.count("resume") > 0;
+  TrainCheckpoint checkpoint;
+  if (resume) {
+    WCS_REQUIRE(!vm.count("force"), "--resume and --force exclude each other (--force starts over)");
+    WCS_REQUIRE(!vm.count("out") || out_dir == resume_dir, "--out: expected the --resume directory '" << resume_dir << "' or nothing, got '" << out_dir << "'");
+    out_dir = resume_dir;
+    checkpoint = ReadCheckpoint(resume_dir);
+    if (scenario_path.empty()) scenario_path = resume_dir + "/scenario.yaml";
+  } else {
+    WCS_REQUIRE(vm.count("scenario"), "the option '--scenario' is required but missing");
+    WCS_REQUIRE(vm.count("out"), "the option '--out' is required but missing");
+    WCS_REQUIRE(vm.count("force") || !std::filesystem::exists(CheckpointPath(out_dir)),
+                "--out: '" << out_dir << "' holds an interrupted run (checkpoint.json): continue it with --resume " << out_dir
+                           << " or start over with --force");
+    CheckOutputDirectory(out_dir, kRunFiles, vm.count("force") > 0);
+  }
 
   TrainJob job;
-  job.scenario = LoadScenario(scenario_path);
+  job.scenario = LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) job.scenario.spec.seed = static_cast<std::uint64_t>(seed);
-  job.learner = learner_flags.Resolve(scenario_path, vm, /*paper_pretrain=*/true);
+  job.learner = learner_flags.Resolve(job.scenario, vm, /*paper_pretrain=*/true);
   job.learner.train.threads = threads;
   job.learner.train.seed = job.scenario.spec.seed;
+  job.checkpoint_dir = out_dir;
+  job.checkpoint_every = static_cast<int>(checkpoint_every);
+  job.max_bad_steps = static_cast<int>(max_bad_steps);
+  job.stop_requested = [] { return g_stop_signal != 0; };
+  if (resume) {
+    CheckResumable(job, checkpoint, resume_dir);
+    job.resume = &checkpoint;
+  } else {
+    // The resolved scenario first: it is what --resume DIR loads when no scenario is given.
+    EnsureDirectory(out_dir);
+    std::error_code ec;
+    std::filesystem::remove(CheckpointPath(out_dir), ec);  // an old run's (with --force)
+    WriteFileAtomic(out_dir + "/scenario.yaml", TrainConfiguration(job));
+  }
 
   Progress progress(job.learner.train.iterations, vm.count("quiet") > 0);
-  const TrainResult result = RunTrainJob(job, [&](const rl::IterationStats& s) { progress.Update(s); });
+  TrainResult result;
+  {
+    StopSignals signals;
+    try {
+      result = RunTrainJob(job, [&](const rl::IterationStats& s) { progress.Update(s); });
+    } catch (const TrainingStopped& stopped) {
+      const int sig = g_stop_signal;
+      std::fprintf(stderr, "\nwcs train: stopped by %s after %d of %d iterations; checkpoint in %s; continue with: wcs train --resume %s\n",
+                   sig == SIGINT ? "SIGINT" : "SIGTERM", stopped.iterations_done, job.learner.train.iterations,
+                   CheckpointPath(out_dir).c_str(), out_dir.c_str());
+      return 128 + sig;  // the shell's convention for "ended by this signal"
+    }
+  }
   WriteTrainOutputs(out_dir, job, result);
+  std::error_code ec;
+  std::filesystem::remove(CheckpointPath(out_dir), ec);  // the run is complete: policy.json is its result
   if (!vm.count("quiet"))
     std::printf("trained %d iterations x %d episodes x %d steps in %.1f s; final mean training cost %.6g\nresults in %s\n",
                 job.learner.train.iterations, result.episodes, result.horizon, result.seconds,

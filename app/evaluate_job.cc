@@ -61,11 +61,11 @@ std::string EvaluationJson(const Evaluation& ev, const std::string& ratio_to) {
      << ", \"ratio_to\": " << JsonString(ratio_to) << ", \"policies\": [";
   for (std::size_t j = 0; j < ev.policies.size(); ++j) {
     const auto& s = ev.policies[j].summary;
-    os << (j ? ", " : "") << "{\"policy\": " << JsonString(ev.policies[j].name) << ", \"mean\": " << FormatDouble(s.mean)
-       << ", \"std_error\": " << FormatDouble(s.std_error) << ", \"median\": " << FormatDouble(s.median)
-       << ", \"std_dev\": " << FormatDouble(s.std_dev) << ", \"diverged\": " << s.diverged;
-    if (ref) os << ", \"ratio\": " << FormatDouble(s.mean / ref->summary.mean);
-    os << ", \"win_rate_of_" << ev.policies.front().name << "\": " << FormatDouble(ev.wins[j]) << "}";
+    os << (j ? ", " : "") << "{\"policy\": " << JsonString(ev.policies[j].name) << ", \"mean\": " << JsonNumber(s.mean)
+       << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
+       << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << ", \"finite_episodes\": " << s.episodes - s.diverged;
+    if (ref) os << ", \"ratio\": " << JsonNumber(s.mean / ref->summary.mean);
+    os << ", \"win_rate_of_" << ev.policies.front().name << "\": " << JsonNumber(ev.wins[j]) << "}";
   }
   os << "]}";
   return os.str();

@@ -50,6 +50,15 @@ void CheckOutputDirectory(const std::string& dir) {
               "--out: '" << dir << "' exists and is not a directory");
 }
 
+void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>& files, bool force) {
+  CheckOutputDirectory(dir);
+  if (force) return;
+  std::error_code ec;
+  for (const std::string& f : files)
+    WCS_REQUIRE(!std::filesystem::exists(dir + "/" + f, ec),
+                "--out: '" << dir << "' already holds " << f << " from an earlier run; pass --force to overwrite it");
+}
+
 std::string FormatDouble(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -57,6 +66,8 @@ std::string FormatDouble(double v) {
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, r.ptr);
 }
+
+std::string JsonNumber(double v) { return std::isfinite(v) ? FormatDouble(v) : "null"; }
 
 std::string MatrixJson(const Eigen::MatrixXd& M) {
   std::string s = "[";

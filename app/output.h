@@ -2,6 +2,7 @@
 // Output files: written whole or not at all.
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -19,8 +20,15 @@ void EnsureDirectory(const std::string& dir);
 /// exist yet. Creates nothing. Throws wcs::InputError.
 void CheckOutputDirectory(const std::string& dir);
 
+/// CheckOutputDirectory(dir), and unless `force`, refuses a directory that already holds one of
+/// `files` (results of an earlier run), naming it and --force. Throws wcs::InputError.
+void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>& files, bool force);
+
 /// Formats a double so that it reads back exactly (shortest round-trip form, "inf"/"nan" kept).
 std::string FormatDouble(double v);
+
+/// A double as a JSON value: FormatDouble for finite numbers, null otherwise (JSON has no inf/nan).
+std::string JsonNumber(double v);
 
 /// A matrix as a JSON array of rows.
 std::string MatrixJson(const Eigen::MatrixXd& M);

@@ -77,10 +77,12 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
   json j;
   try {
     j = json::parse(ss.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     throw InputError(path + ": not a valid policy file (truncated or not JSON): " + e.what());
   }
+  std::string current;  // the key being read, for messages about its value
   auto get = [&](const char* key) -> const json& {
+    current = key;
     WCS_REQUIRE(j.is_object() && j.contains(key), path << ": " << key << ": missing (is this a wcs policy file?)");
     return j.at(key);
   };
@@ -136,7 +138,7 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     }
     return pol;
   } catch (const json::exception& e) {
-    throw InputError(path + ": malformed policy file: " + e.what());
+    throw InputError(path + ": " + current + ": malformed policy file: " + e.what());
   }
 }
 

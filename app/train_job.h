@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "app/checkpoint.h"
 #include "app/learner_io.h"
 #include "app/scenario_io.h"
 #include "policy/learned_policy.h"
@@ -16,7 +17,28 @@ namespace wcs::app {
 struct TrainJob {
   LoadedScenario scenario;
   LearnerSpec learner;
+  /// Run directory for checkpoint.json and train.csv-so-far; empty: no checkpoints.
+  std::string checkpoint_dir;
+  int checkpoint_every = 50;      ///< iterations between checkpoints (0: only when stopped)
+  const TrainCheckpoint* resume = nullptr;  ///< continue from this state instead of starting
+  /// Training stops with wcs::NumericalError after this many consecutive skipped updates
+  /// (non-finite gradient, or every episode of the batch diverged); 0 never stops.
+  int max_bad_steps = 20;
+  /// Polled after every iteration (and after the preparation); true: checkpoint and stop.
+  std::function<bool()> stop_requested;
 };
+
+/// Thrown by RunTrainJob when stop_requested() said so, after the checkpoint was written.
+struct TrainingStopped {
+  int iterations_done = 0;
+};
+
+/// What the run computes, as text: the resolved scenario and the learner section (scenario.yaml).
+std::string TrainConfiguration(const TrainJob& job);
+
+/// Checks that `checkpoint` belongs to `job` (same configuration, fitting shapes); throws
+/// wcs::InputError with one line naming the first difference otherwise.
+void CheckResumable(const TrainJob& job, const TrainCheckpoint& checkpoint, const std::string& dir);
 
 struct TrainResult {
   std::unique_ptr<rl::System> system;
@@ -28,7 +50,10 @@ struct TrainResult {
   double seconds = 0.0;
 };
 
-/// Builds the system, the policy (initialised from the seed) and trains it.
+/// Builds the system, the policy (initialised from the seed) and trains it; or, with
+/// job.resume, restores the policy and optimiser and continues at the checkpoint's iteration.
+/// Writes checkpoints into job.checkpoint_dir every job.checkpoint_every iterations and when
+/// stopped (then throws TrainingStopped).
 TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::IterationStats&)>& progress = {});
 
 /// Writes train.csv, timing.csv, policy.json, scenario.yaml (resolved, with the learner section)

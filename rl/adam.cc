@@ -19,4 +19,11 @@ void Adam::Step(Eigen::Ref<Eigen::VectorXd> theta, const Eigen::Ref<const Eigen:
   theta.array() -= lr * (m_.array() / c1) / ((v_.array() / c2).sqrt() + o_.epsilon);
 }
 
+void Adam::Restore(const Eigen::VectorXd& m, const Eigen::VectorXd& v, long steps) {
+  WCS_CHECK(m.size() == m_.size() && v.size() == v_.size() && steps >= 0, "Adam: restored state does not fit");
+  m_ = m;
+  v_ = v;
+  t_ = steps;
+}
+
 }  // namespace wcs::rl

@@ -20,6 +20,8 @@ class Adam {
   long steps() const { return t_; }
   const Eigen::VectorXd& first_moment() const { return m_; }
   const Eigen::VectorXd& second_moment() const { return v_; }
+  /// Restores a saved state (a checkpoint): the moments (size() entries each) and the step count.
+  void Restore(const Eigen::VectorXd& m, const Eigen::VectorXd& v, long steps);
 
  private:
   AdamOptions o_;

@@ -19,7 +19,8 @@ namespace {
 
 // Work items have fixed sizes, so that sums never depend on the number of threads.
 constexpr int kChunk = 50;         // episodes per rollout work item
-constexpr int kGradBlock = 1000;   // samples (episode-steps) per gradient work item
+constexpr int kGradBlock = 500;    // samples (episode-steps) per gradient work item
+constexpr int kPretrainBlock = 256;  // samples per pre-training work item (a minibatch is 4 of them)
 
 // Runs `body(c, first, n)` over fixed chunks of `chunk` items out of N on `threads` threads and
 // rethrows the first exception. Each chunk writes only its own slots, so results are
@@ -152,20 +153,33 @@ PretrainStats Trainer::Prepare() {
   st.iterations = o_.pretrain_iterations;
   Matrix Y = Matrix::Zero(k, S);
   Y.topRows(m) = P / sys_.spec().p_max;
+  // Workspaces per work item, kept across minibatches (a minibatch never allocates).
+  std::vector<policy::LearnedPolicyWorkspace> pre_ws;
+  std::vector<Eigen::VectorXd> parts;
+  std::vector<Matrix> softmax;
   auto loss_and_grad = [&](Eigen::Index begin, Eigen::Index count, Eigen::VectorXd* grad) {
-    const int chunks = NumChunks(static_cast<int>(count), kGradBlock / 4);
-    std::vector<Eigen::VectorXd> parts(grad ? chunks : 0, Eigen::VectorXd::Zero(policy_.num_params()));
+    const int chunks = NumChunks(static_cast<int>(count), kPretrainBlock);
+    if (static_cast<int>(pre_ws.size()) < chunks) {
+      pre_ws.resize(chunks);
+      parts.resize(chunks);
+      softmax.resize(chunks);
+    }
+    for (int c = 0; c < chunks; ++c) parts[c].setZero(policy_.num_params());
     std::vector<double> losses(chunks, 0.0);
     ForChunks(static_cast<int>(count), o_.threads, [&](int c, int first, int n) {
-      policy::LearnedPolicyWorkspace ws;
+      policy::LearnedPolicyWorkspace& ws = pre_ws[c];
       const Eigen::Index col = begin + first;
       const Matrix& mu = policy_.Logits(X.middleCols(col, n), H.middleCols(col, n), &ws);
-      Matrix sm(k, n);
+      Matrix& sm = softmax[c];
+      sm.resize(k, n);
       policy::ScaledSoftmax(mu, 1.0, sm);
       const auto y = Y.middleCols(col, n);
       losses[c] = -(y.array() * (sm.array().max(1e-300)).log()).sum() / static_cast<double>(count);
-      if (grad) policy_.BackwardLogits((sm - y) / static_cast<double>(count), &ws, parts[c]);
-    }, kGradBlock / 4);
+      if (grad) {
+        sm = (sm - y) / static_cast<double>(count);
+        policy_.BackwardLogits(sm, &ws, parts[c]);
+      }
+    }, kPretrainBlock);
     double loss = 0.0;
     for (int c = 0; c < chunks; ++c) loss += losses[c];
     if (grad) {
@@ -222,7 +236,12 @@ IterationStats Trainer::Iterate(int it) {
     R_.resize(N, T);  // stage cost r_{t+1}
     L_.resize(N, T);  // log ||x_obs,t||^2
     A_.resize(N, T);  // advantages
+    const std::vector<int>& sizes = policy_.network().layer_sizes();
+    const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
+    act_.resize(sizes.size());
+    for (std::size_t l = 0; l < sizes.size(); ++l) act_[l].resize(sizes[l], cols * per);
   }
+  const Eigen::Index per = k / policy_.network().output_dim();
   Matrix &X = X_, &H = H_, &Z = Z_, &R = R_, &L = L_;
   std::vector<unsigned char> diverged(N, 0);
   ForChunks(N, o_.threads, [&](int c, int first, int n) {
@@ -242,6 +261,7 @@ IterationStats Trainer::Iterate(int it) {
       X.middleCols(col, n) = env.x_obs();
       H.middleCols(col, n) = env.h_obs();
       const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws);
+      for (std::size_t l = 0; l < act_.size(); ++l) act_[l].middleCols(col * per, n * per) = ws.mlp.activations[l];
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
@@ -328,8 +348,12 @@ IterationStats Trainer::Iterate(int it) {
   for (auto& g : parts) g.setZero();
   const Matrix log_std = Matrix::Constant(k, 1, std::log(sigma));
   ForChunks(static_cast<int>(cols), o_.threads, [&](int c, int col, int len) {
+    // The rollout's activations of these samples (no second forward pass).
     policy::LearnedPolicyWorkspace& ws = gradient_ws_[c];
-    const Matrix& mu = policy_.Logits(X.middleCols(col, len), H.middleCols(col, len), &ws);
+    ws.mlp.activations.resize(act_.size());
+    ws.mlp.deltas.resize(act_.size() - 2);
+    for (std::size_t l = 0; l < act_.size(); ++l) ws.mlp.activations[l] = act_[l].middleCols(col * per, len * per);
+    const Eigen::Map<const Matrix> mu(ws.mlp.activations.back().data(), k, len);
     Matrix a(k, len), dmu(k, len), dls(k, 1);
     head.Sample(mu, log_std, Z.middleCols(col, len), a);
     Vector w = W_.segment(col, len);
@@ -350,6 +374,8 @@ IterationStats Trainer::Iterate(int it) {
     Eigen::VectorXd theta = policy_.params();
     adam_.Step(theta, grad, st.learning_rate);
     policy_.set_params(theta);
+  } else {
+    st.skipped = 1;  // never a NaN step: the parameters and the optimiser stay as they are
   }
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return st;

@@ -68,6 +68,7 @@ struct IterationStats {
   double exploration_std = 0.0;
   double learning_rate = 0.0;
   int diverged = 0;         ///< episodes of the batch that diverged (excluded from the update)
+  int skipped = 0;          ///< 1 if no update was taken: non-finite or zero gradient (e.g. every episode diverged)
   double seconds = 0.0;     ///< wall time of the iteration (not written when reproducibility matters)
 };
 
@@ -92,6 +93,16 @@ class Trainer {
   std::vector<IterationStats> Run(const std::function<void(const IterationStats&)>& progress = {});
 
   const TrainOptions& options() const { return o_; }
+  /// The optimiser's state, for checkpoints.
+  const Adam& adam() const { return adam_; }
+  /// Continues from a checkpoint instead of calling Prepare(): the policy (parameters and
+  /// normalisation) must already be restored; this restores the optimiser and the pre-training
+  /// statistics. The next Iterate(k) then computes exactly what an uninterrupted run does, since
+  /// every random draw of iteration k is a function of (seed, k) alone.
+  void Restore(const Adam& adam, const PretrainStats& pretrain) {
+    adam_ = adam;
+    pretrain_ = pretrain;
+  }
   const PretrainStats& pretrain_stats() const { return pretrain_; }
   int episodes() const { return N_; }
   int horizon() const { return T_; }
@@ -114,6 +125,10 @@ class Trainer {
   std::vector<Eigen::VectorXd> parts_;
   Matrix X_, H_, Z_, R_, L_, A_;
   Vector W_;  // per-sample gradient weights
+  // The network's activations at every rollout step (layer l of the MLP: act_[l], network columns
+  // of the stored batch in the same chunk-major order), so the gradient phase does not run the
+  // forward pass again.
+  std::vector<Matrix> act_;
 };
 
 }  // namespace wcs::rl

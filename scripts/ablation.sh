@@ -36,8 +36,8 @@ for i in "${!configs[@]}"; do
   # The base scenario's own learner: section (if any, always last) is replaced by the configuration's.
   { sed '/^learner:/,$d' "$base"; printf 'learner:\n'; [[ -n $extra ]] && printf "$extra\n" || printf '  {}\n'; } > "$dir/scenario-in.yaml"
   echo "ablation [$i] $name" >&2
-  build/wcs train "$dir/scenario-in.yaml" --preset "$preset" --seed "$seed" --threads "$threads" --quiet --out "$dir/train"
-  build/wcs evaluate "$dir/scenario-in.yaml" --policy-file "$dir/train/policy.json" --threads "$threads" --json \
+  build/wcs train "$dir/scenario-in.yaml" --preset "$preset" --seed "$seed" --threads "$threads" --quiet --force --out "$dir/train"
+  build/wcs evaluate "$dir/scenario-in.yaml" --policy-file "$dir/train/policy.json" --threads "$threads" --json --force \
     --out "$dir/eval" > "$dir/eval.json"
   rows+=("$name|$dir/eval.json|$dir/train/timing.csv")
 done
