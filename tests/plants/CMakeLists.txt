@@ -1,4 +1,6 @@
 wcs_add_test(discretisation_test wcs::plants)
 wcs_add_test(cvode_integrator_test wcs::plants)
+wcs_add_test(cvode_batch_test wcs::plants)
 wcs_add_test(linearisation_test wcs::plants)
 wcs_add_test(lqr_test wcs::plants)
+wcs_add_test(expression_plant_test wcs::plants OpenMP::OpenMP_CXX)
