@@ -27,6 +27,12 @@ bool ParseCommandLine(const std::string& command, const std::string& usage, cons
   return true;
 }
 
+void AddSetOption(po::options_description& options, std::vector<std::string>* overrides) {
+  options.add_options()("set", po::value(overrides)->composing(),
+                        "override a scenario value, e.g. --set power_budget=8 --set plants[2].alpha=1.5 "
+                        "(KEY.PATH=VALUE, VALUE is YAML; repeatable, applied in order)");
+}
+
 std::vector<int> ParseSizes(const std::string& flag, const std::string& text) {
   std::vector<int> out;
   std::size_t pos = 0;

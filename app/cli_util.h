@@ -18,6 +18,10 @@ bool ParseCommandLine(const std::string& command, const std::string& usage, cons
                       const po::options_description& options,
                       const po::positional_options_description& positional, po::variables_map& vm);
 
+/// Adds `--set KEY.PATH=VALUE` (repeatable; scenario overrides, see docs/scenario-format.md)
+/// to `options`, collecting the values in order into `*overrides` (which must outlive the parse).
+void AddSetOption(po::options_description& options, std::vector<std::string>* overrides);
+
 /// "64,64" -> {64, 64}; throws wcs::InputError naming `flag` unless every entry is an integer in
 /// [1, 4096].
 std::vector<int> ParseSizes(const std::string& flag, const std::string& text);

@@ -24,15 +24,18 @@ void PrintMatrix(std::ostream& os, const char* label, const Eigen::MatrixXd& M) 
 int RunDiscretise(const Args& args) {
   po::options_description options("options");
   std::string scenario_path;
+  std::vector<std::string> overrides;
   options.add_options()
       ("scenario", po::value(&scenario_path)->required(), "scenario file (YAML)")
       ("json", "print JSON: {\"sample_period\", \"plants\": [{\"name\", \"Ac\", \"Bc\", \"A\", \"B\", \"K\"}]}");
+  AddSetOption(options, &overrides);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("discretise", "SCENARIO [--json]", args, options, positional, vm)) return 0;
+  if (!ParseCommandLine("discretise", "SCENARIO [--json] [--set KEY.PATH=VALUE ...]", args, options, positional, vm))
+    return 0;
 
-  const LoadedScenario scenario = LoadScenario(scenario_path);
+  const LoadedScenario scenario = LoadScenario(scenario_path, overrides);
   const rl::System system = BuildSystem(scenario);
   std::ostringstream os;
   if (vm.count("json")) {

@@ -28,23 +28,27 @@ int RunEvaluate(const Args& args) {
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("out", po::value(&out_dir), "write eval.csv, summary.json and scenario.yaml here")
       ("allow-other-scenario", "evaluate a policy trained on another scenario of the same shape")
+      ("force", "overwrite the results of an earlier run in --out")
       ("json", "print the summary as JSON");
+  std::vector<std::string> overrides;
+  AddSetOption(options, &overrides);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("evaluate", "SCENARIO --policy-file FILE [--episodes N] [--seed S] [--out DIR] [--json]", args,
+  if (!ParseCommandLine("evaluate", "SCENARIO --policy-file FILE [--episodes N] [--seed S] [--out DIR] [--json] [--set KEY.PATH=VALUE ...]", args,
                         options, positional, vm))
     return 0;
   WCS_REQUIRE(!vm.count("episodes") || (episodes > 0 && episodes <= 100000000), "--episodes must be in [1, 1e8], got " << episodes);
   WCS_REQUIRE(!vm.count("horizon") || (horizon > 0 && horizon <= 10000000), "--horizon must be in [1, 1e7], got " << horizon);
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
-  if (vm.count("out")) CheckOutputDirectory(out_dir);
+  if (vm.count("out")) CheckOutputDirectory(out_dir, {"eval.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
 
-  LoadedScenario scenario = LoadScenario(scenario_path);
+  LoadedScenario scenario = LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = BuildSystem(scenario);
-  const auto learned = LoadPolicy(policy_file, system, vm.count("allow-other-scenario") > 0);
+  PolicyFileInfo policy_info;
+  const auto learned = LoadPolicy(policy_file, system, vm.count("allow-other-scenario") > 0, &policy_info);
   std::vector<std::unique_ptr<policy::AllocationPolicy>> baselines;
   std::vector<const policy::AllocationPolicy*> all = {learned.get()};
   for (const auto& name : rl::BaselinePolicyNames()) {
@@ -63,7 +67,10 @@ int RunEvaluate(const Args& args) {
     WriteFileAtomic(out_dir + "/scenario.yaml", ResolvedScenarioYaml(system.spec()));
     WriteFileAtomic(out_dir + "/eval.csv", EvaluationCsv(ev));
     WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"evaluate\", \"scenario\": " +
-                                                   JsonString(system.spec().name) + ", \"policy_file\": " + JsonString(policy_file) +
+                                                   JsonString(system.spec().name) + ", \"scenario_hash\": " + JsonString(ScenarioHash(system.spec())) +
+                                                   ", \"seed\": " + std::to_string(so.seed) + ", \"policy_file\": " + JsonString(policy_file) +
+                                                   ", \"policy_scenario_hash\": " + JsonString(policy_info.scenario_hash) +
+                                                   ", \"policy_training_seed\": " + std::to_string(policy_info.seed) +
                                                    ", \"evaluation\": " + json + "}\n");
   }
   if (vm.count("json")) {

@@ -52,12 +52,15 @@ int RunReproduce(const Args& args) {
       ("seed", po::value(&seed), "training seed [default: the scenario's seed]; evaluation uses the scenario's seed")
       ("test-episodes", po::value(&test_episodes), "test episodes [default: the scenario's test.episodes]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
+      ("force", "overwrite the results of an earlier run in --out")
       ("quiet", "no progress output");
   learner_flags.Add(options, /*training_shape=*/false);
+  std::vector<std::string> overrides;
+  AddSetOption(options, &overrides);
   po::positional_options_description positional;
   positional.add("experiment", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("reproduce", "paper-clean|paper-noisy [--out DIR] [--seed S] [--threads K]", args, options,
+  if (!ParseCommandLine("reproduce", "paper-clean|paper-noisy [--out DIR] [--seed S] [--threads K] [--set KEY.PATH=VALUE ...]", args, options,
                         positional, vm))
     return 0;
   WCS_REQUIRE(experiment == "paper-clean" || experiment == "paper-noisy",
@@ -67,14 +70,14 @@ int RunReproduce(const Args& args) {
   WCS_REQUIRE(!vm.count("test-episodes") || (test_episodes > 0 && test_episodes <= 10000000), "--test-episodes must be in [1, 1e7]");
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   if (!vm.count("out")) out_dir = "runs/" + experiment;
-  CheckOutputDirectory(out_dir);
+  CheckOutputDirectory(out_dir, {"train.csv", "policy.json", "eval.csv", "summary.json"}, vm.count("force") > 0);
   const bool quiet = vm.count("quiet") > 0;
 
   const std::string path = FindScenario(experiment);
   TrainJob job;
-  job.scenario = LoadScenario(path);
+  job.scenario = LoadScenario(path, overrides);
   const std::uint64_t eval_seed = job.scenario.spec.seed;
-  job.learner = learner_flags.Resolve(path, vm, /*paper_pretrain=*/experiment == "paper-noisy");
+  job.learner = learner_flags.Resolve(job.scenario, vm, /*paper_pretrain=*/experiment == "paper-noisy");
   job.learner.train.threads = threads;
   job.learner.train.seed = vm.count("seed") ? static_cast<std::uint64_t>(seed) : job.scenario.spec.seed;
 
@@ -108,8 +111,9 @@ int RunReproduce(const Args& args) {
   const std::string json = EvaluationJson(ev, "control-aware");
   WriteFileAtomic(out_dir + "/eval.csv", EvaluationCsv(ev));
   WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"reproduce\", \"experiment\": " +
-                                                 JsonString(experiment) + ", \"training_seed\": " +
-                                                 std::to_string(job.learner.train.seed) + ", \"evaluation\": " + json + "}\n");
+                                                 JsonString(experiment) + ", \"scenario_hash\": " + JsonString(ScenarioHash(system.spec())) +
+                                                 ", \"training_seed\": " + std::to_string(job.learner.train.seed) +
+                                                 ", \"evaluation_seed\": " + std::to_string(so.seed) + ", \"evaluation\": " + json + "}\n");
 
   // Figure data: trajectories, training curve, test comparison, policy slice.
   std::vector<std::string> plants, csvs, titles;

@@ -10,6 +10,7 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "app/output.h"
+#include "app/policy_io.h"
 #include "app/scenario_io.h"
 #include "common/check.h"
 #include "policy/policy.h"
@@ -38,9 +39,9 @@ std::vector<std::string> SplitList(const std::string& s) {
 std::string SummaryJson(const std::string& policy, const rl::SimulationOptions& o, const rl::CostSummary& s) {
   std::ostringstream os;
   os << "{\"policy\": " << JsonString(policy) << ", \"episodes\": " << o.episodes
-     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << FormatDouble(s.mean)
-     << ", \"std_error\": " << FormatDouble(s.std_error) << ", \"median\": " << FormatDouble(s.median)
-     << ", \"std_dev\": " << FormatDouble(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
+     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << JsonNumber(s.mean)
+     << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
+     << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
   return os.str();
 }
 
@@ -95,11 +96,14 @@ int RunSimulate(const Args& args) {
       ("seed", po::value(&seed), "random seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("out", po::value(&out_dir), "write costs.csv, trajectory-POLICY.csv, summary.json and scenario.yaml here")
-      ("json", "print JSON (one object, or an array for several policies)");
+      ("json", "print JSON (one object, or an array for several policies)")
+      ("force", "overwrite the results of an earlier run in --out");
+  std::vector<std::string> overrides;
+  AddSetOption(options, &overrides);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("simulate", "SCENARIO [--policy P] [--episodes N] [--horizon T] [--seed S] [--threads K] [--out DIR] [--json]",
+  if (!ParseCommandLine("simulate", "SCENARIO [--policy P] [--episodes N] [--horizon T] [--seed S] [--threads K] [--out DIR] [--json] [--set KEY.PATH=VALUE ...]",
                         args, options, positional, vm))
     return 0;
 
@@ -110,12 +114,12 @@ int RunSimulate(const Args& args) {
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   const std::vector<std::string> names = SplitList(policies_arg);
-  LoadedScenario scenario = LoadScenario(scenario_path);
+  LoadedScenario scenario = LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = BuildSystem(scenario);
   std::vector<std::unique_ptr<policy::AllocationPolicy>> policies;
   for (const std::string& name : names) policies.push_back(rl::MakeBaselinePolicy(name, system));
-  if (vm.count("out")) CheckOutputDirectory(out_dir);
+  if (vm.count("out")) CheckOutputDirectory(out_dir, {"costs.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
 
   rl::SimulationOptions so;
   so.episodes = vm.count("episodes") ? static_cast<int>(episodes) : system.spec().test_episodes;
@@ -152,7 +156,8 @@ int RunSimulate(const Args& args) {
     }
     std::ostringstream summary;
     summary << "{\"wcs_version\": " << JsonString(WCS_VERSION) << ", \"command\": \"simulate\", \"scenario\": "
-            << JsonString(system.spec().name) << ", \"seed\": " << so.seed << ", \"episodes\": " << so.episodes
+            << JsonString(system.spec().name) << ", \"scenario_hash\": " << JsonString(ScenarioHash(system.spec()))
+            << ", \"seed\": " << so.seed << ", \"episodes\": " << so.episodes
             << ", \"horizon\": " << so.horizon << ", \"results\": " << (names.size() > 1 ? "" : "[")
             << json.str().substr(0, json.str().size() - 1) << (names.size() > 1 ? "" : "]") << "}\n";
     WriteFileAtomic(out_dir + "/scenario.yaml", ResolvedScenarioYaml(system.spec()));

@@ -31,7 +31,15 @@ void LearnerFlags::Validate(const po::variables_map& vm) const {
 
 LearnerSpec LearnerFlags::Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const {
   const bool paper = preset_ == "paper";
-  LearnerSpec s = ParseLearner(scenario_path, paper ? PaperLearner(paper_pretrain) : TunedLearner(), !paper);
+  return ApplyFlags(ParseLearner(scenario_path, paper ? PaperLearner(paper_pretrain) : TunedLearner(), !paper), vm);
+}
+
+LearnerSpec LearnerFlags::Resolve(const LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const {
+  const bool paper = preset_ == "paper";
+  return ApplyFlags(ParseLearner(scenario, paper ? PaperLearner(paper_pretrain) : TunedLearner(), !paper), vm);
+}
+
+LearnerSpec LearnerFlags::ApplyFlags(LearnerSpec s, const po::variables_map& vm) const {
   if (vm.count("iterations")) s.train.iterations = static_cast<int>(iterations_);
   if (vm.count("episodes")) s.train.episodes = static_cast<int>(episodes_);
   if (vm.count("horizon")) {

@@ -18,8 +18,12 @@ class LearnerFlags {
   /// The learner for `scenario_path`: the preset's defaults, then the file's `learner:` section
   /// (ignored with --preset paper), then the flags.
   LearnerSpec Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const;
+  /// Same, from a loaded scenario (its composed `learner:` section: base files and --set applied).
+  LearnerSpec Resolve(const LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const;
 
  private:
+  LearnerSpec ApplyFlags(LearnerSpec s, const po::variables_map& vm) const;
+
   std::string preset_ = "tuned";
   std::string architecture_;
   std::string hidden_;

@@ -1,5 +1,6 @@
 #include "app/learner_io.h"
 
+#include <functional>
 #include <set>
 #include <sstream>
 
@@ -53,11 +54,12 @@ namespace {
 
 class LearnerParser {
  public:
-  explicit LearnerParser(std::string path) : path_(std::move(path)) {}
+  // `where` gives "FILE:LINE" (or "--set ...") for a node.
+  explicit LearnerParser(std::function<std::string(const YAML::Node&)> where) : where_(std::move(where)) {}
 
   [[noreturn]] void Fail(const YAML::Node& n, const std::string& key, const std::string& msg) const {
     std::ostringstream os;
-    os << path_ << ":" << (n.Mark().line + 1) << ": learner" << (key.empty() ? "" : ".") << key << ": " << msg;
+    os << where_(n) << ": learner" << (key.empty() ? "" : ".") << key << ": " << msg;
     throw InputError(os.str());
   }
 
@@ -173,7 +175,7 @@ class LearnerParser {
   }
 
  private:
-  std::string path_;
+  std::function<std::string(const YAML::Node&)> where_;
 };
 
 }  // namespace
@@ -188,7 +190,26 @@ LearnerSpec ParseLearner(const std::string& path, const LearnerSpec& base, bool 
   }
   if (root.IsMap() && root["learner"]) {
     LearnerSpec parsed = s;
-    LearnerParser(path).Parse(root["learner"], &parsed);
+    LearnerParser([&path](const YAML::Node& n) { return path + ":" + std::to_string(n.Mark().line + 1); })
+        .Parse(root["learner"], &parsed);
+    if (apply) s = parsed;
+  }
+  return s;
+}
+
+LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base, bool apply) {
+  LearnerSpec s = base;
+  const YAML::Node& root = scenario.tree;
+  if (!root.IsMap()) return s;
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    if (!it->first.IsScalar() || it->first.Scalar() != "learner") continue;
+    LearnerSpec parsed = s;
+    // A value without a line of its own (e.g. a merged map) is located by its key.
+    const YAML::Node key = it->first;
+    LearnerParser([&scenario, key](const YAML::Node& n) {
+      const std::string w = LocateNode(scenario, n);
+      return w == scenario.path ? LocateNode(scenario, key) : w;
+    }).Parse(it->second, &parsed);
     if (apply) s = parsed;
   }
   return s;

@@ -5,6 +5,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "app/scenario_io.h"
 #include "policy/learned_policy.h"
 #include "rl/reinforce.h"
 
@@ -25,6 +26,9 @@ LearnerSpec PaperLearner(bool pretrain);
 /// "FILE:LINE: learner.KEY: ...". A missing section leaves `base` as it is. The section is always
 /// validated; with `apply` false it is not applied (the paper preset ignores tuned overrides).
 LearnerSpec ParseLearner(const std::string& path, const LearnerSpec& base, bool apply = true);
+/// Same, from a loaded (composed) scenario: the `learner:` section of its tree, with base files
+/// and --set overrides applied; messages name the file and line, or the --set, of the value.
+LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base, bool apply = true);
 
 /// The learner as YAML (the `learner:` map), written beside results.
 std::string LearnerYaml(const LearnerSpec& spec);

@@ -10,18 +10,23 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <system_error>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "common/check.h"
+#include "plants/expression_plant.h"
 #include "plants/plant.h"
 
 namespace wcs::app {
@@ -153,13 +158,14 @@ const std::vector<std::string> kTopKeys = {
     "learner"};  // learner: options of wcs train, read by app/learner_io.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
                                                 "cost", "fading_rate"};
-const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole"};
+const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole", "expression"};
 
 std::vector<std::string> ModelParameters(const std::string& model) {
   if (model == "scalar") return {"alpha", "beta"};
   if (model == "linear") return {"Ac", "Bc"};
   if (model == "pendulum") return {"g", "length", "mass", "damping"};
   if (model == "cartpole") return {"g", "cart_mass", "pole_mass", "half_length"};
+  if (model == "expression") return {"states", "inputs", "params", "f", "jacobian", "operating_point"};
   return {};
 }
 
@@ -176,7 +182,132 @@ struct Src {
   bool in_generate = false;   // the value belongs to a generate entry (rules are allowed)
 };
 
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Provenance. A composed scenario tree holds nodes of several texts (the file, its base files,
+// the --set values); yaml-cpp marks say line and column but not which text. As in a compiler's
+// source manager, every text gets a range of "global" line numbers (the first text, the file
+// named on the command line, starts at 1, so for a lone file global and file lines agree) and
+// every node of a text is recorded with the text it came from. The loader passes global lines
+// around as before; only the message formatting turns one back into "FILE:LINE" or "--set ...".
+
+class ScenarioSources {
+ public:
+  struct Source {
+    std::string name;          // the file as named, or "--set KEY=VALUE"
+    bool is_override = false;  // a --set: messages name it without a line
+    int first = 1;             // global number of its line 1
+    int lines = 1;
+  };
+
+  int Add(std::string name, bool is_override, const std::string& text) {
+    const int lines = 1 + static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+    sources_.push_back({std::move(name), is_override, next_, lines});
+    next_ += lines;
+    return static_cast<int>(sources_.size()) - 1;
+  }
+
+  /// Records `tree` and everything under it (keys too) as written in source `source`.
+  void Register(const YAML::Node& tree, int source) {
+    const YAML::Mark m = tree.Mark();
+    if (m.line >= 0) {
+      auto& candidates = nodes_[std::make_tuple(m.pos, m.line, m.column)];
+      for (const auto& c : candidates)
+        if (c.first.is(tree)) return;  // an alias of a node already seen
+      candidates.emplace_back(tree, source);
+    }
+    if (tree.IsMap()) {
+      for (auto it = tree.begin(); it != tree.end(); ++it) {
+        Register(it->first, source);
+        Register(it->second, source);
+      }
+    } else if (tree.IsSequence()) {
+      for (auto it = tree.begin(); it != tree.end(); ++it) Register(*it, source);
+    }
+  }
+
+  /// The global line of a recorded node, or -1 (no mark, or a node made while composing).
+  int GlobalLine(const YAML::Node& n) const {
+    const YAML::Mark m = n.Mark();
+    if (m.line < 0) return -1;
+    const auto it = nodes_.find(std::make_tuple(m.pos, m.line, m.column));
+    if (it == nodes_.end()) return -1;
+    for (const auto& c : it->second)
+      if (c.first.is(n)) return sources_[static_cast<std::size_t>(c.second)].first + m.line;
+    return -1;
+  }
+
+  int GlobalLine(int source, int local_line) const {
+    return local_line > 0 ? sources_[static_cast<std::size_t>(source)].first + local_line - 1 : 0;
+  }
+
+  /// The source a global line belongs to (the first source for lines <= 0).
+  const Source& SourceOf(int global) const {
+    std::size_t k = 0;
+    for (std::size_t j = 0; j < sources_.size(); ++j)
+      if (sources_[j].first <= global) k = j;
+    return sources_[k];
+  }
+
+  /// "FILE:LINE", "FILE" (no line known) or "--set KEY=VALUE".
+  std::string Where(int global) const {
+    const Source& s = SourceOf(global);
+    if (global <= 0 || s.is_override) return s.name;
+    return s.name + ":" + std::to_string(global - s.first + 1);
+  }
+
+  /// A line for use inside a message: "line N" in the main file, "FILE:N" in a base file.
+  std::string LineRef(int global) const {
+    const Source& s = SourceOf(global);
+    if (s.is_override) return s.name;
+    const std::string n = std::to_string(global - s.first + 1);
+    return &s == &sources_.front() ? "line " + n : s.name + ":" + n;
+  }
+
+  int LocalLine(int global) const {
+    const Source& s = SourceOf(global);
+    return global <= 0 || s.is_override ? 0 : global - s.first + 1;
+  }
+
+  /// True when `msg` already starts with a location of one of the sources.
+  bool Located(const std::string& msg) const {
+    for (const Source& s : sources_)
+      if (msg.compare(0, s.name.size() + 1, s.name + ":") == 0) return true;
+    return false;
+  }
+
+  const std::vector<Source>& sources() const { return sources_; }
+
+ private:
+  std::vector<Source> sources_;
+  int next_ = 1;
+  std::map<std::tuple<std::size_t, int, int>, std::vector<std::pair<YAML::Node, int>>> nodes_;
+};
+
+namespace {
+
+// The sources of the scenario being parsed on this thread (set by ParseScenario for the duration
+// of the parse), so that NodeLine gives global lines wherever it is called.
+thread_local const ScenarioSources* t_sources = nullptr;
+
+class ActiveSources {
+ public:
+  explicit ActiveSources(const ScenarioSources* s) : saved_(t_sources) { t_sources = s; }
+  ~ActiveSources() { t_sources = saved_; }
+  ActiveSources(const ActiveSources&) = delete;
+  ActiveSources& operator=(const ActiveSources&) = delete;
+
+ private:
+  const ScenarioSources* saved_;
+};
+
+// The (global) 1-based line of a node, else `fallback`.
 int NodeLine(const YAML::Node& n, int fallback) {
+  if (t_sources) {
+    const int line = t_sources->GlobalLine(n);
+    return line > 0 ? line : fallback;
+  }
   const YAML::Mark m = n.Mark();
   return m.line >= 0 ? m.line + 1 : fallback;
 }
@@ -199,11 +330,13 @@ struct Gen {
 
 class Loader {
  public:
-  explicit Loader(std::string file) : file_(std::move(file)) {}
+  explicit Loader(std::string file, const ScenarioSources* sources = nullptr)
+      : file_(std::move(file)), sources_(sources) {}
 
+  // `line` is a global line (see ScenarioSources); <= 0 names the file without a line.
   [[noreturn]] void Fail(int line, const std::string& path, const std::string& what) const {
-    std::string msg = file_;
-    if (line > 0) msg += ":" + std::to_string(line);
+    std::string msg = sources_ ? sources_->Where(line) : file_;
+    if (!sources_ && line > 0) msg += ":" + std::to_string(line);
     msg += ": ";
     if (!path.empty()) msg += path + ": ";
     msg += what;
@@ -245,8 +378,8 @@ class Loader {
         Fail(e.key_line, kpath,
              "unknown key '" + OneLine(e.key, 40) + "', expected one of " + JoinList(*allowed) + allowed_note);
       if (const Entry* first = v.Find(e.key))
-        Fail(e.key_line, kpath, "expected each key once, got '" + e.key + "' again (first at line " +
-                                    std::to_string(first->key_line) + ")");
+        Fail(e.key_line, kpath, "expected each key once, got '" + e.key + "' again (first at " +
+                                    LineRef(first->key_line) + ")");
       v.entries.push_back(e);
     }
     return v;
@@ -518,8 +651,18 @@ class Loader {
 
   const std::string& file() const { return file_; }
 
+  // "line N" for a global line, or "FILE:N" when it is in a base file.
+  std::string LineRef(int line) const {
+    return sources_ ? sources_->LineRef(line) : "line " + std::to_string(line);
+  }
+  // True when an InputError message already starts with one of our locations.
+  bool Located(const std::string& msg) const {
+    return sources_ ? sources_->Located(msg) : msg.compare(0, file_.size() + 1, file_ + ":") == 0;
+  }
+
  private:
   std::string file_;
+  const ScenarioSources* sources_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -527,20 +670,10 @@ class Loader {
 
 class ScenarioParser {
  public:
-  ScenarioParser(const Loader& L, const std::string& text) : L_(L), text_(text) {}
+  explicit ScenarioParser(const Loader& L) : L_(L) {}
 
-  LoadedScenario Parse() {
-    YAML::Node root;
-    try {
-      std::vector<YAML::Node> docs = YAML::LoadAll(text_);
-      if (docs.empty() || docs[0].IsNull())
-        L_.Fail(1, "", "expected a map of scenario keys (sample_period, power_budget, plants, ...), got an empty file");
-      if (docs.size() > 1)
-        L_.Fail(NodeLine(docs[1], 1), "", "expected one YAML document, got " + std::to_string(docs.size()));
-      root = docs[0];
-    } catch (const YAML::ParserException& e) {
-      L_.Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "invalid YAML: " + e.msg);
-    }
+  // `root` is the composed tree (ComposeScenario): YAML syntax and documents are checked there.
+  LoadedScenario Parse(const YAML::Node& root) {
     try {
       return ParseRoot(root);
     } catch (const YAML::Exception& e) {  // should not happen: every access is checked
@@ -720,7 +853,7 @@ class ScenarioParser {
     }
     if (const auto it = plant_path_.find(name); it != plant_path_.end())
       L_.Fail(picked, "expected a unique plant name, got '" + OneLine(name, 40) + "' again (first used by " +
-                            it->second + " at line " + std::to_string(out.plant_line.at(name)) + ")");
+                            it->second + " at " + L_.LineRef(out.plant_line.at(name)) + ")");
 
     // Model and its parameters.
     const Src model_src = L_.Require(entry, "model", "one of " + JoinList(kModels));
@@ -734,7 +867,9 @@ class ScenarioParser {
       if (std::find(allowed.begin(), allowed.end(), e.key) == allowed.end()) {
         const bool other_model = e.key == "alpha" || e.key == "beta" || e.key == "Ac" || e.key == "Bc" ||
                                  e.key == "g" || e.key == "length" || e.key == "mass" || e.key == "damping" ||
-                                 e.key == "cart_mass" || e.key == "pole_mass" || e.key == "half_length";
+                                 e.key == "cart_mass" || e.key == "pole_mass" || e.key == "half_length" ||
+                                 e.key == "states" || e.key == "inputs" || e.key == "params" || e.key == "f" ||
+                                 e.key == "jacobian" || e.key == "operating_point";
         L_.Fail(e.key_line, Join(entry.path, e.key),
                 "unknown key '" + OneLine(e.key, 40) + "'" +
                     (other_model ? " for model " + model + " (its parameters: " + JoinList(params) + ")"
@@ -773,6 +908,8 @@ class ScenarioParser {
         if (auto s = param("mass")) p.mass = L_.Positive(*s, " (kg)");
         if (auto s = param("damping")) p.damping = L_.NonNegative(*s, " (N m s/rad)");
         plant = std::make_shared<plants::PendulumPlant>(p);
+      } else if (model == "expression") {
+        plant = ExpressionPlantOf(entry, g, name);
       } else {
         plants::CartPoleParams p;
         if (auto s = param("g")) p.g = L_.Number(*s);
@@ -783,13 +920,18 @@ class ScenarioParser {
       }
     } catch (const InputError& e) {
       const std::string msg = e.what();
-      if (msg.compare(0, L_.file().size() + 1, L_.file() + ":") == 0) throw;  // ours, already located
+      if (L_.Located(msg)) throw;  // ours, already located
       L_.Fail(model_src.line, entry.path, msg);
     }
 
+    if (spec.dynamics == rl::Dynamics::kLinear && !plant->is_linear() && model == "expression")
+      L_.Fail(model_src, "expected a linear model because dynamics is linear" +
+                             (dynamics_line_ ? " (" + L_.LineRef(dynamics_line_) + ")" : std::string(" (the default)")) +
+                             ", got expressions f that are not affine in the states and inputs; use dynamics: "
+                             "nonlinear or linearised");
     if (spec.dynamics == rl::Dynamics::kLinear && !plant->is_linear())
       L_.Fail(model_src, "expected a linear model (scalar or linear) because dynamics is linear" +
-                             (dynamics_line_ ? " (line " + std::to_string(dynamics_line_) + ")" : std::string(" (the default)")) +
+                             (dynamics_line_ ? " (" + L_.LineRef(dynamics_line_) + ")" : std::string(" (the default)")) +
                              ", got '" + model + "'; use dynamics: nonlinear or linearised");
 
     // Per-plant keys.
@@ -876,6 +1018,129 @@ class ScenarioParser {
     spec.plants.push_back(std::move(ps));
   }
 
+  // model: expression. The YAML shapes are checked here; names, counts, syntax and values by
+  // plants::ExpressionPlant, whose ExpressionError says which entry, so that it is reported at
+  // that entry's line and key path.
+  std::shared_ptr<const plants::Plant> ExpressionPlantOf(const MapView& entry, const Gen& g, const std::string& name) {
+    plants::ExpressionModel m;
+    struct Field {
+      std::optional<Src> src;                 // the key's value
+      std::vector<Src> items;                 // its entries (list items, map values)
+      std::vector<std::vector<Src>> cells;    // entries of rows (Jacobian)
+    };
+    std::map<std::string, Field> where;
+    auto item_of = [&](const Src& list, std::size_t i) {
+      Src s{list.node[i], Index(list.path, i), 0};
+      s.line = s.node.IsNull() ? list.line : NodeLine(s.node, list.line);
+      return s;
+    };
+    auto list = [&](const Src& s, const std::string& what) {
+      if (!s.node.IsSequence()) L_.Fail(s, "expected a list of " + what + ", got " + Describe(s.node));
+    };
+    // A list of names or expressions: scalars (numbers are expressions too).
+    auto texts = [&](const Src& s, const std::string& what, std::vector<Src>& items) {
+      list(s, what);
+      std::vector<std::string> out;
+      for (std::size_t i = 0; i < s.node.size(); ++i) {
+        const Src it = item_of(s, i);
+        if (!it.node.IsScalar()) L_.Fail(it, "expected a string, got " + Describe(it.node));
+        out.push_back(it.node.Scalar());
+        items.push_back(it);
+      }
+      return out;
+    };
+    auto numbers = [&](const Src& s, Field& fld) {
+      list(s, "numbers");
+      Vector v(static_cast<Eigen::Index>(s.node.size()));
+      for (std::size_t i = 0; i < s.node.size(); ++i) {
+        const Src it = item_of(s, i);
+        v[static_cast<Eigen::Index>(i)] = L_.Number(it);
+        fld.items.push_back(it);
+      }
+      return v;
+    };
+
+    const Src states = L_.Require(entry, "states", "the list of state names, e.g. [theta, omega]");
+    where["states"].src = states;
+    m.states = texts(states, "state names", where["states"].items);
+    const Src inputs = L_.Require(entry, "inputs", "the list of input names, e.g. [torque]");
+    where["inputs"].src = inputs;
+    m.inputs = texts(inputs, "input names", where["inputs"].items);
+    if (auto s = L_.Get(entry, "params")) {
+      where["params"].src = *s;
+      if (!s->node.IsNull()) {
+        const MapView pm = L_.ReadMap(*s, nullptr);
+        for (const Entry& e : pm.entries) {
+          const Src v = L_.Pick(L_.ValueOf(pm, e), g);
+          m.params.emplace_back(e.key, L_.Number(v));
+          Src key = v;
+          key.line = e.key_line;
+          key.path = Join(s->path, e.key);
+          where["params"].items.push_back(key);
+        }
+      }
+    }
+    const Src f = L_.Require(entry, "f", "one expression per state, dx/dt = f(states, inputs, params)");
+    where["f"].src = f;
+    m.f = texts(f, "expressions (one per state)", where["f"].items);
+    if (f.node.size() == 0) L_.Fail(f, "expected one expression per state, got an empty list");
+    if (auto s = L_.Get(entry, "jacobian")) {
+      where["jacobian"].src = *s;
+      static const std::vector<std::string> keys = {"dfdx", "dfdu"};
+      const MapView jm = L_.ReadMap(*s, &keys, " (dfdx: n x n and dfdu: n x q lists of rows of expressions)");
+      for (const std::string& key : keys) {
+        const std::optional<Src> js = L_.Get(jm, key);
+        if (!js) L_.Fail(jm.line, Join(jm.path, key), "missing required key '" + key + "' (both dfdx and dfdu are needed)");
+        Field& fld = where["jacobian." + key];
+        fld.src = *js;
+        list(*js, "rows of expressions");
+        if (js->node.size() == 0) L_.Fail(*js, "expected one row per state, got an empty list");
+        auto& J = key == "dfdx" ? m.dfdx : m.dfdu;
+        for (std::size_t r = 0; r < js->node.size(); ++r) {
+          const Src row = item_of(*js, r);
+          fld.items.push_back(row);
+          fld.cells.emplace_back();
+          J.push_back(texts(row, "expressions (a row of the Jacobian)", fld.cells.back()));
+        }
+      }
+    }
+    if (auto s = L_.Get(entry, "operating_point")) {
+      where["operating_point"].src = *s;
+      static const std::vector<std::string> keys = {"x", "u"};
+      const MapView om = L_.ReadMap(*s, &keys, " (x: the states x*, u: the inputs u*)");
+      if (auto x = L_.Get(om, "x")) {
+        where["operating_point.x"].src = *x;
+        m.x_op = numbers(*x, where["operating_point.x"]);
+      }
+      if (auto u = L_.Get(om, "u")) {
+        where["operating_point.u"].src = *u;
+        m.u_op = numbers(*u, where["operating_point.u"]);
+      }
+    }
+
+    try {
+      return std::make_shared<plants::ExpressionPlant>(std::move(m), name);
+    } catch (const plants::ExpressionError& e) {
+      // The most precise place we have: the cell, the item, the field, else the plant entry.
+      Src at;
+      at.line = entry.line;
+      at.path = Join(entry.path, e.field());
+      const auto it = where.find(e.field());
+      if (it == where.end() && e.field().rfind("operating_point", 0) == 0) {
+        if (const auto op = where.find("operating_point"); op != where.end() && op->second.src) at = *op->second.src;
+      } else if (it != where.end() && it->second.src) {
+        const Field& fld = it->second;
+        at = *fld.src;
+        const std::size_t r = static_cast<std::size_t>(e.row()), c = static_cast<std::size_t>(e.col());
+        if (e.row() >= 0 && !fld.cells.empty() && r < fld.cells.size() && e.col() >= 0 && c < fld.cells[r].size())
+          at = fld.cells[r][c];
+        else if (e.row() >= 0 && r < fld.items.size())
+          at = fld.items[r];
+      }
+      L_.Fail(at, e.what());
+    }
+  }
+
   Matrix FullMatrix(const Src& s, const std::string& example) const {
     const Loader::Written w = L_.ReadWritten(s);
     if (w.kind != Loader::Written::kFull)
@@ -885,7 +1150,6 @@ class ScenarioParser {
   }
 
   const Loader& L_;
-  const std::string& text_;
   MapView defaults_;
   bool has_defaults_ = false;
   int root_line_ = 1;
@@ -914,19 +1178,369 @@ void EmitNumber(YAML::Emitter& out, const char* key, double v) {
 
 // ---------------------------------------------------------------------------------------------
 
-LoadedScenario ParseScenario(const std::string& text, const std::string& path) {
-  const Loader loader(path);
-  ScenarioParser parser(loader, text);
-  return parser.Parse();
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Composition: base files and --set overrides, merged into one tree before it is parsed.
+
+// Reads a whole file; false with errno set when it cannot be opened or read.
+bool ReadText(const std::string& path, std::string* text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream os;
+  os << in.rdbuf();
+  if (in.bad()) return false;
+  *text = os.str();
+  return true;
 }
 
-LoadedScenario LoadScenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(OneLine(path + ": cannot read: " + std::strerror(errno)));
-  return ParseScenario(text.str(), path);
+std::string Canonical(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
+  return ec ? std::filesystem::path(path).lexically_normal().string() : p.string();
+}
+
+// One step of an override's key path: a map key, or an index into a list.
+struct PathStep {
+  std::string key;
+  bool is_index = false;
+  std::size_t index = 0;
+};
+
+[[noreturn]] void FailOverride(const std::string& text, const std::string& path, const std::string& what) {
+  throw InputError(OneLine("--set " + text + ": " + (path.empty() ? "" : path + ": ") + what, 300));
+}
+
+// "plants[2].alpha" (or "plants.2.alpha") -> plants, [2], alpha.
+std::vector<PathStep> ParseKeyPath(const std::string& text, const std::string& key) {
+  const std::string usage = "expected KEY.PATH=VALUE with keys separated by '.' and list indices as [k], e.g. "
+                            "power_budget=8 or plants[2].alpha=1.5, got ";
+  std::vector<PathStep> steps;
+  std::size_t i = 0;
+  while (true) {
+    // A key, or a bare index ("plants.2").
+    std::size_t j = i;
+    while (j < key.size() && (std::isalnum(static_cast<unsigned char>(key[j])) || key[j] == '_' || key[j] == '-')) ++j;
+    const std::string name = key.substr(i, j - i);
+    if (name.empty()) FailOverride(text, "", usage + "'" + OneLine(key, 80) + "'");
+    PathStep step;
+    if (std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isdigit(c); })) {
+      step.is_index = true;
+      step.index = static_cast<std::size_t>(std::stoull(name.substr(0, 9)));
+    } else if (!std::isalpha(static_cast<unsigned char>(name[0])) && name[0] != '_') {
+      FailOverride(text, "", usage + "'" + OneLine(key, 80) + "' (a key starts with a letter)");
+    } else {
+      step.key = name;
+    }
+    steps.push_back(step);
+    i = j;
+    while (i < key.size() && key[i] == '[') {
+      std::size_t k = i + 1;
+      while (k < key.size() && std::isdigit(static_cast<unsigned char>(key[k]))) ++k;
+      if (k == i + 1 || k >= key.size() || key[k] != ']' || k - i - 1 > 9)
+        FailOverride(text, "", usage + "'" + OneLine(key, 80) + "' (an index is [k] with k a non-negative integer)");
+      PathStep idx;
+      idx.is_index = true;
+      idx.index = static_cast<std::size_t>(std::stoull(key.substr(i + 1, k - i - 1)));
+      steps.push_back(idx);
+      i = k + 1;
+    }
+    if (i == key.size()) break;
+    if (key[i] != '.') FailOverride(text, "", usage + "'" + OneLine(key, 80) + "'");
+    ++i;
+  }
+  return steps;
+}
+
+std::string StepPath(const std::vector<PathStep>& steps, std::size_t n) {
+  std::string p;
+  for (std::size_t k = 0; k < n; ++k)
+    p = steps[k].is_index ? Index(p, steps[k].index) : Join(p, steps[k].key);
+  return p;
+}
+
+// Counts the documents of a YAML stream and where the second one starts, without building nodes.
+class DocumentCounter : public YAML::EventHandler {
+ public:
+  int documents = 0;
+  int second_line = 0;  ///< 1-based line of the second document's start
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents == 2) second_line = mark.line + 1;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+class Composer {
+ public:
+  explicit Composer(ScenarioSources& sources) : S_(sources) {}
+
+  // The tree of `path` (whose text is `text`) with its base files merged under it. `chain` holds
+  // the files being loaded (canonical, outermost first) to find cycles; `names` the same as named.
+  YAML::Node File(const std::string& path, const std::string& text, std::vector<std::string>& chain,
+                  std::vector<std::string>& names) {
+    const int src = S_.Add(path, false, text);
+    const Loader L(path, &S_);
+    // Documents are counted with a bare event parser, stopping at the second: yaml-cpp 0.7's
+    // LoadAll never returns on some malformed flow text (found by the fuzzer, e.g. "   , [0]]").
+    YAML::Node root;
+    int second_document_line = 0;
+    try {
+      root = YAML::Load(text);
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      DocumentCounter counter;
+      for (int n = 0; n < 2 && parser.HandleNextDocument(counter); ++n) {
+      }
+      if (counter.documents > 1) second_document_line = counter.second_line;
+    } catch (const YAML::ParserException& e) {
+      L.Fail(S_.GlobalLine(src, e.mark.line >= 0 ? e.mark.line + 1 : 0), "", "invalid YAML: " + e.msg);
+    }
+    if (!root.IsDefined() || root.IsNull()) {
+      // yaml-cpp reads some malformed text (e.g. "   , [0]]") as an empty document.
+      int content_line = 0, n = 0;
+      std::istringstream lines(text);
+      for (std::string l; content_line == 0 && std::getline(lines, l);) {
+        ++n;
+        const auto first = l.find_first_not_of(" \t\r");
+        if (first != std::string::npos && l[first] != '#' && l.compare(first, 3, "---") != 0) content_line = n;
+      }
+      L.Fail(S_.GlobalLine(src, content_line > 0 ? content_line : 1), "",
+             content_line > 0 ? "expected a map of scenario keys (sample_period, power_budget, plants, ...), got text "
+                                "that is not valid YAML"
+                              : "expected a map of scenario keys (sample_period, power_budget, plants, ...), got an "
+                                "empty file");
+    }
+    S_.Register(root, src);
+    if (second_document_line > 0)
+      L.Fail(S_.GlobalLine(src, second_document_line), "", "expected one YAML document, got more than one");
+    if (!root.IsMap()) return root;  // the parser says what is wrong with it
+
+    // base: FILE, at most once.
+    YAML::Node base_key, base_value;
+    bool has_base = false;
+    YAML::Node rest(YAML::NodeType::Map);
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      if (it->first.IsScalar() && it->first.Scalar() == "base") {
+        if (has_base)
+          L.Fail(Line(it->first, 0), "base",
+                 "expected each key once, got 'base' again (first at " + S_.LineRef(Line(base_key, 0)) + ")");
+        has_base = true;
+        base_key = it->first;
+        base_value = it->second;
+      } else {
+        rest.force_insert(it->first, it->second);
+      }
+    }
+    if (!has_base) return root;
+    const int line = Line(base_key, S_.GlobalLine(src, 1));
+    if (!base_value.IsScalar() || base_value.Scalar().empty())
+      L.Fail(line, "base", "expected the path of a scenario file (relative to this file), got " + Describe(base_value));
+    const std::string written = base_value.Scalar();
+    std::filesystem::path resolved(written);
+    if (resolved.is_relative()) resolved = std::filesystem::path(path).parent_path() / resolved;
+    const std::string base_path = resolved.lexically_normal().string();
+    std::string base_text;
+    if (!ReadText(base_path, &base_text))
+      L.Fail(line, "base", "cannot open '" + written + "' (" + base_path + "): " + std::strerror(errno));
+    const std::string canon = Canonical(base_path);
+    for (std::size_t k = 0; k < chain.size(); ++k)
+      if (chain[k] == canon) {
+        std::string cycle;
+        for (std::size_t j = k; j < names.size(); ++j) cycle += names[j] + " -> ";
+        L.Fail(line, "base", "expected base files that do not include each other, got the cycle " + cycle + base_path);
+      }
+    chain.push_back(canon);
+    names.push_back(base_path);
+    const YAML::Node base = File(base_path, base_text, chain, names);
+    chain.pop_back();
+    names.pop_back();
+    if (!base.IsMap())
+      Loader(base_path, &S_).Fail(Line(base, S_.GlobalLine(src + 1, 1)), "",
+                                  "expected a map of scenario keys (sample_period, power_budget, plants, ...), got " +
+                                      Describe(base));
+    return Merge(base, rest);
+  }
+
+  // Applies one override "KEY.PATH=VALUE" to `root`; returns the new root.
+  YAML::Node Override(const YAML::Node& root, const std::string& text) {
+    const std::size_t eq = text.find('=');
+    if (eq == std::string::npos || eq == 0)
+      FailOverride(text, "", "expected KEY.PATH=VALUE, e.g. power_budget=8 or plants[2].alpha=1.5, got " +
+                                 std::string(eq == 0 ? "no key before '='" : "no '='"));
+    const std::string key = text.substr(0, eq), value_text = text.substr(eq + 1);
+    const std::vector<PathStep> steps = ParseKeyPath(text, key);
+    const int src = S_.Add("--set " + text, true, value_text);
+    YAML::Node value;
+    try {
+      value = YAML::Load(value_text);
+    } catch (const YAML::ParserException& e) {
+      FailOverride(text, key, "invalid YAML value: " + e.msg);
+    }
+    S_.Register(value, src);
+    return Apply(root, text, steps, 0, value, src);
+  }
+
+ private:
+  int Line(const YAML::Node& n, int fallback) const {
+    const int l = S_.GlobalLine(n);
+    return l > 0 ? l : fallback;
+  }
+
+  // Maps merge key by key (recursively when both sides are maps), the child's key and value
+  // winning; anything else in `child` replaces what `base` has. Key order: base's, then new keys.
+  static YAML::Node Merge(const YAML::Node& base, const YAML::Node& child) {
+    YAML::Node out(YAML::NodeType::Map);
+    std::vector<bool> used(child.size(), false);
+    auto find_child = [&](const std::string& key) -> std::size_t {
+      std::size_t k = 0;
+      for (auto it = child.begin(); it != child.end(); ++it, ++k)
+        if (!used[k] && it->first.IsScalar() && it->first.Scalar() == key) return k;
+      return child.size();
+    };
+    std::vector<std::pair<YAML::Node, YAML::Node>> kids;
+    for (auto it = child.begin(); it != child.end(); ++it) kids.emplace_back(it->first, it->second);
+    std::vector<bool> seen_base;
+    std::vector<std::string> merged_keys;
+    for (auto it = base.begin(); it != base.end(); ++it) {
+      const bool scalar_key = it->first.IsScalar();
+      const std::string key = scalar_key ? it->first.Scalar() : "";
+      // Only the first occurrence of a key in base is merged; repeats stay for the parser to report.
+      const bool repeat = scalar_key && std::find(merged_keys.begin(), merged_keys.end(), key) != merged_keys.end();
+      const std::size_t k = scalar_key && !repeat ? find_child(key) : child.size();
+      if (scalar_key) merged_keys.push_back(key);
+      if (k == child.size()) {
+        out.force_insert(it->first, it->second);
+        continue;
+      }
+      used[k] = true;
+      const auto& [ck, cv] = kids[k];
+      if (it->second.IsMap() && cv.IsMap()) out.force_insert(ck, Merge(it->second, cv));
+      else out.force_insert(ck, cv);
+    }
+    for (std::size_t k = 0; k < kids.size(); ++k)
+      if (!used[k]) out.force_insert(kids[k].first, kids[k].second);
+    return out;
+  }
+
+  // An empty list or map that counts as written by the override: messages about the entry it
+  // rebuilds (e.g. an unstabilisable plant whose beta the override set) name the --set.
+  YAML::Node Container(const char* text, int src) {
+    YAML::Node c = YAML::Load(text);
+    S_.Register(c, src);
+    return c;
+  }
+
+  YAML::Node KeyNode(const std::string& key, int src) {
+    YAML::Node k = YAML::Load(key);
+    S_.Register(k, src);
+    return k;
+  }
+
+  // A copy of `node` with the value at steps[i..] replaced by `value` (containers on the way are
+  // rebuilt, their other entries shared, and located at the override). Missing map keys are added, so the validator names a
+  // wrong key as an unknown key of the override.
+  YAML::Node Apply(const YAML::Node& node, const std::string& text, const std::vector<PathStep>& steps, std::size_t i,
+                   const YAML::Node& value, int src) {
+    if (i == steps.size()) return value;
+    const PathStep& step = steps[i];
+    const std::string here = StepPath(steps, i);
+    if (step.is_index) {
+      if (!node.IsSequence())
+        FailOverride(text, here.empty() ? "(top level)" : here,
+                     "expected a list to index with [" + std::to_string(step.index) + "], got " + Describe(node));
+      if (step.index >= node.size())
+        FailOverride(text, here,
+                     "expected an index below " + std::to_string(node.size()) + " (the list has " +
+                         std::to_string(node.size()) + (node.size() == 1 ? " entry" : " entries") + "), got " +
+                         std::to_string(step.index));
+      YAML::Node out = Container("[]", src);
+      std::size_t k = 0;
+      for (auto it = node.begin(); it != node.end(); ++it, ++k)
+        out.push_back(k == step.index ? Apply(*it, text, steps, i + 1, value, src) : YAML::Node(*it));
+      return out;
+    }
+    if (node.IsDefined() && !node.IsNull() && !node.IsMap())
+      FailOverride(text, here.empty() ? "(top level)" : here,
+                   "expected a map to look up '" + step.key + "' in, got " + Describe(node));
+    YAML::Node out = Container("{}", src);
+    bool found = false;
+    if (node.IsMap()) {
+      for (auto it = node.begin(); it != node.end(); ++it) {
+        if (!found && it->first.IsScalar() && it->first.Scalar() == step.key) {
+          found = true;
+          // The last key is the override's own, so messages about its value name the --set.
+          const YAML::Node k = i + 1 == steps.size() ? KeyNode(step.key, src) : YAML::Node(it->first);
+          out.force_insert(k, Apply(it->second, text, steps, i + 1, value, src));
+        } else {
+          out.force_insert(it->first, it->second);
+        }
+      }
+    }
+    if (!found) out.force_insert(KeyNode(step.key, src), Apply(YAML::Node(), text, steps, i + 1, value, src));
+    return out;
+  }
+
+  ScenarioSources& S_;
+};
+
+}  // namespace
+
+void CheckOverrideSyntax(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    FailOverride(text, "", "expected KEY.PATH=VALUE, e.g. power_budget=8 or plants[2].alpha=1.5, got " +
+                               std::string(eq == 0 ? "no key before '='" : "no '='"));
+  ParseKeyPath(text, text.substr(0, eq));
+  try {
+    YAML::Load(text.substr(eq + 1));
+  } catch (const YAML::ParserException& e) {
+    FailOverride(text, text.substr(0, eq), "invalid YAML value: " + e.msg);
+  }
+}
+
+LoadedScenario ParseScenario(const std::string& text, const std::string& path,
+                             const std::vector<std::string>& overrides) {
+  auto sources = std::make_shared<ScenarioSources>();
+  Composer composer(*sources);
+  std::vector<std::string> chain = {Canonical(path)}, names = {path};
+  YAML::Node root = composer.File(path, text, chain, names);
+  if (root.IsMap())  // otherwise the parser reports the file itself
+    for (const std::string& o : overrides) root = composer.Override(root, o);
+
+  const ActiveSources active(sources.get());
+  const Loader loader(path, sources.get());
+  ScenarioParser parser(loader);
+  LoadedScenario out = parser.Parse(root);
+  out.overrides = overrides;
+  out.tree = root;
+  for (auto& [name, line] : out.plant_line) {
+    out.plant_where[name] = sources->Where(line);
+    line = sources->LocalLine(line);
+  }
+  out.sources = std::move(sources);
+  return out;
+}
+
+LoadedScenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) CheckOverrideSyntax(o);  // before touching any file
+  std::string text;
+  if (!ReadText(path, &text)) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
+  return ParseScenario(text, path, overrides);
+}
+
+LoadedScenario LoadScenario(const std::string& path) { return LoadScenario(path, {}); }
+
+std::string LocateNode(const LoadedScenario& scenario, const YAML::Node& node) {
+  if (!scenario.sources) return scenario.path;
+  const int line = scenario.sources->GlobalLine(node);
+  return line > 0 ? scenario.sources->Where(line) : scenario.path;
 }
 
 namespace {
@@ -942,17 +1556,20 @@ std::string LocatePlantMessage(const LoadedScenario& sc, const std::string& msg)
       best = j;
   }
   if (best == spec.plants.size()) return sc.path + ": " + msg;
-  const auto line_of = [&](std::size_t j) {
-    const auto it = sc.plant_line.find(spec.plants[j].name);
-    return it == sc.plant_line.end() ? 0 : it->second;
+  // Where each plant's entry was written: "FILE:LINE" (also of a base file) or "--set ...".
+  const auto where_of = [&](std::size_t j) -> std::string {
+    const std::string& name = spec.plants[j].name;
+    if (const auto it = sc.plant_where.find(name); it != sc.plant_where.end()) return it->second;
+    const auto it = sc.plant_line.find(name);
+    return it == sc.plant_line.end() || it->second <= 0 ? "" : sc.path + ":" + std::to_string(it->second);
   };
-  const int line = line_of(best);
-  if (line <= 0) return sc.path + ": plant '" + spec.plants[best].name + "': " + msg;
+  const std::string where = where_of(best);
+  if (where.empty()) return sc.path + ": plant '" + spec.plants[best].name + "': " + msg;
   // The entry index: plants of one generate entry share its line, entries follow file order.
   int entry = 0;
   for (std::size_t j = 1; j <= best; ++j)
-    if (line_of(j) != line_of(j - 1)) ++entry;
-  return sc.path + ":" + std::to_string(line) + ": plants[" + std::to_string(entry) + "]: " + msg;
+    if (where_of(j) != where_of(j - 1)) ++entry;
+  return where + ": plants[" + std::to_string(entry) + "]: " + msg;
 }
 
 }  // namespace
@@ -1006,6 +1623,42 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
       EmitNumber(out, "cart_mass", cp->params().cart_mass);
       EmitNumber(out, "pole_mass", cp->params().pole_mass);
       EmitNumber(out, "half_length", cp->params().half_length);
+    } else if (const auto* ex = dynamic_cast<const plants::ExpressionPlant*>(p)) {
+      const plants::ExpressionModel& em = ex->expressions();
+      out << YAML::Key << "model" << YAML::Value << "expression";
+      // Names and expressions double-quoted, so that every YAML reader takes them as strings
+      // (a state named null or on would otherwise read as nothing or as a boolean).
+      for (const auto* names : {&em.states, &em.inputs}) {
+        out << YAML::Key << (names == &em.states ? "states" : "inputs") << YAML::Value << YAML::Flow << YAML::BeginSeq;
+        for (const std::string& v : *names) out << YAML::DoubleQuoted << v;
+        out << YAML::EndSeq;
+      }
+      out << YAML::Key << "params" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      for (const auto& [pname, value] : em.params)
+        out << YAML::Key << YAML::DoubleQuoted << pname << YAML::Value << FormatNumber(value);
+      out << YAML::EndMap;
+      out << YAML::Key << "f" << YAML::Value << YAML::BeginSeq;
+      for (const std::string& e : em.f) out << YAML::DoubleQuoted << e;
+      out << YAML::EndSeq;
+      if (em.has_jacobian()) {
+        out << YAML::Key << "jacobian" << YAML::Value << YAML::BeginMap;
+        for (const auto* J : {&em.dfdx, &em.dfdu}) {
+          out << YAML::Key << (J == &em.dfdx ? "dfdx" : "dfdu") << YAML::Value << YAML::BeginSeq;
+          for (const auto& row : *J) {
+            out << YAML::Flow << YAML::BeginSeq;
+            for (const std::string& e : row) out << YAML::DoubleQuoted << e;
+            out << YAML::EndSeq;
+          }
+          out << YAML::EndSeq;
+        }
+        out << YAML::EndMap;
+      }
+      out << YAML::Key << "operating_point" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      out << YAML::Key << "x" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (Eigen::Index j = 0; j < em.x_op.size(); ++j) out << FormatNumber(em.x_op[j]);
+      out << YAML::EndSeq << YAML::Key << "u" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (Eigen::Index j = 0; j < em.u_op.size(); ++j) out << FormatNumber(em.u_op[j]);
+      out << YAML::EndSeq << YAML::EndMap;
     } else {
       throw InputError("plant '" + ps.name + "': model '" + p->model() + "' cannot be written to a scenario file");
     }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "plants/expression_plant.h"
 #include "plants/plant.h"
 #include "tests/support/test_support.h"
 
@@ -28,7 +29,7 @@ using wcs::testing::TestDataPath;
 
 const std::vector<std::string> kExampleScenarios = {
     "scenarios/paper-clean.yaml", "scenarios/paper-noisy.yaml", "scenarios/pendulum-linearised.yaml",
-    "scenarios/pendulum-nonlinear.yaml"};
+    "scenarios/pendulum-nonlinear.yaml", "scenarios/pendulum-expression.yaml", "scenarios/heterogeneous-mix.yaml"};
 
 MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
 
@@ -77,6 +78,14 @@ void ExpectPlantModelEqual(const plants::Plant& a, const plants::Plant& b, const
     EXPECT_EQ(ca->params().cart_mass, cb->params().cart_mass);
     EXPECT_EQ(ca->params().pole_mass, cb->params().pole_mass);
     EXPECT_EQ(ca->params().half_length, cb->params().half_length);
+  } else if (const auto* ea = dynamic_cast<const plants::ExpressionPlant*>(&a)) {
+    const auto* eb = dynamic_cast<const plants::ExpressionPlant*>(&b);
+    ASSERT_NE(eb, nullptr);
+    EXPECT_TRUE(ea->expressions() == eb->expressions());
+    EXPECT_EQ(ea->expressions().f, eb->expressions().f);
+    EXPECT_EQ(ea->expressions().params, eb->expressions().params);
+    EXPECT_EQ(ea->x_op(), eb->x_op());
+    EXPECT_EQ(ea->u_op(), eb->u_op());
   } else {
     FAIL() << "unexpected plant type " << a.model();
   }
@@ -218,6 +227,60 @@ TEST(ScenarioIo, PendulumTwinsDifferInTheDynamicsOnly) {
   non_as_lin.dynamics = rl::Dynamics::kLinearised;
   non_as_lin.name = lin.name;
   ExpectSpecEqual(non_as_lin, lin);
+}
+
+TEST(ScenarioIo, PendulumExpressionHasThePlantsOfPendulumNonlinear) {
+  const rl::ScenarioSpec ex = LoadScenario(SourcePath("scenarios/pendulum-expression.yaml")).spec;
+  const rl::ScenarioSpec non = LoadScenario(SourcePath("scenarios/pendulum-nonlinear.yaml")).spec;
+  ASSERT_EQ(ex.plants.size(), non.plants.size());
+  for (std::size_t i = 0; i < ex.plants.size(); ++i) {
+    SCOPED_TRACE(ex.plants[i].name);
+    const auto* e = dynamic_cast<const plants::ExpressionPlant*>(ex.plants[i].plant.get());
+    const auto* p = dynamic_cast<const plants::PendulumPlant*>(non.plants[i].plant.get());
+    ASSERT_NE(e, nullptr);
+    ASSERT_NE(p, nullptr);
+    // linspace in a generate entry gives each plant its own parameter, as for the built-in model.
+    ASSERT_EQ(e->expressions().params.size(), 4u);
+    EXPECT_EQ(e->expressions().params[1].first, "l");
+    EXPECT_EQ(e->expressions().params[1].second, p->params().length);
+    EXPECT_TRUE(e->has_jacobian());
+    for (int k = 0; k < 10; ++k) {
+      const Eigen::Vector2d x(std::sin(1.3 * k), 2 * std::cos(0.7 * k));
+      const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, std::sin(0.4 * k));
+      EXPECT_LT((e->Evaluate(x, u) - p->Evaluate(x, u)).norm(), 1e-13);
+    }
+  }
+  // Everything but the model is the same.
+  rl::ScenarioSpec as_non = ex;
+  as_non.name = non.name;
+  for (std::size_t i = 0; i < as_non.plants.size(); ++i) as_non.plants[i].plant = non.plants[i].plant;
+  ExpectSpecEqual(as_non, non);
+}
+
+TEST(ScenarioIo, ExpressionPlantsRoundTripWithTheirJacobianAndOperatingPoint) {
+  const std::string good = R"yaml(
+sample_period: 0.1
+power_budget: 1
+dynamics: nonlinear
+plants:
+  - name: tank
+    model: expression
+    states: [h, v]
+    inputs: ["on"]             # YAML 1.1 would read a bare on as a boolean
+    params: {area: 0.5, k: 0.30000000000000004}
+    f: [v, "(on - k*v)/area - (h > 2 ? 1 : 0)*h + 0.5*(1 - h)"]
+    jacobian:
+      dfdx: [[0, 1], ["-0.5 - (h > 2 ? 1 : 0)", -k/area]]
+      dfdu: [[0], [1/area]]
+    operating_point: {x: [1, 0], u: [0]}
+)yaml";
+  const rl::ScenarioSpec spec = ParseScenario(good, "x.yaml").spec;
+  const std::string resolved = ResolvedScenarioYaml(spec);
+  const rl::ScenarioSpec again = ParseScenario(resolved, "resolved.yaml").spec;
+  ExpectSpecEqual(spec, again);
+  EXPECT_EQ(ResolvedScenarioYaml(again), resolved);
+  EXPECT_NE(resolved.find("inputs: [\"on\"]"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("\"(on - k*v)/area - (h > 2 ? 1 : 0)*h + 0.5*(1 - h)\""), std::string::npos) << resolved;
 }
 
 TEST(ScenarioIo, ExampleScenariosBuildASystem) {
@@ -499,7 +562,7 @@ std::vector<std::string> YamlBlocks(const std::string& doc) {
 TEST(ScenarioIo, DocumentationExamplesLoad) {
   const std::string doc = ReadFile(SourcePath("docs/scenario-format.md"));
   const std::vector<std::string> blocks = YamlBlocks(doc);
-  ASSERT_EQ(blocks.size(), 5u);
+  ASSERT_GE(blocks.size(), 5u);  // the five below, then later sections' examples
   // The complete example.
   const LoadedScenario full = ParseScenario(blocks[0], "example.yaml");
   EXPECT_EQ(full.spec.plants.size(), 12u);
@@ -527,6 +590,23 @@ TEST(ScenarioIo, DocumentationExamplesLoad) {
   EXPECT_EQ(resolved.rfind(blocks[4], 0), 0u) << resolved.substr(0, blocks[4].size());
 }
 
+TEST(ScenarioIo, DocumentationExpressionPlantExampleIsTheBuiltInPendulum) {
+  const std::string doc = ReadFile(SourcePath("docs/scenario-format.md"));
+  const std::vector<std::string> blocks = YamlBlocks(doc);
+  const auto it = std::find_if(blocks.begin(), blocks.end(),
+                               [](const std::string& b) { return b.find("model: expression") != std::string::npos; });
+  ASSERT_NE(it, blocks.end());
+  const LoadedScenario sc = ParseScenario(*it, "expression.yaml");
+  ASSERT_EQ(sc.spec.plants.size(), 1u);
+  const plants::PendulumPlant ref(plants::PendulumParams{});
+  const plants::Plant& p = *sc.spec.plants[0].plant;
+  EXPECT_TRUE(p.has_jacobian());
+  const Eigen::Vector2d x(0.4, -1.1);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 0.3);
+  EXPECT_LT((p.Evaluate(x, u) - ref.Evaluate(x, u)).norm(), 1e-14);
+  EXPECT_EQ(BuildSystem(sc).m(), 1);
+}
+
 TEST(ScenarioIo, DocumentationErrorExamplesAreRealMessages) {
   const std::string doc = ReadFile(SourcePath("docs/scenario-format.md"));
   std::istringstream lines(doc);
@@ -543,7 +623,7 @@ TEST(ScenarioIo, DocumentationErrorExamplesAreRealMessages) {
     EXPECT_EQ(msg, line);
     ++checked;
   }
-  EXPECT_EQ(checked, 2);
+  EXPECT_GE(checked, 7);  // two general ones, five of expression plants
 }
 
 TEST(ScenarioIo, AnchorsAndAliasesWork) {

@@ -1,5 +1,5 @@
 # expect: expected one YAML document
-# line: 10
+# line: 9
 sample_period: 0.1
 power_budget: 1
 plants:

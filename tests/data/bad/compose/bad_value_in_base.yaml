@@ -1,0 +1,4 @@
+# expect: plants[1].alpha: expected a number, got 'fast'
+# where: base_with_bad_alpha.yaml:10
+base: base_with_bad_alpha.yaml
+power_budget: 5
