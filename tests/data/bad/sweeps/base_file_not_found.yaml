@@ -1,0 +1,3 @@
+# expect: base: cannot open 'no-such-scenario.yaml'
+# line: 3
+base: no-such-scenario.yaml
