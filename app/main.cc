@@ -1,6 +1,7 @@
 // wcs: the command-line program. Dispatches to one subcommand; bad input exits with status 2
 // and one line on stderr, numerical failure with status 1.
 
+#include <algorithm>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -15,7 +16,7 @@ void PrintHelp() {
                "usage: wcs COMMAND [OPTIONS]\n       wcs COMMAND --help\n\ncommands:\n";
   for (const auto& c : wcs::app::Commands()) {
     std::string name = c.name;
-    name.resize(14, ' ');
+    name.resize(std::max<std::size_t>(name.size() + 2, 14), ' ');  // long names are not cut
     std::cout << "  " << name << c.summary << "\n";
   }
   std::cout << "\nScenario files are described in docs/scenario-format.md.\n";
