@@ -8,6 +8,9 @@ option(WCS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(WCS_EIGEN_NAN_INIT "Initialise Eigen matrices with NaN to catch reads of unset values" OFF)
 option(WCS_WERROR "Treat warnings as errors" OFF)
 option(WCS_BUILD_TESTS "Build the GoogleTest suite" ON)
+find_package(benchmark QUIET)
+option(WCS_BUILD_BENCH "Build the Google Benchmark suite bench/wcs_benchmarks (needs libbenchmark-dev)" ${benchmark_FOUND})
+option(WCS_FUZZ "Build the libFuzzer target fuzz/scenario_loader_fuzz (clang; implies ASan + UBSan)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -21,6 +24,36 @@ find_package(yaml-cpp REQUIRED)
 find_package(Boost REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# MPI for `mpirun -n K wcs sweep ...` (docs/sweeps.md); on by default when an MPI is found.
+find_package(MPI QUIET COMPONENTS CXX)
+option(WCS_MPI "Build wcs sweep with MPI (ranks take sweep runs from rank 0)" ${MPI_CXX_FOUND})
+if(WCS_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
+
+# Instruction set. The network's matrix products run 2.3x faster with AVX2 + FMA than with the
+# x86-64 baseline (SSE2) on the reference machine (docs/performance.md); "auto" uses x86-64-v3
+# when the build machine runs it, "generic" keeps the baseline (portable binaries), anything else
+# is passed to -march as is. Default generic: with x86-64-v3 the test
+# Simulate.DivergedEpisodesAreCountedAndKeptOutOfTheStatistics fails (every runaway episode
+# diverges; suspected FMA contraction in the LQR of its a = e^20 plant), not yet resolved.
+set(WCS_ARCH "generic" CACHE STRING "CPU target: auto, generic or a -march value")
+set(WCS_MARCH "")
+if(WCS_ARCH STREQUAL "auto")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v3")
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return (__builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") && __builtin_cpu_supports(\"bmi2\")) ? 0 : 1; }"
+                        WCS_HOST_RUNS_X86_64_V3)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(WCS_HOST_RUNS_X86_64_V3)
+    set(WCS_MARCH "x86-64-v3")
+  endif()
+elseif(NOT WCS_ARCH STREQUAL "generic")
+  set(WCS_MARCH "${WCS_ARCH}")
+endif()
+if(WCS_MARCH)
+  message(STATUS "wcs: compiling for -march=${WCS_MARCH} (WCS_ARCH=generic for portable binaries)")
+endif()
 
 # Settings every wcs target shares: the language level, warnings, sanitizers.
 add_library(wcs_options INTERFACE)
@@ -28,11 +61,24 @@ target_compile_features(wcs_options INTERFACE cxx_std_17)
 target_include_directories(wcs_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_options(wcs_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                              -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
+if(WCS_MARCH)
+  target_compile_options(wcs_options INTERFACE -march=${WCS_MARCH})
+endif()
 if(WCS_WERROR)
   target_compile_options(wcs_options INTERFACE -Werror)
 endif()
 if(WCS_SANITIZE)
   target_compile_options(wcs_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                               -fno-sanitize-recover=undefined)
+  target_link_options(wcs_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(WCS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "WCS_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library is instrumented for coverage and checked by ASan + UBSan; only the fuzz
+  # executable links libFuzzer's main.
+  target_compile_options(wcs_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
   target_link_options(wcs_options INTERFACE -fsanitize=address,undefined)
 endif()
@@ -45,7 +91,12 @@ add_subdirectory(plants)
 add_subdirectory(channel)
 add_subdirectory(policy)
 add_subdirectory(rl)
+add_subdirectory(bench)
 add_subdirectory(app)
+
+if(WCS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(WCS_BUILD_TESTS)
   enable_testing()

@@ -9,6 +9,10 @@ const std::vector<Command>& Commands() {
       {"train", "learn an allocation policy with REINFORCE (model-free)", &RunTrain},
       {"evaluate", "compare a learned policy with the baselines on common random numbers", &RunEvaluate},
       {"reproduce", "pre-train, train, evaluate and plot one of the paper's experiments", &RunReproduce},
+      {"bench", "time the simulator, the network, training and evaluation (docs/performance.md)", &RunBench},
+      {"scenario", "scenario check: validate a scenario (base files, --set) and print it resolved", &RunScenario},
+      {"sweep", "run a scenario over a grid of parameters and seeds (resumable, shards, MPI)", &RunSweep},
+      {"linearisation-study", "nonlinear vs linearised closed loops over initial-state amplitudes, and the learning cross-check", &RunLinearisationStudy},
   };
   return commands;
 }

@@ -20,6 +20,10 @@ int RunSimulate(const Args& args);
 int RunTrain(const Args& args);
 int RunEvaluate(const Args& args);
 int RunReproduce(const Args& args);
+int RunBench(const Args& args);
+int RunScenario(const Args& args);
+int RunSweep(const Args& args);
+int RunLinearisationStudy(const Args& args);
 
 /// Every command, in the order `wcs --help` lists them.
 const std::vector<Command>& Commands();
