@@ -149,6 +149,12 @@ int RunTrain(const Args& args) {
   if (resume) {
     CheckResumable(job, checkpoint, resume_dir);
     job.resume = &checkpoint;
+    // A run killed while writing leaves its temporary files (NAME.tmp.PID) behind; the resumed
+    // run owns the directory and rewrites every file, so they go.
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(resume_dir, ec))
+      if (entry.is_regular_file(ec) && entry.path().filename().string().find(".tmp.") != std::string::npos)
+        std::filesystem::remove(entry.path(), ec);
   } else {
     // The resolved scenario first: it is what --resume DIR loads when no scenario is given.
     EnsureDirectory(out_dir);

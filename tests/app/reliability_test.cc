@@ -137,7 +137,10 @@ TEST(TrainResume, KilledWithSigkillAtARandomIterationResumesToTheBytesOfAnUninte
   EXPECT_GE(at, kill_at);
   EXPECT_LT(at, 24);
   EXPECT_FALSE(fs::exists(dir + "/policy.json")) << "killed before the end: no final result yet";
-  EXPECT_EQ(Lines(ReadFile(dir + "/train.csv")), 1 + at) << "train.csv holds the iterations of the checkpoint";
+  // The checkpoint is renamed into place first, train.csv-so-far next: a kill between the two
+  // leaves train.csv one checkpoint behind (here --checkpoint-every 1: one row), never ahead.
+  const int rows = Lines(ReadFile(dir + "/train.csv")) - 1;
+  EXPECT_TRUE(rows == at || rows == at - 1) << "train.csv holds " << rows << " iterations, the checkpoint " << at;
   // Resume on one thread (the original ran on two): the scenario comes from DIR/scenario.yaml.
   const CommandResult resumed = RunWcs("train --resume '" + dir + "' --quiet");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
