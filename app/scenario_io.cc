@@ -1580,7 +1580,10 @@ rl::System BuildSystem(const LoadedScenario& scenario) {
   } catch (const InputError& e) {
     throw InputError(OneLine(LocatePlantMessage(scenario, e.what())));
   } catch (const NumericalError& e) {
-    throw NumericalError(OneLine(LocatePlantMessage(scenario, e.what())));
+    // Building the System only reads the scenario's constants (no random draw, no policy), so a
+    // model CVODE cannot even discretise (e.g. g = 1e130) is bad input: exit status 2.
+    throw InputError(OneLine(LocatePlantMessage(scenario, std::string(e.what()) +
+                                                              " (the plant's constants cannot be discretised)")));
   }
 }
 

@@ -59,7 +59,8 @@ std::string LocateNode(const LoadedScenario& scenario, const YAML::Node& node);
 void CheckOverrideSyntax(const std::string& text);
 
 /// Builds the System (linearisation, discretisation, LQR), rethrowing its wcs::InputError with
-/// the file and the plant's line in front.
+/// the file and the plant's line in front. A NumericalError while building (CVODE cannot
+/// discretise the plant's constants) is rethrown the same way as an InputError.
 rl::System BuildSystem(const LoadedScenario& scenario);
 
 /// The fully resolved scenario as YAML (every plant listed explicitly, every default filled in).
