@@ -16,6 +16,15 @@ inline double SuccessProbability(double h, double p) {
   return hp > 0.0 ? -std::expm1(-hp) : 0.0;
 }
 
+/// One packet outcome from a unit-exponential draw e1 ~ Exp(1): it arrives iff e1 < h p, an
+/// event of probability 1 - exp(-h p) = SuccessProbability(h, p). Comparing with an exponential
+/// avoids a uniform draw plus expm1 per packet; for a fixed draw more power never loses a packet
+/// that less power delivered (the coupling common random numbers rely on).
+inline bool PacketArrives(double h, double p, double e1) {
+  const double hp = h * p;
+  return hp > 0.0 && e1 < hp;
+}
+
 /// Channel description for m plants.
 struct ChannelSpec {
   std::vector<double> fading_rate;      ///< lambda_i > 0: h_i ~ Exp(lambda_i), mean 1/lambda_i

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "channel/ziggurat_tables.h"
+
 namespace wcs::channel {
 
 /// What a stream is for. Each purpose gets independent numbers; the values are part of the
@@ -31,7 +33,8 @@ inline std::uint64_t Mix64(std::uint64_t z) {
 }
 
 /// A short stream of draws for one (seed, purpose, episode, step). Cheap to construct (four
-/// mixes); generates with SplitMix64 from a key hashed from all four coordinates.
+/// mixes); generates with SplitMix64 from a key hashed from all four coordinates. Every draw
+/// consumes whole 64-bit words and keeps no state besides the counter.
 class RandomStream {
  public:
   RandomStream(std::uint64_t seed, Purpose purpose, std::uint64_t episode, std::uint64_t step)
@@ -49,26 +52,56 @@ class RandomStream {
   /// Uniform on the open interval (0, 1), 53 random bits.
   double Uniform() { return (static_cast<double>(NextU64() >> 11) + 0.5) * 0x1.0p-53; }
 
-  /// Standard normal by the Box-Muller transform (both values used in turn).
+  /// Standard normal by the 256-layer ziggurat (Marsaglia and Tsang, 2000; the ZIGNOR layout of
+  /// Doornik, 2005): one 64-bit draw gives the layer (low 8 bits) and a signed uniform (high 53
+  /// bits, disjoint from the layer bits); about 98.8% of draws return after one multiply and one
+  /// compare. The wedges use exp, the tail beyond R Marsaglia's method (two logs): both rare.
+  /// Tables are fixed constants (channel/ziggurat_tables.h), so the numbers do not depend on
+  /// the platform's libm.
   double Normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
+    using namespace ziggurat;
+    for (;;) {
+      const std::uint64_t bits = NextU64();
+      const int i = static_cast<int>(bits & 0xff);
+      const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-52 - 1.0;  // (-1, 1), symmetric
+      const double x = u * kNormalX[i];
+      if (std::abs(x) < kNormalX[i + 1]) return x;
+      if (i == 0) return NormalTail(u < 0);
+      if (kNormalF[i + 1] + (kNormalF[i] - kNormalF[i + 1]) * Uniform() < std::exp(-0.5 * x * x)) return x;
     }
-    const double r = std::sqrt(-2.0 * std::log(Uniform()));
-    const double theta = 6.283185307179586476925286766559 * Uniform();
-    spare_ = r * std::sin(theta);
-    has_spare_ = true;
-    return r * std::cos(theta);
+  }
+
+  /// Unit exponential (mean 1) by the 256-layer ziggurat; the tail beyond R is R + Exp(1) by
+  /// memorylessness.
+  double Exponential() {
+    using namespace ziggurat;
+    for (;;) {
+      const std::uint64_t bits = NextU64();
+      const int i = static_cast<int>(bits & 0xff);
+      const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
+      const double x = u * kExpX[i];
+      if (x < kExpX[i + 1]) return x;
+      if (i == 0) return kExpR - std::log(Uniform());
+      if (kExpF[i + 1] + (kExpF[i] - kExpF[i + 1]) * Uniform() < std::exp(-x)) return x;
+    }
   }
 
   /// Exponential with the given rate (mean 1 / rate).
-  double Exponential(double rate) { return -std::log(Uniform()) / rate; }
+  double Exponential(double rate) { return Exponential() / rate; }
 
  private:
+  // The normal tail |z| > R (Marsaglia, 1964): x = -ln(U1) / R, accepted when -2 ln(U2) >= x^2.
+  double NormalTail(bool negative) {
+    const double r = ziggurat::kNormalR;
+    double x, y;
+    do {
+      x = -std::log(Uniform()) / r;
+      y = -std::log(Uniform());
+    } while (2.0 * y < x * x);
+    return negative ? -(r + x) : r + x;
+  }
+
   std::uint64_t state_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
 };
 
 }  // namespace wcs::channel

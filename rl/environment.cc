@@ -193,7 +193,9 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
     RandomStream packet(seed_, Purpose::kPacket, first_ + e, t_);
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
-      const bool ok = packet.Uniform() < channel::SuccessProbability(h_(i, e), p(i, e));
+      // The draw is taken whatever the allocation, so policies compared on common random
+      // numbers see the same draws.
+      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet.Exponential());
       success_(i, e) = ok ? 1.0 : 0.0;
       auto applied = u_applied_.col(e).segment(pm.input_offset, pm.q);
       if (ok) {

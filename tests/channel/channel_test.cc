@@ -9,6 +9,7 @@
 #include <limits>
 #include <ostream>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -39,7 +40,7 @@ TEST_P(PacketSuccess, FrequencyOverExponentialFadingMatchesClosedForm) {
   long successes = 0;
   for (int k = 0; k < kDraws; ++k) {
     const double h = fading.Exponential(lambda);
-    if (packet.Uniform() < SuccessProbability(h, p)) ++successes;
+    if (PacketArrives(h, p, packet.Exponential())) ++successes;
   }
   const double freq = static_cast<double>(successes) / kDraws;
   const double expected = p / (lambda + p);  // E[1 - e^{-hp}] = 1 - lambda / (lambda + p)
@@ -53,6 +54,25 @@ TEST_P(PacketSuccess, FrequencyOverExponentialFadingMatchesClosedForm) {
 INSTANTIATE_TEST_SUITE_P(Cases, PacketSuccess,
                          ::testing::Values(SuccessCase{1.0, 0.3}, SuccessCase{1.0, 3.0}, SuccessCase{2.0, 0.5},
                                            SuccessCase{0.5, 6.0}));
+
+TEST(PacketArrives, FrequencyAtFixedFadingMatchesSuccessProbability) {
+  // The simulator's packet draw (e1 < h p with e1 ~ Exp(1)) against the closed form 1 - e^{-hp}.
+  constexpr int kDraws = 1000000;
+  for (const auto& [h, p] : {std::pair{0.05, 0.3}, std::pair{1.0, 0.7}, std::pair{2.5, 1.5}}) {
+    RandomStream packet(77, Purpose::kTest, 3, 0);
+    long successes = 0;
+    for (int k = 0; k < kDraws; ++k) successes += PacketArrives(h, p, packet.Exponential());
+    const double q = SuccessProbability(h, p);
+    EXPECT_NEAR(static_cast<double>(successes) / kDraws, q, kSigmas * std::sqrt(q * (1 - q) / kDraws)) << h << " " << p;
+  }
+  EXPECT_FALSE(PacketArrives(0.0, 3.0, 1e-300));
+  EXPECT_FALSE(PacketArrives(-0.3, 2.0, 1e-300));  // a negative (noisy) fading never delivers
+  EXPECT_FALSE(PacketArrives(1.0, 0.0, 1e-300));
+  EXPECT_FALSE(PacketArrives(std::nan(""), 1.0, 1e-300));
+  // Monotone in the power for a fixed draw: the coupling of common random numbers.
+  EXPECT_TRUE(PacketArrives(1.0, 0.6, 0.5));
+  EXPECT_FALSE(PacketArrives(1.0, 0.4, 0.5));
+}
 
 TEST(SuccessProbability, MatchesOneMinusExponentialAndIsAccurateForTinyProducts) {
   // Moderate products: the plain formula is accurate to ~1e-16 there.

@@ -1,9 +1,10 @@
 // channel::RandomStream: the SplitMix64 mixer against its published reference sequence,
-// determinism and independence of streams, and the moments and CDF of each distribution against
-// exact values.
+// determinism and independence of streams, and each distribution (the ziggurat normal and
+// exponential included) against exact moments, CDF (Kolmogorov-Smirnov, chi-square) and tails.
 
 #include "channel/random.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -172,9 +173,9 @@ INSTANTIATE_TEST_SUITE_P(
                      1.0 - std::exp(-2.0), 0.0, INFINITY}),
     [](const ::testing::TestParamInfo<Distribution>& param_info) { return param_info.param.name; });
 
-TEST(RandomStream, BoxMullerPairsAreUncorrelated) {
-  // Consecutive normals come from one Box-Muller pair (cos and sin of the same angle): they must
-  // still be uncorrelated, and their squares too (E[z1^2 z2^2] = 1 for independent normals).
+TEST(RandomStream, ConsecutiveNormalsAreUncorrelated) {
+  // Consecutive ziggurat draws come from consecutive words of one stream: they and their squares
+  // must be uncorrelated (E[z1^2 z2^2] = 1 for independent normals).
   RandomStream rs(5, Purpose::kTest, 0, 0);
   constexpr int kPairs = 500000;
   double s12 = 0, s1122 = 0;
@@ -186,6 +187,101 @@ TEST(RandomStream, BoxMullerPairsAreUncorrelated) {
   // Var(z1 z2) = 1; Var(z1^2 z2^2) = E[z^4]^2 - 1 = 8.
   EXPECT_NEAR(s12 / kPairs, 0.0, kSigmas * std::sqrt(1.0 / kPairs));
   EXPECT_NEAR(s1122 / kPairs, 1.0, kSigmas * std::sqrt(8.0 / kPairs));
+}
+
+double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+double ExpCdf(double x) { return -std::expm1(-x); }
+
+// Kolmogorov-Smirnov statistic sqrt(n) D_n of the sample against the exact CDF.
+double KolmogorovSmirnov(std::vector<double> x, double (*cdf)(double)) {
+  std::sort(x.begin(), x.end());
+  const double n = static_cast<double>(x.size());
+  double d = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double f = cdf(x[k]);
+    d = std::max({d, f - k / n, (k + 1) / n - f});
+  }
+  return std::sqrt(n) * d;
+}
+
+// Chi-square statistic over `bins` cells equiprobable under the exact distribution (cell edges
+// by bisection on the CDF), with its degrees of freedom bins - 1.
+double ChiSquareEquiprobable(const std::vector<double>& x, double (*cdf)(double), int bins, double lo, double hi) {
+  std::vector<double> edges(bins - 1);
+  for (int b = 1; b < bins; ++b) {
+    double a = lo, c = hi;
+    for (int it = 0; it < 200; ++it) {
+      const double mid = 0.5 * (a + c);
+      (cdf(mid) < static_cast<double>(b) / bins ? a : c) = mid;
+    }
+    edges[b - 1] = 0.5 * (a + c);
+  }
+  std::vector<long> count(bins, 0);
+  for (double v : x) ++count[std::upper_bound(edges.begin(), edges.end(), v) - edges.begin()];
+  const double expected = static_cast<double>(x.size()) / bins;
+  double chi2 = 0;
+  for (long c : count) chi2 += (c - expected) * (c - expected) / expected;
+  return chi2;
+}
+
+// The ziggurat's rarely taken branches (wedges, the tail beyond R, the base layer) are where an
+// error in the tables or the rejection steps would show: the whole distribution is tested
+// against the exact CDF, and the tail's mass and mean separately.
+TEST(RandomStream, NormalMatchesTheExactDistributionIncludingWedgesAndTail) {
+  constexpr int kN = 4000000;
+  RandomStream rs(31, Purpose::kTest, 7, 0);
+  std::vector<double> x(kN);
+  for (double& v : x) v = rs.Normal();
+  // P(sqrt(n) D_n > 1.95) = 0.001 for the Kolmogorov distribution; chi-square with 999 degrees
+  // of freedom: mean 999, sd sqrt(2 * 999) = 44.7, limit mean + 4 sd.
+  const double ks = KolmogorovSmirnov(x, NormalCdf);
+  const double chi2 = ChiSquareEquiprobable(x, NormalCdf, 1000, -10, 10);
+  EXPECT_LT(ks, 1.95);
+  EXPECT_LT(chi2, 999 + 4 * std::sqrt(2 * 999.0));
+  // Beyond R = 3.654 (the tail algorithm): mass 2 (1 - Phi(R)) = 2.58e-4 and E[|z| | |z| > R] =
+  // phi(R) / (1 - Phi(R)).
+  const double r = ziggurat::kNormalR;
+  const double tail_p = 2 * (1 - NormalCdf(r));
+  double count = 0, sum = 0, pos = 0;
+  for (double v : x)
+    if (std::abs(v) > r) {
+      ++count;
+      sum += std::abs(v);
+      pos += v > 0;
+    }
+  const double tail_mean = std::exp(-0.5 * r * r) / std::sqrt(2 * M_PI) / (1 - NormalCdf(r));
+  // E[z^2 | z > R] = 1 + R * tail_mean (integration by parts), so the conditional variance is known.
+  const double tail_var = 1 + r * tail_mean - tail_mean * tail_mean;
+  EXPECT_NEAR(count / kN, tail_p, kSigmas * std::sqrt(tail_p * (1 - tail_p) / kN));
+  EXPECT_NEAR(sum / count, tail_mean, kSigmas * std::sqrt(tail_var / count));
+  EXPECT_NEAR(pos / count, 0.5, kSigmas * std::sqrt(0.25 / count));
+  std::printf("[ measure  ] normal: sqrt(n) D %.3f chi2(999) %.1f tail mass %.3e (exact %.3e) tail mean %.4f (%.4f)\n",
+              ks, chi2, count / kN, tail_p, sum / count, tail_mean);
+}
+
+TEST(RandomStream, ExponentialMatchesTheExactDistributionIncludingWedgesAndTail) {
+  constexpr int kN = 4000000;
+  RandomStream rs(32, Purpose::kTest, 7, 0);
+  std::vector<double> x(kN);
+  for (double& v : x) v = rs.Exponential();
+  const double ks = KolmogorovSmirnov(x, ExpCdf);
+  const double chi2 = ChiSquareEquiprobable(x, ExpCdf, 1000, 0, 60);
+  EXPECT_LT(ks, 1.95);
+  EXPECT_LT(chi2, 999 + 4 * std::sqrt(2 * 999.0));
+  // Beyond R = 7.697: mass e^{-R} = 4.5e-4; by memorylessness the excess over R is Exp(1).
+  const double r = ziggurat::kExpR;
+  double count = 0, excess = 0;
+  for (double v : x)
+    if (v > r) {
+      ++count;
+      excess += v - r;
+    }
+  const double tail_p = std::exp(-r);
+  EXPECT_NEAR(count / kN, tail_p, kSigmas * std::sqrt(tail_p * (1 - tail_p) / kN));
+  EXPECT_NEAR(excess / count, 1.0, kSigmas * std::sqrt(1.0 / count));
+  EXPECT_GT(*std::min_element(x.begin(), x.end()), 0.0);
+  std::printf("[ measure  ] exponential: sqrt(n) D %.3f chi2(999) %.1f tail mass %.3e (exact %.3e) excess mean %.4f\n",
+              ks, chi2, count / kN, tail_p, excess / count);
 }
 
 }  // namespace
