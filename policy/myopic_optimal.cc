@@ -26,7 +26,7 @@ MyopicOptimalPolicy::MyopicOptimalPolicy(const SystemLayout& layout, std::vector
               "myopic-optimal: M of plant " << i << " has the wrong size");
 }
 
-void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, double p_max, double* p) {
+void MyopicOptimalPolicy::WaterFillBisection(const double* h, const double* D, int m, double p_max, double* p) {
   // Active plants have w_i = h_i D_i > 0; for level nu the power is ln(w_i / nu) / h_i where
   // w_i > nu. S(nu) = sum of those is continuous and strictly decreasing from +inf (nu -> 0) to
   // 0 (nu = max w), so S(nu) = p_max has one root, bracketed in log space.
@@ -73,6 +73,64 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   }
   // Remove the bisection's last rounding so the budget is met exactly (to rounding).
   if (s > 0) for (int i = 0; i < m; ++i) p[i] *= p_max / s;
+}
+
+void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, double p_max, double* p) {
+  constexpr int kStack = 64;
+  int idx_stack[kStack];
+  double log_w_stack[kStack];
+  thread_local std::vector<int> idx_heap;
+  thread_local std::vector<double> log_w_heap;
+  if (m > kStack) {
+    idx_heap.resize(m);
+    log_w_heap.resize(m);
+  }
+  int* idx = m > kStack ? idx_heap.data() : idx_stack;
+  double* log_w = m > kStack ? log_w_heap.data() : log_w_stack;
+  int k = 0;  // candidates: h_i > 0 and D_i > 0
+  for (int i = 0; i < m; ++i) {
+    p[i] = 0.0;
+    if (h[i] > 0 && D[i] > 0) {
+      log_w[i] = std::log(h[i] * D[i]);
+      idx[k++] = i;
+    }
+  }
+  if (k == 0) {
+    for (int i = 0; i < m; ++i) p[i] = p_max / m;
+    return;
+  }
+  // Decreasing L; ties by index so the order (and the result) is deterministic.
+  std::sort(idx, idx + k, [&](int a, int b) { return log_w[a] > log_w[b] || (log_w[a] == log_w[b] && a < b); });
+  // Levels relative to the largest L (finite differences even when the logs are large):
+  // level_j = L_top + (sum (L_i - L_top) / h_i - p_max) / sum 1 / h_i over the first j.
+  const double top = log_w[idx[0]];
+  double s = 0.0, r = 0.0, level = 0.0;
+  int active = 0;
+  for (int j = 0; j < k; ++j) {
+    const int i = idx[j];
+    s += (log_w[i] - top) / h[i];
+    r += 1.0 / h[i];
+    level = top + (s - p_max) / r;
+    active = j + 1;
+    if (j + 1 < k && !(log_w[idx[j + 1]] > level)) break;  // the next plant gets nothing
+  }
+  if (!std::isfinite(level) || !std::isfinite(s) || !std::isfinite(r)) {
+    WaterFillBisection(h, D, m, p_max, p);
+    return;
+  }
+  double sum = 0.0;
+  for (int j = 0; j < active; ++j) {
+    const int i = idx[j];
+    p[i] = std::max(0.0, (log_w[i] - level) / h[i]);
+    sum += p[i];
+  }
+  if (!(sum > 0) || !std::isfinite(sum)) {
+    WaterFillBisection(h, D, m, p_max, p);
+    return;
+  }
+  // Remove rounding so the budget is met exactly (to rounding).
+  const double scale = p_max / sum;
+  for (int j = 0; j < active; ++j) p[idx[j]] *= scale;
 }
 
 void MyopicOptimalPolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,

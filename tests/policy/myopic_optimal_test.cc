@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "channel/channel.h"
@@ -95,6 +97,58 @@ TEST(WaterFilling, SplitsEquallyWhenNobodyGains) {
   std::vector<double> p(3);
   MyopicOptimalPolicy::WaterFill(h.data(), D.data(), 3, 3.0, p.data());
   for (double v : p) EXPECT_DOUBLE_EQ(v, 1.0);
+}
+
+TEST(WaterFilling, ClosedFormAgreesWithBisection) {
+  // Two methods for the same level: the sorted closed form against bisection on log nu, on
+  // random instances with wide ranges of fading and gains, ties, and plants that gain nothing.
+  double worst = 0.0;
+  for (int m : {1, 2, 5, 10, 100, 1000}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      channel::RandomStream rs(23, channel::Purpose::kTest, m, trial);
+      std::vector<double> h(m), D(m), a(m), b(m);
+      for (int i = 0; i < m; ++i) {
+        h[i] = std::exp(6.0 * rs.Normal());  // fading over ~10 decades
+        D[i] = rs.Uniform() < 0.2 ? 0.0 : std::exp(8.0 * rs.Normal());
+        if (trial % 7 == 0 && i > 0) {  // exact ties of h D
+          h[i] = h[0];
+          D[i] = D[0];
+        }
+        if (trial % 11 == 0 && rs.Uniform() < 0.3) h[i] = -h[i];  // noisy negative fading
+      }
+      const double p_max = std::exp(2.0 * rs.Normal());
+      MyopicOptimalPolicy::WaterFill(h.data(), D.data(), m, p_max, a.data());
+      MyopicOptimalPolicy::WaterFillBisection(h.data(), D.data(), m, p_max, b.data());
+      double sum = 0.0;
+      for (int i = 0; i < m; ++i) {
+        ASSERT_GE(a[i], 0.0);
+        sum += a[i];
+        const double err = std::abs(a[i] - b[i]) / p_max;
+        worst = std::max(worst, err);
+        ASSERT_LE(err, 1e-9) << "m " << m << " trial " << trial << " plant " << i << ": " << a[i] << " vs " << b[i];
+      }
+      EXPECT_NEAR(sum, p_max, 1e-12 * p_max);
+    }
+  }
+  std::printf("[ measure  ] closed form vs bisection: largest |difference| / p_max %.2e\n", worst);
+}
+
+TEST(WaterFilling, FallsBackWhenTheInverseFadingOverflows) {
+  // 1 / h = inf for a subnormal fading of the plant with the largest h D: the closed form's
+  // level degenerates and it defers to the bisection, which gives that plant the whole budget
+  // (any positive gap divided by h exceeds p_max).
+  const std::vector<double> h = {1e-310, 1.0, 0.5}, D = {1e308, 1e-3, 1e-3};
+  std::vector<double> a(3), b(3);
+  MyopicOptimalPolicy::WaterFill(h.data(), D.data(), 3, 2.0, a.data());
+  MyopicOptimalPolicy::WaterFillBisection(h.data(), D.data(), 3, 2.0, b.data());
+  double sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(std::isfinite(a[i]));
+    EXPECT_EQ(a[i], b[i]);
+    sum += a[i];
+  }
+  EXPECT_NEAR(sum, 2.0, 1e-12);
+  EXPECT_GT(a[0], 1.9);
 }
 
 TEST(MyopicOptimalPolicy, ScalarGainIsTheOpenMinusClosedLoopCost) {
