@@ -190,12 +190,16 @@ TEST(PaperNoisyMonteCarlo, ControlAwareBeatsEqualAllocation) {
 // ----- Divergence -----------------------------------------------------------------------------------
 
 TEST(Simulate, DivergedEpisodesAreCountedAndKeptOutOfTheStatistics) {
-  // alpha = 200 1/s, Ts = 0.1 s: a = e^20 ~ 4.9e8 per lost packet, so ~12 consecutive losses
-  // cross the divergence bound 1e100. With p = 0.5 and lambda = 1 a packet is lost w.p. 2/3, so
-  // over 100 steps a sizeable fraction (not all) of the episodes diverges.
+  // alpha = 50 1/s, Ts = 0.1 s: a lost packet multiplies the state by a = e^5 = 148, a delivered
+  // one by a - b K = 0.0067 (LQR), so log|x| walks up by 5.0 w.p. 5/7 (p = 0.4, lambda = 1: a
+  // packet arrives w.p. p / (lambda + p) = 2/7) and down by 5.0 otherwise, reflected at the
+  // noise level; over 100 steps a sizeable fraction (not all) of the episodes crosses the
+  // divergence bound 1e100 (e^230). The closed loop is not deadbeat: an earlier plant with
+  // alpha = 200 had a - b K = 0 to rounding, so whether a delivered packet reset the state
+  // depended on FMA contraction (all 500 episodes diverged with -march=x86-64-v3).
   ScenarioSpec spec;
-  spec.p_max = 0.5;
-  spec.plants.push_back(testing::ScalarPlantSpec("runaway", 200.0));
+  spec.p_max = 0.4;
+  spec.plants.push_back(testing::ScalarPlantSpec("runaway", 50.0));
   const System sys(spec);
   const policy::EqualPolicy pol(sys.layout());
   const SimulationResult r = RunEpisodes(sys, pol, 500, 2, 0, 100);
