@@ -32,19 +32,25 @@ if(WCS_MPI)
 endif()
 
 # Instruction set. The network's matrix products run 2.3x faster with AVX2 + FMA than with the
-# x86-64 baseline (SSE2) on the reference machine (docs/performance.md); "auto" (the default)
-# uses x86-64-v3 when the build machine runs it, "generic" keeps the baseline (portable
-# binaries), anything else is passed to -march as is. Results agree between the two within
-# rounding (FMA contraction changes last bits), never bit for bit.
+# x86-64 baseline (SSE2), and 1.6x faster again with AVX-512, on the reference machine
+# (docs/performance.md); "auto" (the default) uses x86-64-v4 or x86-64-v3, the best the build
+# machine runs, "generic" keeps the baseline (portable binaries), anything else is passed to
+# -march as is. Results of different targets agree within rounding (FMA contraction and vector
+# widths change last bits), not bit for bit; on one build they never depend on the threads.
 set(WCS_ARCH "auto" CACHE STRING "CPU target: auto, generic or a -march value")
 set(WCS_MARCH "")
 if(WCS_ARCH STREQUAL "auto")
   include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v4")
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return (__builtin_cpu_supports(\"avx512f\") && __builtin_cpu_supports(\"avx512bw\") && __builtin_cpu_supports(\"avx512dq\") && __builtin_cpu_supports(\"avx512vl\") && __builtin_cpu_supports(\"avx512cd\") && __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") && __builtin_cpu_supports(\"bmi2\")) ? 0 : 1; }"
+                        WCS_HOST_RUNS_X86_64_V4)
   set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v3")
   check_cxx_source_runs("int main() { __builtin_cpu_init(); return (__builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") && __builtin_cpu_supports(\"bmi2\")) ? 0 : 1; }"
                         WCS_HOST_RUNS_X86_64_V3)
   unset(CMAKE_REQUIRED_FLAGS)
-  if(WCS_HOST_RUNS_X86_64_V3)
+  if(WCS_HOST_RUNS_X86_64_V4)
+    set(WCS_MARCH "x86-64-v4")
+  elseif(WCS_HOST_RUNS_X86_64_V3)
     set(WCS_MARCH "x86-64-v3")
   endif()
 elseif(NOT WCS_ARCH STREQUAL "generic")
@@ -62,6 +68,10 @@ target_compile_options(wcs_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -
                                              -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
 if(WCS_MARCH)
   target_compile_options(wcs_options INTERFACE -march=${WCS_MARCH})
+  # GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized inside Eigen's kernels (not our code).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND WCS_MARCH MATCHES "v4|native|avx512")
+    target_compile_options(wcs_options INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 if(WCS_WERROR)
   target_compile_options(wcs_options INTERFACE -Werror)

@@ -35,10 +35,21 @@ inline std::uint64_t Mix64(std::uint64_t z) {
 /// A short stream of draws for one (seed, purpose, episode, step). Cheap to construct (four
 /// mixes); generates with SplitMix64 from a key hashed from all four coordinates. Every draw
 /// consumes whole 64-bit words and keeps no state besides the counter.
+/// The part of a stream's key that does not depend on the step (three of its four mixes), for
+/// loops over steps: RandomStream(EpisodeKey(seed, purpose, episode), step) is the same stream
+/// as RandomStream(seed, purpose, episode, step).
+struct EpisodeKey {
+  EpisodeKey() = default;
+  EpisodeKey(std::uint64_t seed, Purpose purpose, std::uint64_t episode)
+      : value(Mix64(Mix64(Mix64(seed) ^ static_cast<std::uint64_t>(purpose)) ^ episode)) {}
+  std::uint64_t value = 0;
+};
+
 class RandomStream {
  public:
   RandomStream(std::uint64_t seed, Purpose purpose, std::uint64_t episode, std::uint64_t step)
-      : state_(Mix64(Mix64(Mix64(Mix64(seed) ^ static_cast<std::uint64_t>(purpose)) ^ episode) ^ step)) {}
+      : RandomStream(EpisodeKey(seed, purpose, episode), step) {}
+  RandomStream(EpisodeKey key, std::uint64_t step) : state_(Mix64(key.value ^ step)) {}
 
   /// Next 64 random bits.
   std::uint64_t NextU64() {

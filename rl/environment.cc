@@ -77,6 +77,7 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   u_last_.setZero(nu, capacity);
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
+  for (auto* keys : {&key_fading_, &key_obs_x_, &key_obs_h_, &key_packet_, &key_noise_}) keys->resize(capacity);
   if (sys_.spec().dynamics == Dynamics::kNonlinear) {
     std::vector<const plants::Plant*> models;
     for (const PlantModel& pm : sys_.plants()) {
@@ -123,6 +124,14 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   const int nx = sys_.state_dim();
   Vector z(nx);
   for (int e = 0; e < n; ++e) {
+    const std::uint64_t ep = first_ + e;
+    key_fading_[e] = channel::EpisodeKey(seed, Purpose::kFading, ep);
+    key_obs_x_[e] = channel::EpisodeKey(seed, Purpose::kObserveState, ep);
+    key_obs_h_[e] = channel::EpisodeKey(seed, Purpose::kObserveFading, ep);
+    key_packet_[e] = channel::EpisodeKey(seed, Purpose::kPacket, ep);
+    key_noise_[e] = channel::EpisodeKey(seed, Purpose::kProcessNoise, ep);
+  }
+  for (int e = 0; e < n; ++e) {
     RandomStream rs(seed, Purpose::kInitialState, first_ + e, 0);
     for (int j = 0; j < nx; ++j) z[j] = rs.Normal();
     const double s = initial_scale ? (*initial_scale)[e] : 1.0;
@@ -143,17 +152,16 @@ void Environment::Observe() {
   const double sh = std::sqrt(sys_.spec().observation_fading_variance);
   const auto& pms = sys_.plants();
   for (int e = 0; e < n_; ++e) {
-    const std::uint64_t ep = first_ + e;
-    RandomStream fading(seed_, Purpose::kFading, ep, t_);
+    RandomStream fading(key_fading_[e], t_);
     for (int i = 0; i < m; ++i) h_(i, e) = fading.Exponential(pms[i].fading_rate);
     if (sx > 0) {
-      RandomStream obs(seed_, Purpose::kObserveState, ep, t_);
+      RandomStream obs(key_obs_x_[e], t_);
       for (int j = 0; j < nx; ++j) x_obs_(j, e) = x_(j, e) + sx * obs.Normal();
     } else {
       x_obs_.col(e) = x_.col(e);
     }
     if (sh > 0) {
-      RandomStream obs(seed_, Purpose::kObserveFading, ep, t_);
+      RandomStream obs(key_obs_h_[e], t_);
       for (int i = 0; i < m; ++i) h_obs_(i, e) = h_(i, e) + sh * obs.Normal();
     } else {
       h_obs_.col(e) = h_.col(e);
@@ -190,13 +198,21 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   }
   // Packets: success with probability q(h, p); a lost packet applies u* or holds the last input.
   for (int e = 0; e < n_; ++e) {
-    RandomStream packet(seed_, Purpose::kPacket, first_ + e, t_);
+    RandomStream packet(key_packet_[e], t_);
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
       // The draw is taken whatever the allocation, so policies compared on common random
       // numbers see the same draws.
       const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet.Exponential());
       success_(i, e) = ok ? 1.0 : 0.0;
+      if (pm.q == 1) {  // selects instead of branches and segment copies (outcomes are coin flips)
+        const Eigen::Index j = Eigen::Index{e} * nu + pm.input_offset;
+        const double cmd = u_cmd_.data()[j], last = u_last_.data()[j];
+        const double lost = spec.loss_action == LossAction::kHold ? last : pm.u_op[0];
+        u_applied_.data()[j] = ok ? cmd : lost;
+        u_last_.data()[j] = ok ? cmd : last;
+        continue;
+      }
       auto applied = u_applied_.col(e).segment(pm.input_offset, pm.q);
       if (ok) {
         applied = u_cmd_.col(e).segment(pm.input_offset, pm.q);
@@ -263,7 +279,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       dx_.col(e).setZero();
       continue;
     }
-    RandomStream noise(seed_, Purpose::kProcessNoise, first_ + e, t_);
+    RandomStream noise(key_noise_[e], t_);
     for (int j = 0; j < nx; ++j) dx_(j, e) = noise.Normal();
   }
   cost_.head(n_).setZero();

@@ -6,6 +6,8 @@
 #include <memory>
 #include <vector>
 
+#include "channel/random.h"
+
 #include "plants/cvode_integrator.h"
 #include "plants/discretisation.h"
 #include "plants/linearisation.h"
@@ -108,6 +110,9 @@ class Environment {
   std::uint64_t seed_ = 0;
   std::uint64_t first_ = 0;
   Matrix x_, x_obs_, h_, h_obs_, success_, u_cmd_, u_applied_, u_last_, dx_, next_;
+  // Step-independent parts of the per-episode stream keys, set by Reset (hoisted out of the
+  // step loop; the streams are the same as RandomStream(seed, purpose, episode, step)).
+  std::vector<channel::EpisodeKey> key_fading_, key_obs_x_, key_obs_h_, key_packet_, key_noise_;
   Vector cost_;
   std::vector<unsigned char> diverged_;
   std::vector<plants::CvodeIntegrator> integrators_;  // one per plant, nonlinear mode only

@@ -250,12 +250,14 @@ IterationStats Trainer::Iterate(int it) {
     env.Reset(train_seed_, first_global + first, n, &scales);
     policy::LearnedPolicyWorkspace& ws = rollout_ws_[c];
     Matrix a(k, n), p(m, n);
+    std::vector<channel::EpisodeKey> policy_keys(n);
+    for (int e = 0; e < n; ++e) policy_keys[e] = channel::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
     for (int t = 0; t < T; ++t) {
       env.Observe();
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       auto z = Z.middleCols(col, n);
       for (int e = 0; e < n; ++e) {
-        RandomStream rs(train_seed_, Purpose::kPolicy, first_global + first + e, t);
+        RandomStream rs(policy_keys[e], t);
         for (int j = 0; j < k; ++j) z(j, e) = rs.Normal();
       }
       X.middleCols(col, n) = env.x_obs();
