@@ -10,6 +10,9 @@ namespace wcs::policy {
 
 using Eigen::Index;
 
+// Heads with at most this many logits and one shared log-std take one exp per row.
+constexpr Index kMaxHoisted = 256;
+
 namespace {
 constexpr double kHalfLog2Pi = 0.91893853320467274178032973640562;  // log(2 pi) / 2
 }  // namespace
@@ -48,6 +51,13 @@ void GaussianSoftmaxHead::Sample(const Eigen::Ref<const Matrix>& mu, const Eigen
   WCS_CHECK(z.rows() == K && z.cols() == N && a.rows() == K && a.cols() == N,
             "z and a: expected " << K << " x " << N);
   CheckLogStd(log_std, N);
+  if (log_std.cols() == 1 && K <= kMaxHoisted) {  // one exp per row, not per sample (same values)
+    double sigma[kMaxHoisted];
+    for (Index i = 0; i < K; ++i) sigma[i] = std::exp(ClampLogStd(log_std(i, 0)));
+    for (Index n = 0; n < N; ++n)
+      for (Index i = 0; i < K; ++i) a(i, n) = mu(i, n) + sigma[i] * z(i, n);
+    return;
+  }
   const bool shared = log_std.cols() == 1;
   for (Index n = 0; n < N; ++n) {
     const Index c = shared ? 0 : n;
@@ -59,15 +69,24 @@ void ScaledSoftmax(const Eigen::Ref<const Matrix>& logits, double scale, Eigen::
   const Index K = logits.rows(), R = out.rows(), N = logits.cols();
   WCS_CHECK(K > 0 && R <= K && out.cols() == N,
             "softmax: logits " << K << " x " << N << " into " << R << " x " << out.cols());
+  // exp(logits - column max) for the whole block at once, in place in `out`: Eigen's
+  // vectorised exp over contiguous columns (a scalar libm call per entry was 8% of a training
+  // iteration). Rows past R (the unused-power logit) are summed with a scalar exp.
   for (Index n = 0; n < N; ++n) {
     const double top = logits.col(n).maxCoeff();
-    double total = 0.0;
-    for (Index i = 0; i < K; ++i) {
-      const double e = std::exp(logits(i, n) - top);  // <= 1, and the maximum gives exactly 1
-      total += e;
-      if (i < R) out(i, n) = e;
+    if (!std::isfinite(top)) {
+      throw NumericalError("softmax: column " + std::to_string(n) + " of the logits is not finite");
     }
-    if (!std::isfinite(top) || !std::isfinite(total)) {
+    out.col(n) = logits.col(n).head(R).array() - top;  // <= 0, and the maximum gives exactly 0
+  }
+  out.array() = out.array().exp();
+  for (Index n = 0; n < N; ++n) {
+    double total = out.col(n).sum();
+    if (R < K) {
+      const double top = logits.col(n).maxCoeff();
+      for (Index i = R; i < K; ++i) total += std::exp(logits(i, n) - top);
+    }
+    if (!std::isfinite(total)) {
       throw NumericalError("softmax: column " + std::to_string(n) + " of the logits is not finite");
     }
     out.col(n) *= scale / total;
@@ -115,6 +134,22 @@ void GaussianSoftmaxHead::LogProbGradient(const Eigen::Ref<const Matrix>& a,
             "dlog_std: expected the shape of log_std, " << K << " x " << log_std.cols());
   const bool shared = log_std.cols() == 1;
   dlog_std.setZero();
+  if (shared && K <= kMaxHoisted) {  // one exp per row, not per sample (the same values)
+    double inv_sigma[kMaxHoisted], pass[kMaxHoisted];
+    for (Index i = 0; i < K; ++i) {
+      inv_sigma[i] = std::exp(-ClampLogStd(log_std(i, 0)));
+      pass[i] = ClampPass(log_std(i, 0));
+    }
+    for (Index n = 0; n < N; ++n) {
+      const double w = weights[n];
+      for (Index i = 0; i < K; ++i) {
+        const double u = (a(i, n) - mu(i, n)) * inv_sigma[i];  // the standardised sample
+        dmu(i, n) = w * u * inv_sigma[i];
+        dlog_std(i, 0) += w * (u * u - 1.0) * pass[i];
+      }
+    }
+    return;
+  }
   for (Index n = 0; n < N; ++n) {
     const Index c = shared ? 0 : n;
     const double w = weights[n];
