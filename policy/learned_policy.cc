@@ -183,16 +183,20 @@ const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const
 }
 
 void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws,
-                                   Eigen::Ref<Vector> grad) const {
+                                   Eigen::Ref<Vector> grad, const Mlp::ActivationViews* activations) const {
   WCS_CHECK(grad.size() == theta_.size(), "gradient has the wrong size");
   const Eigen::Index N = dmu.cols();
+  auto backward = [&](const Eigen::Ref<const Matrix>& dy, Matrix* dx) {
+    if (activations) mlp_.BackwardFrom(*activations, dy, &ws->mlp, grad.head(mlp_.num_params()), dx, true);
+    else mlp_.Backward(dy, &ws->mlp, grad.head(mlp_.num_params()), dx, /*accumulate=*/true);
+  };
   if (config_.architecture == Architecture::kCentral) {
-    mlp_.Backward(dmu, &ws->mlp, grad.head(mlp_.num_params()), nullptr, /*accumulate=*/true);
+    backward(dmu, nullptr);
     return;
   }
   ws->dnet = Eigen::Map<const Matrix>(Matrix(dmu).data(), 1, N * m_);
   const bool need_input = config_.embedding_dim > 0;
-  mlp_.Backward(ws->dnet, &ws->mlp, grad.head(mlp_.num_params()), need_input ? &ws->dinput : nullptr, true);
+  backward(ws->dnet, need_input ? &ws->dinput : nullptr);
   if (need_input) {
     const int E = config_.embedding_dim, f = feature_dim();
     Eigen::Map<Matrix> gemb(grad.data() + mlp_.num_params(), E, m_);

@@ -97,9 +97,11 @@ class LearnedPolicy : public AllocationPolicy {
   /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits.
   const Matrix& Logits(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                        LearnedPolicyWorkspace* ws) const;
-  /// Adds dL/dtheta to grad for dL/dmu = dmu (k x N) at the last Logits on ws.
-  void BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws,
-                      Eigen::Ref<Vector> grad) const;
+  /// Adds dL/dtheta to grad for dL/dmu = dmu (k x N) at the last Logits on ws, or, when
+  /// `activations` is given, at the network activations it views (a Logits call's
+  /// ws->mlp.activations stored elsewhere; network columns = N, or N x m per plant).
+  void BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws, Eigen::Ref<Vector> grad,
+                      const Mlp::ActivationViews* activations = nullptr) const;
 
  private:
   void Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,

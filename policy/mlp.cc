@@ -139,7 +139,30 @@ void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen
   WCS_CHECK(static_cast<int>(ws->activations.size()) == L + 1 && ws->activations[0].rows() == input_dim() &&
                 ws->output().rows() == output_dim(),
             "Mlp::Backward: the workspace does not hold a Forward of this network");
-  const Index N = ws->batch_size();
+  BackwardImpl([&](int l) -> const MatrixXd& { return ws->activations[l]; }, ws->batch_size(), dY, ws, grad, dX,
+               accumulate);
+}
+
+void Mlp::BackwardFrom(const ActivationViews& activations, const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws,
+                       Eigen::Ref<VectorXd> grad, MatrixXd* dX, bool accumulate) const {
+  WCS_CHECK(ws != nullptr, "Mlp::BackwardFrom needs a workspace");
+  const int L = num_layers();
+  WCS_CHECK(static_cast<int>(activations.size()) == L + 1, "Mlp::BackwardFrom: expected " << L + 1 << " activations");
+  const Index N = activations[0].cols();
+  for (int l = 0; l <= L; ++l)
+    WCS_CHECK(activations[l].rows() == sizes_[l] && activations[l].cols() == N,
+              "Mlp::BackwardFrom: activation " << l << " is " << activations[l].rows() << " x " << activations[l].cols()
+                                               << ", expected " << sizes_[l] << " x " << N);
+  ws->deltas.resize(L - 1);
+  for (int l = 0; l + 1 < L; ++l) EnsureShape(ws->deltas[l], sizes_[l + 1], N);
+  BackwardImpl([&](int l) -> const Eigen::Map<const MatrixXd>& { return activations[l]; }, N, dY, ws, grad, dX,
+               accumulate);
+}
+
+template <typename Activation>
+void Mlp::BackwardImpl(const Activation& activation, Index N, const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws,
+                       Eigen::Ref<VectorXd> grad, MatrixXd* dX, bool accumulate) const {
+  const int L = num_layers();
   WCS_CHECK(dY.rows() == output_dim() && dY.cols() == N, "Mlp::Backward: expected dL/dY of size "
                                                              << output_dim() << " x " << N << ", got "
                                                              << dY.rows() << " x " << dY.cols());
@@ -150,7 +173,7 @@ void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen
   auto layer_step = [&](int l, const Eigen::Ref<const MatrixXd>& delta) {
     Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
     Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
-    const MatrixXd& input = ws->activations[l];
+    const auto& input = activation(l);
     if (accumulate) {
       gW.noalias() += delta * input.transpose();
       gb += delta.rowwise().sum();
@@ -162,7 +185,7 @@ void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen
       MatrixXd& prev = ws->deltas[l - 1];
       prev.noalias() = weight(l).transpose() * delta;
       // ReLU'(pre) = 1 where the output is > 0, else 0 (the derivative at 0 is taken as 0).
-      prev.array() *= (input.array() > 0.0).cast<double>();
+      prev.array() *= (input.array() > 0.0).template cast<double>();
     } else if (dX != nullptr) {
       EnsureShape(*dX, input_dim(), N);
       dX->noalias() = weight(0).transpose() * delta;

@@ -117,8 +117,21 @@ class Mlp {
                 Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX = nullptr,
                 bool accumulate = false) const;
 
+  /// Views of one batch's activations kept outside a workspace (layer l: d_l x N), e.g. the
+  /// columns of a rollout's stored activations.
+  using ActivationViews = std::vector<Eigen::Map<const Eigen::MatrixXd>>;
+  /// The same backpropagation from activations a Forward stored elsewhere (activations[l] as
+  /// MlpWorkspace::activations[l] would hold them): no copy into the workspace, which only
+  /// provides the deltas (sized here).
+  void BackwardFrom(const ActivationViews& activations, const Eigen::Ref<const Eigen::MatrixXd>& dY,
+                    MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX = nullptr,
+                    bool accumulate = false) const;
+
  private:
   void ComputeOffsets();
+  template <typename Activation>
+  void BackwardImpl(const Activation& activation, Eigen::Index N, const Eigen::Ref<const Eigen::MatrixXd>& dY,
+                    MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX, bool accumulate) const;
 
   std::vector<int> sizes_;
   std::vector<Eigen::Index> weight_offset_;  // per layer

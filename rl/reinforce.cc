@@ -352,10 +352,11 @@ IterationStats Trainer::Iterate(int it) {
   ForChunks(static_cast<int>(cols), o_.threads, [&](int c, int col, int len) {
     // The rollout's activations of these samples (no second forward pass).
     policy::LearnedPolicyWorkspace& ws = gradient_ws_[c];
-    ws.mlp.activations.resize(act_.size());
-    ws.mlp.deltas.resize(act_.size() - 2);
-    for (std::size_t l = 0; l < act_.size(); ++l) ws.mlp.activations[l] = act_[l].middleCols(col * per, len * per);
-    const Eigen::Map<const Matrix> mu(ws.mlp.activations.back().data(), k, len);
+    policy::Mlp::ActivationViews acts;
+    acts.reserve(act_.size());
+    for (const Matrix& layer : act_)
+      acts.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
+    const Eigen::Map<const Matrix> mu(acts.back().data(), k, len);
     Matrix a(k, len), dmu(k, len), dls(k, 1);
     head.Sample(mu, log_std, Z.middleCols(col, len), a);
     Vector w = W_.segment(col, len);
@@ -366,7 +367,7 @@ IterationStats Trainer::Iterate(int it) {
         a.col(j) = mu.col(j).allFinite() ? Vector(mu.col(j)) : Vector::Zero(k);
       }
     head.LogProbGradient(a, mu.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; }), log_std, w, dmu, dls);
-    policy_.BackwardLogits(dmu, &ws, parts[c]);
+    policy_.BackwardLogits(dmu, &ws, parts[c], &acts);
   }, kGradBlock);
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(policy_.num_params());
   for (const auto& g : parts) grad += g;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 #include <vector>
 
 #include "channel/random.h"
@@ -126,6 +127,49 @@ TEST(Mlp, BackwardAccumulatesWhenAsked) {
     sum += one;
   }
   EXPECT_LT(RelativeError(once, sum), 1e-13);
+}
+
+TEST(Mlp, BackwardFromStoredActivationsMatchesFiniteDifferences) {
+  // The trainer's path: activations of two Forward calls stored side by side in one matrix per
+  // layer, backpropagated in one call through views (no copy into a workspace).
+  Mlp net = SmallNet();
+  const MatrixXd X = RandomMatrix(3, 9, 12);
+  const MatrixXd C = RandomMatrix(2, 9, 13);
+  std::vector<MatrixXd> store(net.layer_sizes().size());
+  for (std::size_t l = 0; l < store.size(); ++l) store[l].resize(net.layer_sizes()[l], 9);
+  MlpWorkspace ws;
+  for (auto [first, count] : {std::pair{0, 4}, std::pair{4, 5}}) {
+    net.Forward(X.middleCols(first, count), &ws);
+    for (std::size_t l = 0; l < store.size(); ++l) store[l].middleCols(first, count) = ws.activations[l];
+  }
+  Mlp::ActivationViews views;
+  for (const MatrixXd& a : store) views.emplace_back(a.data(), a.rows(), a.cols());
+  VectorXd grad(net.num_params());
+  MatrixXd dX;
+  MlpWorkspace other;
+  net.BackwardFrom(views, C + store.back(), &other, grad, &dX);
+  VectorXd fd(net.num_params());
+  MlpWorkspace fd_ws;
+  for (Eigen::Index i = 0; i < net.num_params(); ++i) {
+    const double saved = net.params()[i];
+    net.mutable_params()[i] = saved + kStep;
+    const double up = Loss(net.Forward(X, &fd_ws), C);
+    net.mutable_params()[i] = saved - kStep;
+    const double down = Loss(net.Forward(X, &fd_ws), C);
+    net.mutable_params()[i] = saved;
+    fd[i] = (up - down) / (2 * kStep);
+  }
+  EXPECT_LT(RelativeError(grad, fd), kGradientTolerance);
+  // And exactly what Backward gives from a workspace holding one Forward of the whole batch.
+  VectorXd ref(net.num_params());
+  MatrixXd dX_ref;
+  const MatrixXd Y = net.Forward(X, &fd_ws);
+  net.Backward(C + Y, &fd_ws, ref, &dX_ref);
+  EXPECT_LT(RelativeError(grad, ref), 1e-14);
+  EXPECT_LT(RelativeError(dX, dX_ref), 1e-14);
+  // A view of the wrong shape is refused.
+  Mlp::ActivationViews bad(views.begin(), views.end() - 1);
+  EXPECT_ANY_THROW(net.BackwardFrom(bad, C, &other, grad));
 }
 
 TEST(Mlp, ShapesAndParameterLayoutFollowThePapersOrder) {
