@@ -14,3 +14,12 @@ target_link_libraries(wcs_plants
   PUBLIC wcs_options Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared PkgConfig::MUPARSER OpenMP::OpenMP_CXX)
+
+# glibc's vector math library (libmvec, part of libc6-dev): the batched CVODE integrator takes
+# the pendulums' sines from it 2, 4 or 8 at a time (SSE2, AVX2, AVX-512 builds); without it,
+# std::sin.
+find_library(WCS_LIBMVEC mvec)
+if(WCS_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_link_libraries(wcs_plants PRIVATE ${WCS_LIBMVEC})
+  set_source_files_properties(cvode_integrator.cc PROPERTIES COMPILE_DEFINITIONS WCS_HAVE_LIBMVEC=1)
+endif()

@@ -71,6 +71,16 @@ class CvodeIntegrator {
 /// least as strictly as when integrated on its own. Columns marked in `skip` are left untouched.
 /// Results depend on which columns are integrated together (adaptive steps are shared), never on
 /// threads: callers batch over fixed work units.
+///
+/// Cost (a batch is thousands of states, so the per-entry work dominates): the state vector
+/// carries its own vector kernels (linear sums, scalings, the fused multi-vector operations and
+/// the norm), compiled with the project's flags instead of SUNDIALS' generic serial ones, which
+/// CVODE's internal vectors inherit as clones. Plants that are exactly PendulumPlant are evaluated
+/// all columns at once with a vector sine (glibc's libmvec where linked) instead of one virtual
+/// Rhs per plant and column; the kernel is checked against PendulumPlant::Rhs at construction and
+/// any other plant (subclasses included) goes through its own Rhs. Adams caps the growth of the
+/// first step after each re-initialisation (CVodeSetEtaMaxFirstStep), which avoids error-test
+/// failures during the order climb.
 class CvodeBatchIntegrator {
  public:
   /// `plants` in stacked order (each must outlive the integrator).

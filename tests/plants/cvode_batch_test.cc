@@ -1,7 +1,9 @@
 // plants::CvodeBatchIntegrator (many plants as one ODE system) against the matrix exponential for
 // linear plants and against plant-by-plant CvodeIntegrator runs at tight tolerance for pendulums.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <vector>
 
@@ -106,6 +108,124 @@ TEST_P(BatchMethods, PendulumsAgreeWithPlantByPlantIntegrationAndSkipColumns) {
     }
     EXPECT_LT((x.col(c) - x_ref.col(c)).cwiseAbs().maxCoeff(), 1e-8) << "column " << c;
   }
+}
+
+// A pendulum whose Rhs differs from PendulumPlant's: the batch must not take its built-in
+// pendulum kernel for it.
+class TorsionPendulum : public PendulumPlant {
+ public:
+  using PendulumPlant::PendulumPlant;
+  void Rhs(const double* x, const double* u, double* dx) const override {
+    PendulumPlant::Rhs(x, u, dx);
+    dx[1] -= 4.0 * x[0];
+  }
+  bool has_jacobian() const override { return false; }
+};
+
+// Pendulums (the batch's vectorised kernel), a linear plant and a pendulum subclass (both through
+// their own Rhs) in one batch with skipped columns: every column agrees with plant-by-plant runs.
+TEST_P(BatchMethods, MixedPlantKindsAgreeWithPlantByPlantIntegration) {
+  PendulumParams pp;
+  pp.length = 1.3;
+  PendulumPlant pend(pp);
+  TorsionPendulum torsion(pp);
+  Matrix A(2, 2), B(2, 1);
+  A << 0.0, 1.0, -2.0, -0.3;
+  B << 0.0, 1.0;
+  LinearPlant lin(A, B);
+  const std::vector<const Plant*> plants = {&pend, &lin, &torsion, &pend};
+  constexpr int kCols = 13;
+  CvodeBatchIntegrator batch(plants, kCols, "test batch", Options(GetParam(), 1e-10));
+  Matrix x(8, kCols), u(4, kCols);
+  std::vector<unsigned char> skip(kCols, 0);
+  for (int c = 0; c < kCols; ++c) {
+    for (int j = 0; j < 8; ++j) x(j, c) = 0.6 * std::sin(0.9 * c + 1.7 * j);
+    for (int i = 0; i < 4; ++i) u(i, c) = std::cos(0.4 * c + i);
+    skip[c] = c % 4 == 1;
+  }
+  Matrix x_ref = x;
+  for (int step = 0; step < 2; ++step) {
+    const double t0 = 0.05 * step;
+    batch.Integrate(t0, 0.05, u.data(), x.data(), skip.data(), kCols);
+    for (int c = 0; c < kCols; ++c) {
+      if (skip[c]) continue;
+      for (int i = 0; i < 4; ++i) {
+        CvodeIntegrator single(*plants[i], "single", Options(IntegratorOptions::Method::kBdf, 1e-11));
+        single.Integrate(t0, 0.05, u.data() + Eigen::Index{c} * 4 + i, x_ref.data() + Eigen::Index{c} * 8 + 2 * i);
+      }
+    }
+  }
+  for (int c = 0; c < kCols; ++c) {
+    if (skip[c]) {
+      EXPECT_EQ(Vector(x.col(c)), Vector(x_ref.col(c))) << "column " << c << " must be left untouched";
+      continue;
+    }
+    EXPECT_LT((x.col(c) - x_ref.col(c)).cwiseAbs().maxCoeff(), 1e-8) << "column " << c;
+  }
+}
+
+// The batched path at the pendulum scenario's tolerances (rtol 1e-6, atol 1e-8) over ten sample
+// intervals with inputs changing at every instant, against a tight-tolerance reference per plant:
+// no plant may end up less accurate than when the same plant is integrated on its own at the same
+// tolerances (the per-plant fallback path). Errors are in units of the plant's own tolerance
+// rtol |x| + atol at the final state.
+TEST_P(BatchMethods, EveryPlantIsAtLeastAsAccurateAsOnItsOwn) {
+  constexpr int kPlants = 4, kCols = 50, kIntervals = 10;
+  std::vector<std::unique_ptr<PendulumPlant>> owned;
+  std::vector<const Plant*> plants;
+  for (int i = 0; i < kPlants; ++i) {
+    PendulumParams pp;
+    pp.length = 0.8 + 0.8 * i / (kPlants - 1);
+    owned.push_back(std::make_unique<PendulumPlant>(pp));
+    plants.push_back(owned.back().get());
+  }
+  const IntegratorOptions loose = Options(GetParam(), 1e-6);
+  CvodeBatchIntegrator batch(plants, kCols, "test batch", loose);
+  Matrix x(2 * kPlants, kCols), u(kPlants, kCols);
+  for (int c = 0; c < kCols; ++c)
+    for (int i = 0; i < kPlants; ++i) {
+      x(2 * i, c) = 0.3 * std::sin(0.37 * c + 1.1 * i);
+      x(2 * i + 1, c) = 0.5 * std::cos(0.91 * c - 0.7 * i);
+    }
+  Matrix x_alone = x, x_ref = x;
+  const std::vector<unsigned char> skip(kCols, 0);
+  std::vector<CvodeIntegrator> alone, ref;
+  for (int i = 0; i < kPlants; ++i) {
+    alone.emplace_back(*plants[i], "alone", loose);
+    ref.emplace_back(*plants[i], "reference", Options(IntegratorOptions::Method::kBdf, 1e-12));
+  }
+  batch.ForgetHistory();
+  for (int k = 0; k < kIntervals; ++k) {
+    const double t0 = 0.05 * k;
+    for (int c = 0; c < kCols; ++c)
+      for (int i = 0; i < kPlants; ++i) u(i, c) = 2.0 * std::sin(0.3 * c + 0.9 * i + 1.7 * k);
+    batch.Integrate(t0, 0.05, u.data(), x.data(), skip.data(), kCols);
+    for (int c = 0; c < kCols; ++c)
+      for (int i = 0; i < kPlants; ++i) {
+        const double* uc = u.data() + Eigen::Index{c} * kPlants + i;
+        alone[i].Integrate(t0, 0.05, uc, x_alone.data() + Eigen::Index{c} * 2 * kPlants + 2 * i);
+        ref[i].Integrate(t0, 0.05, uc, x_ref.data() + Eigen::Index{c} * 2 * kPlants + 2 * i);
+      }
+  }
+  double worst_batch = 0, worst_alone = 0, worst_ratio = 0, sum_batch = 0, sum_alone = 0;
+  for (int c = 0; c < kCols; ++c)
+    for (int i = 0; i < kPlants; ++i) {
+      double eb = 0, ea = 0;  // the plant's error in units of its tolerance (max over its states)
+      for (int j = 2 * i; j < 2 * i + 2; ++j) {
+        const double tol = loose.rtol * std::abs(x_ref(j, c)) + loose.atol;
+        eb = std::max(eb, std::abs(x(j, c) - x_ref(j, c)) / tol);
+        ea = std::max(ea, std::abs(x_alone(j, c) - x_ref(j, c)) / tol);
+      }
+      worst_batch = std::max(worst_batch, eb);
+      sum_batch += eb;
+      sum_alone += ea;
+      worst_alone = std::max(worst_alone, ea);
+      worst_ratio = std::max(worst_ratio, eb / std::max(ea, 1e-3));
+      EXPECT_LE(eb, std::max(ea, 1e-3)) << "plant " << i << ", column " << c;
+    }
+  std::printf("[ measure  ] batch vs alone after %d intervals, in tolerances: worst %.3g vs %.3g, mean %.3g vs %.3g, "
+              "worst ratio %.3g\n", kIntervals, worst_batch, worst_alone, sum_batch / (kPlants * kCols),
+              sum_alone / (kPlants * kCols), worst_ratio);
 }
 
 TEST_P(BatchMethods, NonFiniteStateIsANumericalErrorAndLeavesTheBatchUnchanged) {
