@@ -10,7 +10,9 @@ void LearnerFlags::Add(po::options_description& options, bool training_shape) {
        "learner defaults: tuned (then the scenario's learner: section) or paper (the paper's literal settings; the section is ignored)")
       ("iterations", po::value(&iterations_), "REINFORCE iterations [default: learner.iterations]")
       ("architecture", po::value(&architecture_), "policy network: central or per-plant [default: learner.policy.architecture]")
-      ("hidden", po::value(&hidden_), "hidden layer sizes, e.g. 64,64 [default: learner.policy.hidden]");
+      ("hidden", po::value(&hidden_), "hidden layer sizes, e.g. 64,64 [default: learner.policy.hidden]")
+      ("precision", po::value(&precision_),
+       "network arithmetic: float64 or float32 (parameters stay double) [default: learner.policy.precision]");
   if (training_shape)
     options.add_options()
         ("episodes", po::value(&episodes_), "episodes per iteration [default: learner.episodes, else train.episodes]")
@@ -27,6 +29,8 @@ void LearnerFlags::Validate(const po::variables_map& vm) const {
   WCS_REQUIRE(!vm.count("architecture") || architecture_ == "central" || architecture_ == "per-plant",
               "--architecture: expected central or per-plant, got '" << architecture_ << "'");
   if (vm.count("hidden")) ParseSizes("--hidden", hidden_);
+  WCS_REQUIRE(!vm.count("precision") || precision_ == "float64" || precision_ == "float32",
+              "--precision: expected float64 or float32, got '" << precision_ << "'");
 }
 
 LearnerSpec LearnerFlags::Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const {
@@ -49,6 +53,8 @@ LearnerSpec LearnerFlags::ApplyFlags(LearnerSpec s, const po::variables_map& vm)
   if (vm.count("architecture"))
     s.policy.architecture = architecture_ == "central" ? policy::Architecture::kCentral : policy::Architecture::kPerPlant;
   if (vm.count("hidden")) s.policy.hidden = ParseSizes("--hidden", hidden_);
+  if (vm.count("precision"))
+    s.policy.precision = precision_ == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
   return s;
 }
 

@@ -26,6 +26,7 @@ class LearnerFlags {
 
   std::string preset_ = "tuned";
   std::string architecture_;
+  std::string precision_;
   std::string hidden_;
   long long iterations_ = -1;
   long long episodes_ = -1;

@@ -168,8 +168,12 @@ class LearnerParser {
         c->embedding_dim = Integer(v, full);
       } else if (key == "unused_power_logit") {
         c->unused_power_logit = Bool(v, full);
+      } else if (key == "precision") {
+        c->precision = Choice(v, full, {"float64", "float32"}) == "float32" ? policy::MlpPrecision::kFloat32
+                                                                          : policy::MlpPrecision::kFloat64;
       } else {
-        Fail(kv.first, full, "unknown key (expected architecture, features, hidden, embedding_dim, unused_power_logit)");
+        Fail(kv.first, full,
+             "unknown key (expected architecture, features, hidden, embedding_dim, unused_power_logit, precision)");
       }
     }
   }
@@ -239,7 +243,8 @@ std::string LearnerYaml(const LearnerSpec& s) {
   for (std::size_t i = 0; i < s.policy.hidden.size(); ++i) os << (i ? ", " : "") << s.policy.hidden[i];
   os << "]\n"
      << "    embedding_dim: " << s.policy.embedding_dim << "\n"
-     << "    unused_power_logit: " << (s.policy.unused_power_logit ? "true" : "false") << "\n";
+     << "    unused_power_logit: " << (s.policy.unused_power_logit ? "true" : "false") << "\n"
+     << "    precision: " << policy::ToString(s.policy.precision) << "\n";
   return os.str();
 }
 

@@ -59,6 +59,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["hidden"] = c.hidden;
   j["embedding_dim"] = c.embedding_dim;
   j["unused_power_logit"] = c.unused_power_logit;
+  j["precision"] = policy::ToString(c.precision);
   j["plants"] = p.m();
   j["state_dim"] = p.state_dim();
   j["p_max"] = p.p_max();
@@ -106,6 +107,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     c.hidden = get("hidden").get<std::vector<int>>();
     c.embedding_dim = get("embedding_dim").get<int>();
     c.unused_power_logit = get("unused_power_logit").get<bool>();
+    if (j.contains("precision")) {  // absent in files written before the option existed: float64
+      const std::string prec = get("precision").get<std::string>();
+      WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");
+      c.precision = prec == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
+    }
     WCS_REQUIRE(get("plants").get<int>() == system.m(),
                 path << ": plants: the policy is for " << get("plants").get<int>() << " plants, the scenario has " << system.m());
     WCS_REQUIRE(get("state_dim").get<int>() == system.state_dim(),

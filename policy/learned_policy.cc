@@ -15,6 +15,8 @@ const char* ToString(Architecture a) {
   return a == Architecture::kCentral ? "central" : "per-plant";
 }
 
+const char* ToString(MlpPrecision p) { return p == MlpPrecision::kFloat32 ? "float32" : "float64"; }
+
 void LearnedPolicyConfig::Validate() const {
   WCS_REQUIRE(!hidden.empty(), "policy.hidden: at least one hidden layer is needed");
   for (int h : hidden) WCS_REQUIRE(h > 0 && h <= 4096, "policy.hidden: layer sizes must be in [1, 4096], got " << h);
@@ -68,6 +70,7 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   const int feat = config_.architecture == Architecture::kCentral
                        ? mlp_.input_dim()
                        : mlp_.input_dim() - config_.embedding_dim;
+  mlp_.set_precision(config_.precision);
   offset_ = Vector::Zero(feat);
   scale_ = Vector::Ones(feat);
   const Eigen::Index emb = config_.architecture == Architecture::kPerPlant ? Eigen::Index{m_} * config_.embedding_dim : 0;
@@ -183,11 +186,13 @@ const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const
 }
 
 void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws,
-                                   Eigen::Ref<Vector> grad, const Mlp::ActivationViews* activations) const {
+                                   Eigen::Ref<Vector> grad, const Mlp::ActivationViews* activations,
+                                   const Mlp::ActivationViewsF* activations_f) const {
   WCS_CHECK(grad.size() == theta_.size(), "gradient has the wrong size");
   const Eigen::Index N = dmu.cols();
   auto backward = [&](const Eigen::Ref<const Matrix>& dy, Matrix* dx) {
     if (activations) mlp_.BackwardFrom(*activations, dy, &ws->mlp, grad.head(mlp_.num_params()), dx, true);
+    else if (activations_f) mlp_.BackwardFrom(*activations_f, dy, &ws->mlp, grad.head(mlp_.num_params()), dx, true);
     else mlp_.Backward(dy, &ws->mlp, grad.head(mlp_.num_params()), dx, /*accumulate=*/true);
   };
   if (config_.architecture == Architecture::kCentral) {

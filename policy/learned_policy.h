@@ -36,6 +36,8 @@ enum class Architecture {
 
 const char* ToString(InputFeatures f);
 const char* ToString(Architecture a);
+/// "float64" or "float32".
+const char* ToString(MlpPrecision p);
 
 struct LearnedPolicyConfig {
   Architecture architecture = Architecture::kCentral;
@@ -43,6 +45,8 @@ struct LearnedPolicyConfig {
   std::vector<int> hidden = {64, 64};
   int embedding_dim = 4;            ///< per-plant architecture only
   bool unused_power_logit = false;  ///< central architecture only
+  /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
+  MlpPrecision precision = MlpPrecision::kFloat64;
 
   void Validate() const;
 };
@@ -101,7 +105,8 @@ class LearnedPolicy : public AllocationPolicy {
   /// `activations` is given, at the network activations it views (a Logits call's
   /// ws->mlp.activations stored elsewhere; network columns = N, or N x m per plant).
   void BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws, Eigen::Ref<Vector> grad,
-                      const Mlp::ActivationViews* activations = nullptr) const;
+                      const Mlp::ActivationViews* activations = nullptr,
+                      const Mlp::ActivationViewsF* activations_f = nullptr) const;
 
  private:
   void Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,

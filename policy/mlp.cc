@@ -23,7 +23,8 @@ void CheckSizes(const std::vector<int>& sizes) {
 }
 
 // Resizes m to rows x cols only if its shape differs (so a reused workspace never reallocates).
-void EnsureShape(MatrixXd& m, Index rows, Index cols) {
+template <typename M>
+void EnsureShape(M& m, Index rows, Index cols) {
   if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
 }
 
@@ -73,6 +74,26 @@ void Mlp::set_params(const Eigen::Ref<const VectorXd>& params) {
   WCS_CHECK(params.size() == params_.size(),
             "MLP parameter vector: expected " << params_.size() << " entries, got " << params.size());
   params_ = params;
+  RefreshSinglePrecision();
+}
+
+void Mlp::set_precision(MlpPrecision precision) {
+  precision_ = precision;
+  RefreshSinglePrecision();
+}
+
+void Mlp::RefreshSinglePrecision() {
+  if (precision_ != MlpPrecision::kFloat32) {
+    weight_f_.clear();
+    bias_f_.clear();
+    return;
+  }
+  weight_f_.resize(num_layers());
+  bias_f_.resize(num_layers());
+  for (int l = 0; l < num_layers(); ++l) {
+    weight_f_[l] = weight(l).cast<float>();
+    bias_f_[l] = bias(l).cast<float>();
+  }
 }
 
 Eigen::Map<const MatrixXd> Mlp::weight(int layer) const {
@@ -109,6 +130,7 @@ void Mlp::Initialize(const MlpInit& init) {
     if (l == num_layers() - 1) W *= init.last_layer_scale;
     mutable_bias(l).setZero();
   }
+  RefreshSinglePrecision();
 }
 
 const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* ws) const {
@@ -118,6 +140,23 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
   const Index N = X.cols();
   const int L = num_layers();
   ws->activations.resize(L + 1);
+  if (precision_ == MlpPrecision::kFloat32) {
+    ws->activations_f.resize(L + 1);
+    ws->deltas_f.resize(L);  // the last one receives dL/dY in Backward
+    for (int l = 0; l <= L; ++l) EnsureShape(ws->activations_f[l], sizes_[l], N);
+    for (int l = 0; l + 1 < L; ++l) EnsureShape(ws->deltas_f[l], sizes_[l + 1], N);
+    for (int l = 0; l < L; ++l) EnsureShape(ws->activations[l], 0, 0);
+    EnsureShape(ws->activations[L], sizes_[L], N);
+    ws->activations_f[0] = X.cast<float>();
+    for (int l = 0; l < L; ++l) {
+      Eigen::MatrixXf& z = ws->activations_f[l + 1];
+      z.noalias() = weight_f_[l] * ws->activations_f[l];
+      z.colwise() += bias_f_[l];
+      if (l + 1 < L) z = z.cwiseMax(0.0f);
+    }
+    ws->activations[L] = ws->activations_f[L].cast<double>();
+    return ws->activations[L];
+  }
   ws->deltas.resize(L - 1);
   for (int l = 0; l <= L; ++l) EnsureShape(ws->activations[l], sizes_[l], N);
   for (int l = 0; l + 1 < L; ++l) EnsureShape(ws->deltas[l], sizes_[l + 1], N);
@@ -136,6 +175,14 @@ void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen
                    MatrixXd* dX, bool accumulate) const {
   WCS_CHECK(ws != nullptr, "Mlp::Backward needs a workspace");
   const int L = num_layers();
+  if (precision_ == MlpPrecision::kFloat32) {
+    WCS_CHECK(static_cast<int>(ws->activations_f.size()) == L + 1 && ws->activations_f[0].rows() == input_dim() &&
+                  ws->activations_f[L].rows() == output_dim(),
+              "Mlp::Backward: the workspace does not hold a single-precision Forward of this network");
+    BackwardImplF([&](int l) -> const Eigen::MatrixXf& { return ws->activations_f[l]; }, ws->activations_f[0].cols(),
+                  dY, ws, grad, dX, accumulate);
+    return;
+  }
   WCS_CHECK(static_cast<int>(ws->activations.size()) == L + 1 && ws->activations[0].rows() == input_dim() &&
                 ws->output().rows() == output_dim(),
             "Mlp::Backward: the workspace does not hold a Forward of this network");
@@ -146,6 +193,7 @@ void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen
 void Mlp::BackwardFrom(const ActivationViews& activations, const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws,
                        Eigen::Ref<VectorXd> grad, MatrixXd* dX, bool accumulate) const {
   WCS_CHECK(ws != nullptr, "Mlp::BackwardFrom needs a workspace");
+  WCS_CHECK(precision_ == MlpPrecision::kFloat64, "Mlp::BackwardFrom: double activations for a single-precision network");
   const int L = num_layers();
   WCS_CHECK(static_cast<int>(activations.size()) == L + 1, "Mlp::BackwardFrom: expected " << L + 1 << " activations");
   const Index N = activations[0].cols();
@@ -157,6 +205,60 @@ void Mlp::BackwardFrom(const ActivationViews& activations, const Eigen::Ref<cons
   for (int l = 0; l + 1 < L; ++l) EnsureShape(ws->deltas[l], sizes_[l + 1], N);
   BackwardImpl([&](int l) -> const Eigen::Map<const MatrixXd>& { return activations[l]; }, N, dY, ws, grad, dX,
                accumulate);
+}
+
+void Mlp::BackwardFrom(const ActivationViewsF& activations, const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws,
+                       Eigen::Ref<VectorXd> grad, MatrixXd* dX, bool accumulate) const {
+  WCS_CHECK(ws != nullptr, "Mlp::BackwardFrom needs a workspace");
+  WCS_CHECK(precision_ == MlpPrecision::kFloat32, "Mlp::BackwardFrom: single-precision activations for a double network");
+  const int L = num_layers();
+  WCS_CHECK(static_cast<int>(activations.size()) == L + 1, "Mlp::BackwardFrom: expected " << L + 1 << " activations");
+  const Index N = activations[0].cols();
+  for (int l = 0; l <= L; ++l)
+    WCS_CHECK(activations[l].rows() == sizes_[l] && activations[l].cols() == N,
+              "Mlp::BackwardFrom: activation " << l << " is " << activations[l].rows() << " x " << activations[l].cols()
+                                               << ", expected " << sizes_[l] << " x " << N);
+  BackwardImplF([&](int l) -> const Eigen::Map<const Eigen::MatrixXf>& { return activations[l]; }, N, dY, ws, grad,
+                dX, accumulate);
+}
+
+template <typename Activation>
+void Mlp::BackwardImplF(const Activation& activation, Index N, const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws,
+                        Eigen::Ref<VectorXd> grad, MatrixXd* dX, bool accumulate) const {
+  const int L = num_layers();
+  WCS_CHECK(dY.rows() == output_dim() && dY.cols() == N, "Mlp::Backward: expected dL/dY of size "
+                                                             << output_dim() << " x " << N << ", got "
+                                                             << dY.rows() << " x " << dY.cols());
+  WCS_CHECK(grad.size() == num_params(),
+            "Mlp::Backward: expected a gradient of " << num_params() << " entries, got " << grad.size());
+  // deltas_f[l] holds dL/d(pre-activation of layer l + 1); the output's is dY in single
+  // precision, kept in deltas_f[L - 1].
+  ws->deltas_f.resize(L);
+  for (int l = 0; l + 1 < L; ++l) EnsureShape(ws->deltas_f[l], sizes_[l + 1], N);
+  ws->deltas_f[L - 1] = dY.cast<float>();
+  for (int l = L - 1; l >= 0; --l) {
+    const Eigen::MatrixXf& delta = ws->deltas_f[l];
+    const auto& input = activation(l);
+    Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
+    Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
+    EnsureShape(ws->gradient_f, sizes_[l + 1], sizes_[l]);
+    ws->gradient_f.noalias() = delta * input.transpose();
+    if (accumulate) {
+      gW += ws->gradient_f.cast<double>();
+      gb += delta.rowwise().sum().cast<double>();
+    } else {
+      gW = ws->gradient_f.cast<double>();
+      gb = delta.rowwise().sum().cast<double>();
+    }
+    if (l > 0) {
+      Eigen::MatrixXf& prev = ws->deltas_f[l - 1];
+      prev.noalias() = weight_f_[l].transpose() * delta;
+      prev.array() *= (input.array() > 0.0f).template cast<float>();
+    } else if (dX != nullptr) {
+      EnsureShape(*dX, input_dim(), N);
+      *dX = (weight_f_[0].transpose() * delta).cast<double>();
+    }
+  }
 }
 
 template <typename Activation>

@@ -14,6 +14,12 @@ enum class MlpInitScheme {
   kHeNormal,   ///< W_ij ~ N(0, 2 / fan_in) (Kaiming normal for ReLU)
 };
 
+/// Arithmetic of the forward and backward passes. The parameters (and so the optimiser and the
+/// policy files) are always double; with kFloat32 the passes run on a single-precision copy of
+/// the weights (refreshed whenever the parameters are set) and single-precision activations,
+/// and the gradient is accumulated in double per layer.
+enum class MlpPrecision { kFloat64, kFloat32 };
+
 /// Initialisation settings. The draws are a pure function of `seed` (see Mlp::Initialize).
 struct MlpInit {
   MlpInitScheme scheme = MlpInitScheme::kHeUniform;
@@ -37,11 +43,16 @@ struct MlpWorkspace {
   /// deltas[l] = dLoss / d(pre-activation of layer l + 1) (d_{l+1} x N), for l = 0..L-2 (the
   /// output layer's delta is dL/dY itself, supplied by the caller).
   std::vector<Eigen::MatrixXd> deltas;
+  /// With MlpPrecision::kFloat32: the activations and deltas in single precision (the layout
+  /// above); `activations` then holds only the output, in double (its other entries are empty).
+  std::vector<Eigen::MatrixXf> activations_f;
+  std::vector<Eigen::MatrixXf> deltas_f;
+  Eigen::MatrixXf gradient_f;  ///< one layer's weight gradient before it is added in double
 
   /// The output of the last Forward, d_out x N.
   const Eigen::MatrixXd& output() const { return activations.back(); }
   /// Number of columns the workspace is sized for (-1 before the first Forward).
-  Eigen::Index batch_size() const { return activations.empty() ? -1 : activations.front().cols(); }
+  Eigen::Index batch_size() const { return activations.empty() ? -1 : activations.back().cols(); }
 };
 
 /// y = f(x) with L affine layers of sizes d_0 (input) -> d_1 -> ... -> d_L (output):
@@ -93,6 +104,12 @@ class Mlp {
   /// Replaces theta; `params` must have num_params() entries.
   void set_params(const Eigen::Ref<const Eigen::VectorXd>& params);
 
+  /// Arithmetic of Forward and Backward (default kFloat64). With kFloat32, edits through
+  /// mutable_params() / mutable_weight() / mutable_bias() reach the passes only after the next
+  /// set_params() or set_precision().
+  MlpPrecision precision() const { return precision_; }
+  void set_precision(MlpPrecision precision);
+
   /// Offsets of W_l and b_l in theta (0-based layer).
   Eigen::Index weight_offset(int layer) const { return weight_offset_[layer]; }
   Eigen::Index bias_offset(int layer) const {
@@ -120,22 +137,34 @@ class Mlp {
   /// Views of one batch's activations kept outside a workspace (layer l: d_l x N), e.g. the
   /// columns of a rollout's stored activations.
   using ActivationViews = std::vector<Eigen::Map<const Eigen::MatrixXd>>;
+  using ActivationViewsF = std::vector<Eigen::Map<const Eigen::MatrixXf>>;
   /// The same backpropagation from activations a Forward stored elsewhere (activations[l] as
   /// MlpWorkspace::activations[l] would hold them): no copy into the workspace, which only
   /// provides the deltas (sized here).
   void BackwardFrom(const ActivationViews& activations, const Eigen::Ref<const Eigen::MatrixXd>& dY,
                     MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX = nullptr,
                     bool accumulate = false) const;
+  /// The same from single-precision activations (MlpPrecision::kFloat32 only).
+  void BackwardFrom(const ActivationViewsF& activations, const Eigen::Ref<const Eigen::MatrixXd>& dY,
+                    MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX = nullptr,
+                    bool accumulate = false) const;
 
  private:
   void ComputeOffsets();
+  void RefreshSinglePrecision();
   template <typename Activation>
   void BackwardImpl(const Activation& activation, Eigen::Index N, const Eigen::Ref<const Eigen::MatrixXd>& dY,
                     MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX, bool accumulate) const;
+  template <typename Activation>
+  void BackwardImplF(const Activation& activation, Eigen::Index N, const Eigen::Ref<const Eigen::MatrixXd>& dY,
+                     MlpWorkspace* ws, Eigen::Ref<Eigen::VectorXd> grad, Eigen::MatrixXd* dX, bool accumulate) const;
 
   std::vector<int> sizes_;
   std::vector<Eigen::Index> weight_offset_;  // per layer
   Eigen::VectorXd params_;
+  MlpPrecision precision_ = MlpPrecision::kFloat64;
+  std::vector<Eigen::MatrixXf> weight_f_;  // kFloat32: W_l in single precision
+  std::vector<Eigen::VectorXf> bias_f_;
 };
 
 }  // namespace wcs::policy

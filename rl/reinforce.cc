@@ -238,8 +238,13 @@ IterationStats Trainer::Iterate(int it) {
     A_.resize(N, T);  // advantages
     const std::vector<int>& sizes = policy_.network().layer_sizes();
     const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
+    const bool single = policy_.network().precision() == policy::MlpPrecision::kFloat32;
     act_.resize(sizes.size());
-    for (std::size_t l = 0; l < sizes.size(); ++l) act_[l].resize(sizes[l], cols * per);
+    act_f_.resize(single ? sizes.size() : 0);
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
+      if (single) act_f_[l].resize(sizes[l], cols * per);
+    }
   }
   const Eigen::Index per = k / policy_.network().output_dim();
   Matrix &X = X_, &H = H_, &Z = Z_, &R = R_, &L = L_;
@@ -263,7 +268,9 @@ IterationStats Trainer::Iterate(int it) {
       X.middleCols(col, n) = env.x_obs();
       H.middleCols(col, n) = env.h_obs();
       const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws);
-      for (std::size_t l = 0; l < act_.size(); ++l) act_[l].middleCols(col * per, n * per) = ws.mlp.activations[l];
+      for (std::size_t l = 0; l < act_.size(); ++l)
+        if (act_[l].size() > 0) act_[l].middleCols(col * per, n * per) = ws.mlp.activations[l];
+      for (std::size_t l = 0; l < act_f_.size(); ++l) act_f_[l].middleCols(col * per, n * per) = ws.mlp.activations_f[l];
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
@@ -353,10 +360,14 @@ IterationStats Trainer::Iterate(int it) {
     // The rollout's activations of these samples (no second forward pass).
     policy::LearnedPolicyWorkspace& ws = gradient_ws_[c];
     policy::Mlp::ActivationViews acts;
-    acts.reserve(act_.size());
-    for (const Matrix& layer : act_)
-      acts.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
-    const Eigen::Map<const Matrix> mu(acts.back().data(), k, len);
+    policy::Mlp::ActivationViewsF acts_f;
+    if (act_f_.empty()) {
+      for (const Matrix& layer : act_) acts.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
+    } else {
+      for (const Eigen::MatrixXf& layer : act_f_)
+        acts_f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
+    }
+    const Eigen::Map<const Matrix> mu(act_.back().data() + col * per * act_.back().rows(), k, len);
     Matrix a(k, len), dmu(k, len), dls(k, 1);
     head.Sample(mu, log_std, Z.middleCols(col, len), a);
     Vector w = W_.segment(col, len);
@@ -367,7 +378,7 @@ IterationStats Trainer::Iterate(int it) {
         a.col(j) = mu.col(j).allFinite() ? Vector(mu.col(j)) : Vector::Zero(k);
       }
     head.LogProbGradient(a, mu.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; }), log_std, w, dmu, dls);
-    policy_.BackwardLogits(dmu, &ws, parts[c], &acts);
+    policy_.BackwardLogits(dmu, &ws, parts[c], acts.empty() ? nullptr : &acts, acts_f.empty() ? nullptr : &acts_f);
   }, kGradBlock);
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(policy_.num_params());
   for (const auto& g : parts) grad += g;

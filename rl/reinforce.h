@@ -128,7 +128,10 @@ class Trainer {
   // The network's activations at every rollout step (layer l of the MLP: act_[l], network columns
   // of the stored batch in the same chunk-major order), so the gradient phase does not run the
   // forward pass again.
+  // With a single-precision network: act_f_ holds every layer in float and act_ only the
+  // output (double, for the Gaussian head).
   std::vector<Matrix> act_;
+  std::vector<Eigen::MatrixXf> act_f_;
 };
 
 }  // namespace wcs::rl

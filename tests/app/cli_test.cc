@@ -157,6 +157,7 @@ TEST(Cli, BadLearnerSectionsNameFileLineAndKey) {
       {"learner:\n  iterationz: 3\n", "learner.iterationz: unknown key"},
       {"learner:\n  exploration_std: [0.5, -1]\n", "std"},
       {"learner:\n  policy: {architecture: tree}\n", "learner.policy.architecture: expected one of central, per-plant"},
+      {"learner:\n  policy: {precision: half}\n", "learner.policy.precision: expected one of float32, float64"},
       {"learner:\n  horizon: forever\n", "learner.horizon"}};
   int k = 0;
   for (const auto& [section, expected] : cases) {

@@ -172,6 +172,45 @@ TEST(Mlp, BackwardFromStoredActivationsMatchesFiniteDifferences) {
   EXPECT_ANY_THROW(net.BackwardFrom(bad, C, &other, grad));
 }
 
+TEST(Mlp, SinglePrecisionAgreesWithDoubleToFloatRounding) {
+  // The paper-noisy network (21-64-64-10) on a 50-sample batch: the float32 passes against the
+  // float64 ones (themselves checked against finite differences above). Rounding of float
+  // (2^-24 = 6e-8) accumulated over sums of 64 terms stays far below 1e-4.
+  Mlp dbl(Mlp::LayerSizes(21, 10));
+  dbl.Initialize({MlpInitScheme::kHeUniform, 3, 1.0});
+  Mlp sgl = dbl;
+  sgl.set_precision(MlpPrecision::kFloat32);
+  const MatrixXd X = RandomMatrix(21, 50, 21);
+  const MatrixXd G = RandomMatrix(10, 50, 22);
+  MlpWorkspace wd, ws;
+  const MatrixXd Yd = dbl.Forward(X, &wd);
+  const MatrixXd Ys = sgl.Forward(X, &ws);
+  EXPECT_LT(RelativeError(Ys, Yd), 1e-5);
+  EXPECT_GT(RelativeError(Ys, Yd), 0.0);  // really computed in single precision
+  VectorXd gd(dbl.num_params()), gs(sgl.num_params());
+  MatrixXd dXd, dXs;
+  dbl.Backward(G, &wd, gd, &dXd);
+  sgl.Backward(G, &ws, gs, &dXs);
+  EXPECT_LT(RelativeError(gs, gd), 1e-4);
+  EXPECT_LT(RelativeError(dXs, dXd), 1e-4);
+  // Stored single-precision activations give exactly the workspace's result.
+  Mlp::ActivationViewsF views;
+  for (const Eigen::MatrixXf& a : ws.activations_f) views.emplace_back(a.data(), a.rows(), a.cols());
+  VectorXd gv(sgl.num_params());
+  MlpWorkspace other;
+  sgl.BackwardFrom(views, G, &other, gv);
+  EXPECT_EQ(gv, gs);
+  // Double views are refused by a single-precision network and vice versa.
+  Mlp::ActivationViews dviews;
+  for (const MatrixXd& a : wd.activations) dviews.emplace_back(a.data(), a.rows(), a.cols());
+  EXPECT_ANY_THROW(sgl.BackwardFrom(dviews, G, &other, gv));
+  EXPECT_ANY_THROW(dbl.BackwardFrom(views, G, &other, gv));
+  // set_params reaches the single-precision copy.
+  sgl.set_params(2.0 * dbl.params());
+  dbl.set_params(2.0 * dbl.params());
+  EXPECT_LT(RelativeError(sgl.Forward(X, &ws), dbl.Forward(X, &wd)), 1e-5);
+}
+
 TEST(Mlp, ShapesAndParameterLayoutFollowThePapersOrder) {
   const Mlp net = SmallNet();
   EXPECT_EQ(net.input_dim(), 3);
