@@ -52,19 +52,24 @@ int RunBench(const Args& args) {
   int threads = 2;
   int repeats = 5;
   double min_time = 0.5;
-  std::string only, csv;
+  std::string only, csv, precision = "float64";
   options.add_options()
       ("threads", po::value(&threads)->default_value(threads), "worker threads of the training and evaluation rows")
       ("repeats", po::value(&repeats)->default_value(repeats), "timed runs per row (the median is reported)")
       ("min-time", po::value(&min_time)->default_value(min_time), "least seconds of timed runs per row")
       ("only", po::value(&only), "run only the rows whose name contains this text")
-      ("csv", po::value(&csv), "also write the table as CSV to this file");
+      ("csv", po::value(&csv), "also write the table as CSV to this file")
+      ("precision", po::value(&precision)->default_value(precision),
+       "network arithmetic of the training and evaluation rows: float64 or float32");
   po::positional_options_description positional;
   po::variables_map vm;
-  if (!ParseCommandLine("bench", "[--threads K] [--only TEXT] [--csv FILE]", args, options, positional, vm)) return 0;
+  if (!ParseCommandLine("bench", "[--threads K] [--precision P] [--only TEXT] [--csv FILE]", args, options, positional, vm)) return 0;
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   WCS_REQUIRE(repeats >= 1 && repeats <= 1000, "--repeats must be in [1, 1000], got " << repeats);
   WCS_REQUIRE(min_time >= 0 && min_time <= 600, "--min-time must be in [0, 600], got " << min_time);
+  WCS_REQUIRE(precision == "float64" || precision == "float32",
+              "--precision: expected float64 or float32, got '" << precision << "'");
+  const policy::MlpPrecision prec = precision == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
 
   std::vector<Row> rows;
   auto want = [&](const std::string& name) { return only.empty() || name.find(only) != std::string::npos; };
@@ -113,11 +118,11 @@ int RunBench(const Args& args) {
   for (const auto& [m, N, T] : {std::tuple{10, 300, 10}, std::tuple{10, 300, 40}, std::tuple{100, 300, 10}, std::tuple{1000, 300, 10}}) {
     const std::string name = "train-iteration paper-noisy m=" + std::to_string(m) + " N=" + std::to_string(N) + " T=" + std::to_string(T);
     if (!want(name)) continue;
-    bench::TrainWorkload w(m, N, T, threads);
+    bench::TrainWorkload w(m, N, T, threads, 1, prec);
     add(name, m, static_cast<double>(w.sample_steps()), w.flops(), [&] { w.Iterate(); });
   }
   if (want("evaluate paper-noisy 2000x40 four policies") || want("evaluate paper-noisy 2000x40 baselines")) {
-    bench::EvaluateWorkload w(10, 2000, 40, threads);
+    bench::EvaluateWorkload w(10, 2000, 40, threads, prec);
     add("evaluate paper-noisy 2000x40 four policies", 10, static_cast<double>(w.sample_steps(4)), 0, [&] { w.Run(); });
     add("evaluate paper-noisy 2000x40 baselines", 10, static_cast<double>(w.sample_steps(3)), 0, [&] {
       for (const char* name : {"equal", "control-aware", "myopic-optimal"}) w.Run(name);
@@ -131,7 +136,8 @@ int RunBench(const Args& args) {
     add(name, m, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
   }
 
-  std::printf("wcs bench: %u hardware threads; training and evaluation rows on %d threads, others on 1\n", hw, threads);
+  std::printf("wcs bench: %u hardware threads; training and evaluation rows on %d threads (network in %s), others on 1\n",
+              hw, threads, precision.c_str());
   std::printf("%-46s %12s %16s %16s %10s\n", "workload", "ms/run", "sample-steps/s", "plant-steps/s", "GFLOP/s");
   std::string out = "workload,m,seconds_per_run,sample_steps_per_run,sample_steps_per_s,plant_steps_per_s,gflop_per_s\n";
   for (const Row& r : rows) {

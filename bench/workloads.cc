@@ -75,8 +75,9 @@ rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol) {
   return s;
 }
 
-policy::LearnedPolicyConfig TunedPolicyConfig() {
+policy::LearnedPolicyConfig TunedPolicyConfig(policy::MlpPrecision precision) {
   policy::LearnedPolicyConfig c;
+  c.precision = precision;
   c.architecture = policy::Architecture::kCentral;
   c.features = policy::InputFeatures::kScaleInvariant;
   c.hidden = {64, 64};
@@ -140,9 +141,10 @@ double MlpWorkload::backward_flops() const { return MlpBackwardFlops(mlp_.layer_
 
 // --- training ---------------------------------------------------------------------------------
 
-TrainWorkload::TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed)
+TrainWorkload::TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed,
+                             policy::MlpPrecision precision)
     : system_(std::make_unique<rl::System>(PaperNoisySpec(m))) {
-  policy_ = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig());
+  policy_ = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig(precision));
   policy_->Initialize(seed);
   rl::TrainOptions o;
   o.iterations = 1000000;  // the schedules barely move over a benchmark's iterations
@@ -168,9 +170,9 @@ double TrainWorkload::flops() const {
 
 // --- evaluation -------------------------------------------------------------------------------
 
-EvaluateWorkload::EvaluateWorkload(int m, int episodes, int horizon, int threads)
+EvaluateWorkload::EvaluateWorkload(int m, int episodes, int horizon, int threads, policy::MlpPrecision precision)
     : system_(std::make_unique<rl::System>(PaperNoisySpec(m))), episodes_(episodes), horizon_(horizon), threads_(threads) {
-  auto learned = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig());
+  auto learned = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig(precision));
   learned->Initialize(1);
   policies_.push_back(std::move(learned));
   for (const auto& name : rl::BaselinePolicyNames()) policies_.push_back(rl::MakeBaselinePolicy(name, *system_));

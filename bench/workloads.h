@@ -28,7 +28,7 @@ rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol = 1e-6);
 
 /// The learner of `wcs reproduce paper-noisy` (app/learner_io.cc TunedLearner, policy section):
 /// central network 64-64, scale-invariant features.
-policy::LearnedPolicyConfig TunedPolicyConfig();
+policy::LearnedPolicyConfig TunedPolicyConfig(policy::MlpPrecision precision = policy::MlpPrecision::kFloat64);
 
 /// One environment batch stepped under the equal allocation (the policy costs nothing, so this
 /// is the simulator alone). Construct once, call Run for `steps` sample periods.
@@ -71,7 +71,8 @@ class MlpWorkload {
 /// paper-noisy with m plants, after the input normalisation has been fitted (no pre-training).
 class TrainWorkload {
  public:
-  TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed = 1);
+  TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed = 1,
+                policy::MlpPrecision precision = policy::MlpPrecision::kFloat64);
   void Iterate();
   long sample_steps() const { return static_cast<long>(trainer_->episodes()) * trainer_->horizon(); }
   int m() const { return system_->m(); }
@@ -93,7 +94,8 @@ class TrainWorkload {
 /// baselines, on common random numbers.
 class EvaluateWorkload {
  public:
-  EvaluateWorkload(int m, int episodes, int horizon, int threads);
+  EvaluateWorkload(int m, int episodes, int horizon, int threads,
+                   policy::MlpPrecision precision = policy::MlpPrecision::kFloat64);
   /// Runs all four policies (or only the one named, if not empty).
   void Run(const std::string& only = "");
   long sample_steps(int policies) const { return static_cast<long>(episodes_) * horizon_ * policies; }

@@ -1,13 +1,17 @@
 #!/bin/bash
 # Runs wcs and its PyTorch / numpy peer (bench/peer/peer.py) on the same machine, one after the
 # other, with the same thread count, and prints the throughput ratios wcs / peer.
-#   bash bench/peer/compare.sh [BUILD_DIR] [THREADS]      (defaults: build, 2)
+#   bash bench/peer/compare.sh [BUILD_DIR] [THREADS] [DTYPE]   (defaults: build, 2, float64)
+# DTYPE (float64 or float32) is the network's arithmetic on both sides (wcs --precision, torch
+# --dtype: the whole torch script then runs in that type; wcs keeps its simulator in double).
 # Needs Debian's python3-torch and python3-numpy (installed with apt-get if missing and possible).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 build=${1:-$root/build}
 threads=${2:-2}
+dtype=${3:-float64}
+[[ $dtype == float64 || $dtype == float32 ]] || { echo "compare.sh: DTYPE must be float64 or float32, got '$dtype'" >&2; exit 2; }
 py=/usr/bin/python3
 wcs=$build/wcs
 [ -x "$wcs" ] || { echo "compare.sh: $wcs not found; build first (cmake --build $build)" >&2; exit 2; }
@@ -20,10 +24,10 @@ if ! $py -c "import torch, numpy" 2>/dev/null; then
 fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; load: $(cut -d' ' -f1-3 /proc/loadavg)"
-"$wcs" bench --threads "$threads" --csv "$tmp/wcs.csv" --only "paper-noisy m=10 N" >/dev/null 2>&1
-"$wcs" bench --threads "$threads" --csv "$tmp/wcs-base.csv" --only "evaluate paper-noisy" >/dev/null 2>&1
-$py "$here/peer.py" --threads "$threads" > "$tmp/peer.csv"
+echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; network $dtype; load: $(cut -d' ' -f1-3 /proc/loadavg)"
+"$wcs" bench --threads "$threads" --precision "$dtype" --csv "$tmp/wcs.csv" --only "paper-noisy m=10 N" >/dev/null 2>&1
+"$wcs" bench --threads "$threads" --precision "$dtype" --csv "$tmp/wcs-base.csv" --only "evaluate paper-noisy" >/dev/null 2>&1
+$py "$here/peer.py" --threads "$threads" --dtype "$dtype" > "$tmp/peer.csv"
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
 $py - "$tmp/wcs.csv" "$tmp/wcs-base.csv" "$tmp/peer.csv" <<'PY'
 import csv, sys

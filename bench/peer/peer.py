@@ -63,6 +63,7 @@ def torch_peer(args):
     b = torch.tensor(b_np, dtype=dt)
     K = torch.tensor(K_np, dtype=dt)
     Md = torch.tensor(a_np ** 2 - (a_np - b_np * K_np) ** 2, dtype=dt)  # myopic gain D = M x^2
+    TINY, HUGE = torch.finfo(dt).tiny, torch.finfo(dt).max  # 1e-300 / 1e300 overflow in float32
 
     net = torch.nn.Sequential(torch.nn.Linear(2 * M + 1, 64), torch.nn.ReLU(), torch.nn.Linear(64, 64),
                               torch.nn.ReLU(), torch.nn.Linear(64, M)).to(dt)
@@ -115,11 +116,11 @@ def torch_peer(args):
             act = (mu + sigma * z).detach()
             logp.append((-0.5 * ((act - mu) / sigma) ** 2).sum(dim=1) - M * math.log(sigma))
             p = PMAX * torch.softmax(act, dim=1)
-            logscale.append(xo.pow(2).sum(dim=1).clamp_min(1e-300).log())
+            logscale.append(xo.pow(2).sum(dim=1).clamp_min(TINY).log())
             x, r = step(x, h, p, N)
             costs.append(r)
         with torch.no_grad():
-            c = torch.stack(costs, 1).clamp_min(1e-300).log()
+            c = torch.stack(costs, 1).clamp_min(TINY).log()
             L = torch.stack(logscale, 1)
             G = torch.zeros(N, T, dtype=dt)
             g = torch.zeros(N, dtype=dt)
@@ -140,10 +141,10 @@ def torch_peer(args):
         hp = h.clamp_min(0.0)
         w = hp * D
         active = w > 0
-        logw = torch.where(active, w.clamp_min(1e-300).log(), torch.full_like(w, -1e300))
+        logw = torch.where(active, w.clamp_min(TINY).log(), torch.full_like(w, -HUGE))
         hi = logw.max(dim=1, keepdim=True).values
         lo = hi - 60.0
-        hs = hp.clamp_min(1e-300)
+        hs = hp.clamp_min(TINY)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
             s = (torch.clamp(logw - mid, min=0.0) / hs).sum(dim=1, keepdim=True)
@@ -152,7 +153,7 @@ def torch_peer(args):
             hi = torch.where(big, hi, mid)
         p = torch.clamp(logw - 0.5 * (lo + hi), min=0.0) / hs
         tot = p.sum(dim=1, keepdim=True)
-        return torch.where(tot > 0, p * PMAX / tot.clamp_min(1e-300), torch.full_like(p, PMAX / M))
+        return torch.where(tot > 0, p * PMAX / tot.clamp_min(TINY), torch.full_like(p, PMAX / M))
 
     def allocate(name, xo, ho):
         if name == "learned":
