@@ -7,6 +7,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "common/allocator.h"
 #include "common/check.h"
 
 namespace {
@@ -25,6 +26,7 @@ void PrintHelp() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  wcs::KeepFreedMemory();
   const std::string first = argc > 1 ? argv[1] : "";
   if (argc < 2 || first == "--help" || first == "-h" || first == "help") {
     PrintHelp();

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "bench/workloads.h"
+#include "common/allocator.h"
 
 namespace {
 
@@ -18,6 +19,9 @@ using wcs::bench::EvaluateWorkload;
 using wcs::bench::MlpWorkload;
 using wcs::bench::TrainWorkload;
 using wcs::rl::Dynamics;
+
+// The benchmarks run with the allocator settings of the wcs program (common/allocator.h).
+const bool kAllocatorSet = (wcs::KeepFreedMemory(), true);
 
 int Threads() {
   if (const char* s = std::getenv("WCS_BENCH_THREADS")) return std::max(1, std::atoi(s));
@@ -70,7 +74,7 @@ void BM_MlpForwardBackward(benchmark::State& state) {
   state.counters["FLOP/s"] = benchmark::Counter(w.forward_flops() + w.backward_flops(), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["samples/s"] = benchmark::Counter(static_cast<double>(state.range(0)), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_MlpForwardBackward)->Arg(1)->Arg(50)->Arg(250)->Arg(1000)->Arg(4000);
+BENCHMARK(BM_MlpForwardBackward)->Arg(1)->Arg(50)->Arg(250)->Arg(500)->Arg(1000)->Arg(4000);
 
 // One REINFORCE iteration on paper-noisy with m plants; args: m, episodes, horizon.
 void BM_TrainIteration(benchmark::State& state) {
