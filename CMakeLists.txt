@@ -68,9 +68,11 @@ target_compile_options(wcs_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -
                                              -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
 if(WCS_MARCH)
   target_compile_options(wcs_options INTERFACE -march=${WCS_MARCH})
-  # GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized inside Eigen's kernels (not our code).
+  # GCC 12's own AVX-512 headers trip -Wuninitialized and -Wmaybe-uninitialized inside Eigen's
+  # kernels (_mm512_undefined_* in avx512fintrin.h, not our code); clang keeps both warnings on
+  # our code in the -Werror CI build.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND WCS_MARCH MATCHES "v4|native|avx512")
-    target_compile_options(wcs_options INTERFACE -Wno-maybe-uninitialized)
+    target_compile_options(wcs_options INTERFACE -Wno-maybe-uninitialized -Wno-uninitialized)
   endif()
 endif()
 if(WCS_WERROR)
@@ -79,6 +81,11 @@ endif()
 if(WCS_SANITIZE)
   target_compile_options(wcs_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
+  # The instrumentation stops clang from vectorising the loops marked independent
+  # (plants/cvode_integrator.cc), which it reports as a warning; that is expected there.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    target_compile_options(wcs_options INTERFACE -Wno-pass-failed)
+  endif()
   target_link_options(wcs_options INTERFACE -fsanitize=address,undefined)
 endif()
 if(WCS_FUZZ)
