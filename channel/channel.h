@@ -22,7 +22,7 @@ inline double SuccessProbability(double h, double p) {
 /// that less power delivered (the coupling common random numbers rely on).
 inline bool PacketArrives(double h, double p, double e1) {
   const double hp = h * p;
-  return hp > 0.0 && e1 < hp;
+  return (hp > 0.0) & (e1 < hp);  // no branch: the outcome is a coin flip, a branch mispredicts
 }
 
 /// Channel description for m plants.

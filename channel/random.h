@@ -4,6 +4,7 @@
 // different policies can be given the same draws (common random numbers).
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "channel/ziggurat_tables.h"
@@ -69,38 +70,49 @@ class RandomStream {
   /// compare. The wedges use exp, the tail beyond R Marsaglia's method (two logs): both rare.
   /// Tables are fixed constants (channel/ziggurat_tables.h), so the numbers do not depend on
   /// the platform's libm.
-  double Normal() {
+  double Normal() { return NormalFrom(NextU64()); }
+
+  /// Unit exponential (mean 1) by the 256-layer ziggurat; the tail beyond R is R + Exp(1) by
+  /// memorylessness.
+  double Exponential() { return ExponentialFrom(NextU64()); }
+
+  /// Exponential with the given rate (mean 1 / rate).
+  double Exponential(double rate) { return Exponential() / rate; }
+
+  /// out[0..n) = n successive Normal() calls (the same numbers, the stream left where those calls
+  /// leave it): the form hot loops use, so that a vectorised generator can replace it in one place.
+  void Normals(double* out, int n);
+  /// out[0..n) = n successive Exponential() calls, in the same way.
+  void Exponentials(double* out, int n);
+
+ private:
+  // The rest of a Normal() whose first 64-bit draw was `bits` (the ziggurat's loop).
+  double NormalFrom(std::uint64_t bits) {
     using namespace ziggurat;
     for (;;) {
-      const std::uint64_t bits = NextU64();
       const int i = static_cast<int>(bits & 0xff);
       const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-52 - 1.0;  // (-1, 1), symmetric
       const double x = u * kNormalX[i];
       if (std::abs(x) < kNormalX[i + 1]) return x;
       if (i == 0) return NormalTail(u < 0);
       if (kNormalF[i + 1] + (kNormalF[i] - kNormalF[i + 1]) * Uniform() < std::exp(-0.5 * x * x)) return x;
+      bits = NextU64();
     }
   }
 
-  /// Unit exponential (mean 1) by the 256-layer ziggurat; the tail beyond R is R + Exp(1) by
-  /// memorylessness.
-  double Exponential() {
+  double ExponentialFrom(std::uint64_t bits) {
     using namespace ziggurat;
     for (;;) {
-      const std::uint64_t bits = NextU64();
       const int i = static_cast<int>(bits & 0xff);
       const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
       const double x = u * kExpX[i];
       if (x < kExpX[i + 1]) return x;
       if (i == 0) return kExpR - std::log(Uniform());
       if (kExpF[i + 1] + (kExpF[i] - kExpF[i + 1]) * Uniform() < std::exp(-x)) return x;
+      bits = NextU64();
     }
   }
 
-  /// Exponential with the given rate (mean 1 / rate).
-  double Exponential(double rate) { return Exponential() / rate; }
-
- private:
   // The normal tail |z| > R (Marsaglia, 1964): x = -ln(U1) / R, accepted when -2 ln(U2) >= x^2.
   double NormalTail(bool negative) {
     const double r = ziggurat::kNormalR;
@@ -114,5 +126,11 @@ class RandomStream {
 
   std::uint64_t state_;
 };
+
+/// Draws of one step for many streams at once: for e < n, out[e * stride + k] (k < len) is the k-th
+/// of `len` successive Normal() calls of RandomStream(keys[e], step).
+void Normals(const EpisodeKey* keys, std::uint64_t step, int n, int len, double* out, std::ptrdiff_t stride);
+/// The same for Exponential().
+void Exponentials(const EpisodeKey* keys, std::uint64_t step, int n, int len, double* out, std::ptrdiff_t stride);
 
 }  // namespace wcs::channel

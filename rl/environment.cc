@@ -70,6 +70,9 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   next_.setZero(nx, capacity);
   dx_.setZero(nx, capacity);
   h_.setZero(m, capacity);
+  packet_draw_.setZero(m, capacity);
+  fading_rate_.resize(m);
+  for (int i = 0; i < m; ++i) fading_rate_[i] = sys_.plants()[i].fading_rate;
   h_obs_.setZero(m, capacity);
   success_.setZero(m, capacity);
   u_cmd_.setZero(nu, capacity);
@@ -78,6 +81,18 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
   for (auto* keys : {&key_fading_, &key_obs_x_, &key_obs_h_, &key_packet_, &key_noise_}) keys->resize(capacity);
+  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear;
+  for (const PlantModel& pm : sys_.plants()) {
+    scalar_discrete_ = scalar_discrete_ && pm.n == 1 && pm.q == 1;
+    if (pm.n != 1 || pm.q != 1) continue;
+    scalar_.kneg.push_back(-pm.K(0, 0));
+    scalar_.x0.push_back(pm.x_op[0]);
+    scalar_.u0.push_back(pm.u_op[0]);
+    scalar_.a.push_back(pm.discretisation.A(0, 0));
+    scalar_.b.push_back(pm.discretisation.B(0, 0));
+    scalar_.w.push_back(pm.W_factor(0, 0));
+    scalar_.q.push_back(pm.cost_Q(0, 0));
+  }
   if (sys_.spec().dynamics == Dynamics::kNonlinear) {
     std::vector<const plants::Plant*> models;
     for (const PlantModel& pm : sys_.plants()) {
@@ -132,8 +147,7 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
     key_noise_[e] = channel::EpisodeKey(seed, Purpose::kProcessNoise, ep);
   }
   for (int e = 0; e < n; ++e) {
-    RandomStream rs(seed, Purpose::kInitialState, first_ + e, 0);
-    for (int j = 0; j < nx; ++j) z[j] = rs.Normal();
+    RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
     const double s = initial_scale ? (*initial_scale)[e] : 1.0;
     for (const PlantModel& pm : sys_.plants()) {
       x_.col(e).segment(pm.offset, pm.n) = pm.x_op + s * (pm.S0_factor * z.segment(pm.offset, pm.n));
@@ -150,22 +164,30 @@ void Environment::Observe() {
   const int m = sys_.m(), nx = sys_.state_dim();
   const double sx = std::sqrt(sys_.spec().observation_state_variance);
   const double sh = std::sqrt(sys_.spec().observation_fading_variance);
-  const auto& pms = sys_.plants();
+  // All episodes' draws of a purpose at once (channel::Normals / Exponentials: the numbers one
+  // scalar call per entry gives), then the noise is applied to the whole batch.
+  channel::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
+  const double* rate = fading_rate_.data();
   for (int e = 0; e < n_; ++e) {
-    RandomStream fading(key_fading_[e], t_);
-    for (int i = 0; i < m; ++i) h_(i, e) = fading.Exponential(pms[i].fading_rate);
-    if (sx > 0) {
-      RandomStream obs(key_obs_x_[e], t_);
-      for (int j = 0; j < nx; ++j) x_obs_(j, e) = x_(j, e) + sx * obs.Normal();
-    } else {
-      x_obs_.col(e) = x_.col(e);
-    }
-    if (sh > 0) {
-      RandomStream obs(key_obs_h_[e], t_);
-      for (int i = 0; i < m; ++i) h_obs_(i, e) = h_(i, e) + sh * obs.Normal();
-    } else {
-      h_obs_.col(e) = h_.col(e);
-    }
+    double* he = h_.col(e).data();
+    for (int i = 0; i < m; ++i) he[i] /= rate[i];
+  }
+  const Eigen::Index nxe = Eigen::Index{nx} * n_, me = Eigen::Index{m} * n_;
+  const double* x = x_.data();
+  double* xo = x_obs_.data();
+  if (sx > 0) {
+    channel::Normals(key_obs_x_.data(), t_, n_, nx, xo, nx);
+    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j] + sx * xo[j];
+  } else {
+    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j];
+  }
+  const double* h = h_.data();
+  double* ho = h_obs_.data();
+  if (sh > 0) {
+    channel::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
+    for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j] + sh * ho[j];
+  } else {
+    for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j];
   }
 }
 
@@ -176,6 +198,10 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   const auto& pms = sys_.plants();
   const auto& xc = spec.controller_uses_observation ? x_obs_ : x_;
 
+  if (scalar_discrete_) {
+    StepScalarDiscrete(p);
+    return;
+  }
   const int nu = sys_.input_dim();
   // Scalar plants (n = q = 1) take loops over their row with scalar coefficients: Eigen's
   // dynamic-size products of 1 x 1 matrices were a sixth of a step's instructions (callgrind).
@@ -197,13 +223,13 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
     u.colwise() += pm.u_op;
   }
   // Packets: success with probability q(h, p); a lost packet applies u* or holds the last input.
+  // The draw is taken whatever the allocation, so policies compared on common random numbers
+  // see the same draws.
+  channel::Exponentials(key_packet_.data(), t_, n_, m, packet_draw_.data(), m);
   for (int e = 0; e < n_; ++e) {
-    RandomStream packet(key_packet_[e], t_);
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
-      // The draw is taken whatever the allocation, so policies compared on common random
-      // numbers see the same draws.
-      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet.Exponential());
+      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet_draw_(i, e));
       success_(i, e) = ok ? 1.0 : 0.0;
       if (pm.q == 1) {  // selects instead of branches and segment copies (outcomes are coin flips)
         const Eigen::Index j = Eigen::Index{e} * nu + pm.input_offset;
@@ -274,14 +300,9 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       if (!diverged_[e]) x_.col(e) = next_.col(e);
   }
   // Process noise at the sample instant: standard normal draws in dx_, shaped by W's factor.
-  for (int e = 0; e < n_; ++e) {
-    if (diverged_[e]) {
-      dx_.col(e).setZero();
-      continue;
-    }
-    RandomStream noise(key_noise_[e], t_);
-    for (int j = 0; j < nx; ++j) dx_(j, e) = noise.Normal();
-  }
+  channel::Normals(key_noise_.data(), t_, n_, nx, dx_.data(), nx);
+  for (int e = 0; e < n_; ++e)
+    if (diverged_[e]) dx_.col(e).setZero();
   cost_.head(n_).setZero();
   for (const PlantModel& pm : pms) {
     if (pm.n == 1) {
@@ -306,6 +327,86 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
     d = xb.colwise() - pm.x_op;
     qd.noalias() = pm.cost_Q * d;
     cost_.head(n_) += d.cwiseProduct(qd).colwise().sum().transpose();
+  }
+  for (int e = 0; e < n_; ++e) {
+    if (diverged_[e]) {
+      cost_[e] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const auto xe = x_.col(e);
+    if (!std::isfinite(cost_[e]) || !xe.allFinite() || xe.cwiseAbs().maxCoeff() > kDivergenceBound) {
+      diverged_[e] = 1;
+      cost_[e] = std::numeric_limits<double>::infinity();
+    }
+  }
+  ++t_;
+}
+
+// a * b + c as the general path's `a * b + c` compiles: one fused multiply-add where the target
+// has FMA (GCC contracts the first product of a sum), two roundings where it has not.
+inline double Fma(double a, double b, double c) {
+#ifdef __FMA__
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
+// Every plant scalar (n = q = 1) and discrete-time dynamics (linear or linearised): the whole
+// step is one pass per episode over its m plants, with selects instead of branches (packet
+// outcomes are coin flips) and a loop over plants the compiler vectorises. Bit for bit the
+// general path's arithmetic: the same expressions, each episode's cost summed in plant order.
+void Environment::StepScalarDiscrete(const Eigen::Ref<const Matrix>& p) {
+  const int m = sys_.m();
+  const ScenarioSpec& spec = sys_.spec();
+  const bool hold = spec.loss_action == LossAction::kHold;
+  const double* __restrict kneg = scalar_.kneg.data();
+  const double* __restrict x0 = scalar_.x0.data();
+  const double* __restrict u0 = scalar_.u0.data();
+  const double* __restrict a = scalar_.a.data();
+  const double* __restrict b = scalar_.b.data();
+  const double* __restrict w = scalar_.w.data();
+  const double* __restrict q = scalar_.q.data();
+  channel::Exponentials(key_packet_.data(), t_, n_, m, packet_draw_.data(), m);
+  channel::Normals(key_noise_.data(), t_, n_, m, dx_.data(), m);
+  const Matrix& xc_all = spec.controller_uses_observation ? x_obs_ : x_;
+  for (int e = 0; e < n_; ++e) {
+    const Eigen::Index col = Eigen::Index{e} * m;
+    double* __restrict x = x_.data() + col;
+    const double* __restrict xc = xc_all.data() + col;
+    const double* __restrict h = h_.data() + col;
+    const double* __restrict pe = p.data() + Eigen::Index{e} * p.outerStride();
+    const double* __restrict draw = packet_draw_.data() + col;
+    const double* __restrict noise = dx_.data() + col;
+    double* __restrict succ = success_.data() + col;
+    double* __restrict applied = u_applied_.data() + col;
+    double* __restrict last = u_last_.data() + col;
+    double* __restrict cmd = u_cmd_.data() + col;
+    double* __restrict next = next_.data() + col;
+    const bool live = diverged_[e] == 0;
+    for (int i = 0; i < m; ++i) {
+      const double c = Fma(kneg[i], xc[i] - x0[i], u0[i]);  // u = u* - K (x_c - x*)
+      const double hp = h[i] * pe[i];
+      const bool ok = (hp > 0.0) & (draw[i] < hp);  // channel::PacketArrives
+      const double l = last[i];
+      const double u = ok ? c : (hold ? l : u0[i]);
+      cmd[i] = c;
+      succ[i] = ok ? 1.0 : 0.0;
+      applied[i] = u;
+      last[i] = ok ? c : l;
+      next[i] = Fma(a[i], x[i] - x0[i], b[i] * (u - u0[i])) + x0[i];
+    }
+    if (live) {
+      double cost = 0.0;
+      for (int i = 0; i < m; ++i) {
+        x[i] = Fma(w[i], noise[i], next[i]);
+        const double d = x[i] - x0[i];
+        cost = Fma(d, q[i] * d, cost);
+      }
+      cost_[e] = cost;
+    } else {
+      for (int i = 0; i < m; ++i) x[i] += w[i] * 0.0;  // as the general path: no noise, no dynamics
+    }
   }
   for (int e = 0; e < n_; ++e) {
     if (diverged_[e]) {

@@ -110,6 +110,15 @@ class Environment {
   std::uint64_t seed_ = 0;
   std::uint64_t first_ = 0;
   Matrix x_, x_obs_, h_, h_obs_, success_, u_cmd_, u_applied_, u_last_, dx_, next_;
+  Matrix packet_draw_;   // this step's Exp(1) packet draws, m x n
+  // Every plant scalar and discrete-time dynamics: Step takes StepScalarDiscrete with these
+  // per-plant coefficients (-K, x*, u*, A, B, W's factor, Q).
+  bool scalar_discrete_ = false;
+  struct {
+    std::vector<double> kneg, x0, u0, a, b, w, q;
+  } scalar_;
+  void StepScalarDiscrete(const Eigen::Ref<const Matrix>& p);
+  Vector fading_rate_;   // lambda_i per plant
   // Step-independent parts of the per-episode stream keys, set by Reset (hoisted out of the
   // step loop; the streams are the same as RandomStream(seed, purpose, episode, step)).
   std::vector<channel::EpisodeKey> key_fading_, key_obs_x_, key_obs_h_, key_packet_, key_noise_;

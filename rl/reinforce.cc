@@ -261,10 +261,7 @@ IterationStats Trainer::Iterate(int it) {
       env.Observe();
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       auto z = Z.middleCols(col, n);
-      for (int e = 0; e < n; ++e) {
-        RandomStream rs(policy_keys[e], t);
-        for (int j = 0; j < k; ++j) z(j, e) = rs.Normal();
-      }
+      channel::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
       X.middleCols(col, n) = env.x_obs();
       H.middleCols(col, n) = env.h_obs();
       const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws);

@@ -50,6 +50,75 @@ TEST(RandomStream, SameKeyGivesTheSameNumbers) {
   for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k], b[k]) << "draw " << k;
 }
 
+// The batched draws against the scalar calls they stand for: every length from 0 to 40 (whole
+// and partial blocks of eight, as a vectorised generator takes them), 20000 streams, so that
+// first tries fail at every position and the tails are reached. The two must agree bit for bit and leave the stream in the same place.
+template <class Batch, class Scalar>
+void ExpectBatchEqualsScalar(const char* what, Batch batch, Scalar scalar) {
+  long long rejected_streams = 0, compared = 0;
+  std::vector<double> got(40), want(40);
+  for (std::uint64_t episode = 0; episode < 20000; ++episode) {
+    const int n = static_cast<int>(episode % 41);
+    RandomStream a(11, Purpose::kTest, episode, 5), b(11, Purpose::kTest, episode, 5), words(11, Purpose::kTest, episode, 5);
+    batch(a, got.data(), n);
+    for (int k = 0; k < n; ++k) want[k] = scalar(b);
+    for (int k = 0; k < n; ++k) {
+      ASSERT_EQ(got[k], want[k]) << what << ": stream " << episode << ", draw " << k << " of " << n;
+      ++compared;
+    }
+    const std::uint64_t next = b.NextU64();
+    ASSERT_EQ(a.NextU64(), next) << what << ": stream " << episode << " left in another place";
+    for (int k = 0; k < n; ++k) words.NextU64();
+    rejected_streams += words.NextU64() != next;  // the scalar calls took more than one word each
+  }
+  EXPECT_EQ(compared, 20000LL / 41 * (40 * 41 / 2) + [] { long long s = 0; for (int n = 0; n < 20000 % 41; ++n) s += n; return s; }());
+  // About 1.2% of first tries fail: thousands of streams must have gone through the slow path.
+  EXPECT_GT(rejected_streams, 1000) << what;
+}
+
+TEST(RandomStream, BatchedNormalsAreTheScalarNormals) {
+  ExpectBatchEqualsScalar("Normals", [](RandomStream& r, double* out, int n) { r.Normals(out, n); },
+                          [](RandomStream& r) { return r.Normal(); });
+}
+
+TEST(RandomStream, BatchedExponentialsAreTheScalarExponentials) {
+  ExpectBatchEqualsScalar("Exponentials", [](RandomStream& r, double* out, int n) { r.Exponentials(out, n); },
+                          [](RandomStream& r) { return r.Exponential(); });
+}
+
+// The many-stream draws against one scalar stream per episode: lengths 0..20, 700 streams per
+// length, a stride wider than the length whose gaps must stay untouched.
+template <class Batch, class Scalar>
+void ExpectStreamsEqualScalar(const char* what, Batch batch, Scalar scalar) {
+  constexpr int kStreams = 700;
+  long long redrawn = 0;
+  for (int len = 0; len <= 20; ++len) {
+    const int stride = len + 3;
+    std::vector<EpisodeKey> keys(kStreams);
+    for (int e = 0; e < kStreams; ++e) keys[e] = EpisodeKey(5, Purpose::kTest, 1000 * len + e);
+    std::vector<double> got(static_cast<std::size_t>(kStreams) * stride, -7.0);
+    batch(keys.data(), 9, kStreams, len, got.data(), stride);
+    for (int e = 0; e < kStreams; ++e) {
+      RandomStream rs(keys[e], 9), words(keys[e], 9);
+      for (int k = 0; k < len; ++k)
+        ASSERT_EQ(got[e * stride + k], scalar(rs)) << what << ": length " << len << ", stream " << e << ", draw " << k;
+      for (int k = len; k < stride; ++k) ASSERT_EQ(got[e * stride + k], -7.0) << what << ": wrote into the gap";
+      for (int k = 0; k < len; ++k) words.NextU64();
+      redrawn += words.NextU64() != rs.NextU64();
+    }
+  }
+  EXPECT_GT(redrawn, 500) << what << ": the redraw path must have been taken";
+}
+
+TEST(RandomStream, ManyStreamNormalsAreTheScalarNormals) {
+  ExpectStreamsEqualScalar("Normals", [](auto... a) { Normals(a...); }, [](RandomStream& r) { return r.Normal(); });
+}
+
+TEST(RandomStream, ManyStreamExponentialsAreTheScalarExponentials) {
+  ExpectStreamsEqualScalar("Exponentials", [](auto... a) { Exponentials(a...); },
+                           [](RandomStream& r) { return r.Exponential(); });
+}
+
 struct KeyChange {
   std::string name;
   std::uint64_t seed;
