@@ -76,7 +76,7 @@ void MyopicOptimalPolicy::WaterFillBisection(const double* h, const double* D, i
 }
 
 void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, double p_max, double* p) {
-  constexpr int kStack = 64;
+  constexpr int kStack = 64, kRankMax = 32;
   int idx_stack[kStack];
   double log_w_stack[kStack];
   thread_local std::vector<int> idx_heap;
@@ -99,8 +99,22 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
     for (int i = 0; i < m; ++i) p[i] = p_max / m;
     return;
   }
-  // Decreasing L; ties by index so the order (and the result) is deterministic.
-  std::sort(idx, idx + k, [&](int a, int b) { return log_w[a] > log_w[b] || (log_w[a] == log_w[b] && a < b); });
+  // Decreasing L; ties by index so the order (and the result) is deterministic. For small k each
+  // candidate's place is counted without branches (the data are random, so a sort's branches
+  // mispredict); it is the same order: idx[] is increasing, so "ties by index" is "by position".
+  if (k <= kRankMax) {
+    double L[kRankMax];
+    int order[kRankMax];
+    for (int j = 0; j < k; ++j) L[j] = log_w[idx[j]];
+    for (int a = 0; a < k; ++a) {
+      int rank = 0;
+      for (int b = 0; b < k; ++b) rank += (L[b] > L[a]) | ((L[b] == L[a]) & (b < a));
+      order[rank] = idx[a];
+    }
+    for (int j = 0; j < k; ++j) idx[j] = order[j];
+  } else {
+    std::sort(idx, idx + k, [&](int a, int b) { return log_w[a] > log_w[b] || (log_w[a] == log_w[b] && a < b); });
+  }
   // Levels relative to the largest L (finite differences even when the logs are large):
   // level_j = L_top + (sum (L_i - L_top) / h_i - p_max) / sum 1 / h_i over the first j.
   const double top = log_w[idx[0]];

@@ -352,6 +352,28 @@ inline double Fma(double a, double b, double c) {
 #endif
 }
 
+// One episode's inputs and next states (before noise) for m scalar plants. A function of its own
+// so that the restrict-qualified parameters let the compiler vectorise the loop over plants.
+void ScalarPlantsInputs(int m, bool hold, const double* __restrict kneg, const double* __restrict x0,
+                        const double* __restrict u0, const double* __restrict a, const double* __restrict b,
+                        const double* __restrict xc, const double* __restrict x, const double* __restrict h,
+                        const double* __restrict p, const double* __restrict draw, double* __restrict cmd,
+                        double* __restrict succ, double* __restrict applied, double* __restrict last,
+                        double* __restrict next) {
+  for (int i = 0; i < m; ++i) {
+    const double c = Fma(kneg[i], xc[i] - x0[i], u0[i]);  // u = u* - K (x_c - x*)
+    const double hp = h[i] * p[i];
+    const bool ok = (hp > 0.0) & (draw[i] < hp);  // channel::PacketArrives
+    const double l = last[i];
+    const double u = ok ? c : (hold ? l : u0[i]);
+    cmd[i] = c;
+    succ[i] = ok ? 1.0 : 0.0;
+    applied[i] = u;
+    last[i] = ok ? c : l;
+    next[i] = Fma(a[i], x[i] - x0[i], b[i] * (u - u0[i])) + x0[i];
+  }
+}
+
 // Every plant scalar (n = q = 1) and discrete-time dynamics (linear or linearised): the whole
 // step is one pass per episode over its m plants, with selects instead of branches (packet
 // outcomes are coin flips) and a loop over plants the compiler vectorises. Bit for bit the
@@ -360,42 +382,31 @@ void Environment::StepScalarDiscrete(const Eigen::Ref<const Matrix>& p) {
   const int m = sys_.m();
   const ScenarioSpec& spec = sys_.spec();
   const bool hold = spec.loss_action == LossAction::kHold;
-  const double* __restrict kneg = scalar_.kneg.data();
-  const double* __restrict x0 = scalar_.x0.data();
-  const double* __restrict u0 = scalar_.u0.data();
-  const double* __restrict a = scalar_.a.data();
-  const double* __restrict b = scalar_.b.data();
-  const double* __restrict w = scalar_.w.data();
-  const double* __restrict q = scalar_.q.data();
+  const double* kneg = scalar_.kneg.data();
+  const double* x0 = scalar_.x0.data();
+  const double* u0 = scalar_.u0.data();
+  const double* a = scalar_.a.data();
+  const double* b = scalar_.b.data();
+  const double* w = scalar_.w.data();
+  const double* q = scalar_.q.data();
   channel::Exponentials(key_packet_.data(), t_, n_, m, packet_draw_.data(), m);
   channel::Normals(key_noise_.data(), t_, n_, m, dx_.data(), m);
   const Matrix& xc_all = spec.controller_uses_observation ? x_obs_ : x_;
   for (int e = 0; e < n_; ++e) {
     const Eigen::Index col = Eigen::Index{e} * m;
-    double* __restrict x = x_.data() + col;
-    const double* __restrict xc = xc_all.data() + col;
-    const double* __restrict h = h_.data() + col;
-    const double* __restrict pe = p.data() + Eigen::Index{e} * p.outerStride();
-    const double* __restrict draw = packet_draw_.data() + col;
-    const double* __restrict noise = dx_.data() + col;
-    double* __restrict succ = success_.data() + col;
-    double* __restrict applied = u_applied_.data() + col;
-    double* __restrict last = u_last_.data() + col;
-    double* __restrict cmd = u_cmd_.data() + col;
-    double* __restrict next = next_.data() + col;
+    double* x = x_.data() + col;
+    const double* xc = xc_all.data() + col;
+    const double* h = h_.data() + col;
+    const double* pe = p.data() + Eigen::Index{e} * p.outerStride();
+    const double* draw = packet_draw_.data() + col;
+    const double* noise = dx_.data() + col;
+    double* succ = success_.data() + col;
+    double* applied = u_applied_.data() + col;
+    double* last = u_last_.data() + col;
+    double* cmd = u_cmd_.data() + col;
+    double* next = next_.data() + col;
     const bool live = diverged_[e] == 0;
-    for (int i = 0; i < m; ++i) {
-      const double c = Fma(kneg[i], xc[i] - x0[i], u0[i]);  // u = u* - K (x_c - x*)
-      const double hp = h[i] * pe[i];
-      const bool ok = (hp > 0.0) & (draw[i] < hp);  // channel::PacketArrives
-      const double l = last[i];
-      const double u = ok ? c : (hold ? l : u0[i]);
-      cmd[i] = c;
-      succ[i] = ok ? 1.0 : 0.0;
-      applied[i] = u;
-      last[i] = ok ? c : l;
-      next[i] = Fma(a[i], x[i] - x0[i], b[i] * (u - u0[i])) + x0[i];
-    }
+    ScalarPlantsInputs(m, hold, kneg, x0, u0, a, b, xc, x, h, pe, draw, cmd, succ, applied, last, next);
     if (live) {
       double cost = 0.0;
       for (int i = 0; i < m; ++i) {

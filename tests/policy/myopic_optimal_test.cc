@@ -103,7 +103,7 @@ TEST(WaterFilling, ClosedFormAgreesWithBisection) {
   // Two methods for the same level: the sorted closed form against bisection on log nu, on
   // random instances with wide ranges of fading and gains, ties, and plants that gain nothing.
   double worst = 0.0;
-  for (int m : {1, 2, 5, 10, 100, 1000}) {
+  for (int m : {1, 2, 5, 10, 32, 33, 100, 1000}) {  // up to 32 candidates ranked, more sorted
     for (int trial = 0; trial < 200; ++trial) {
       channel::RandomStream rs(23, channel::Purpose::kTest, m, trial);
       std::vector<double> h(m), D(m), a(m), b(m);
