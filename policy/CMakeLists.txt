@@ -3,6 +3,7 @@ add_library(wcs_policy STATIC
   baselines.cc
   myopic_optimal.cc
   mlp.cc
+  gemm.cc
   gaussian_softmax.cc
   dirichlet.cc
   learned_policy.cc)

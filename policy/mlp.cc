@@ -5,6 +5,7 @@
 
 #include "channel/random.h"
 #include "common/check.h"
+#include "policy/gemm.h"
 
 namespace wcs::policy {
 
@@ -26,6 +27,45 @@ void CheckSizes(const std::vector<int>& sizes) {
 template <typename M>
 void EnsureShape(M& m, Index rows, Index cols) {
   if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
+}
+
+#ifdef __AVX512F__
+constexpr bool kOwnKernel = true;  // policy/gemm.h: no packing, the layer's epilogue fused
+#else
+constexpr bool kOwnKernel = false;  // Eigen's products (the kernel's fallback is a plain loop)
+#endif
+
+// z = W x (+ bias, ReLU) for column-major W (rows x cols) and x (cols x N).
+template <typename T, typename MW, typename MX, typename MZ>
+void LayerForward(const MW& W, const T* bias, bool relu, const MX& x, MZ& z) {
+  gemm::Epilogue<T> ep;
+  ep.bias = bias;
+  ep.relu = relu;
+  gemm::Multiply<T>(static_cast<int>(W.rows()), static_cast<int>(x.cols()), static_cast<int>(W.cols()), W.data(),
+                    W.outerStride(), x.data(), 1, x.outerStride(), z.data(), z.outerStride(), ep);
+}
+
+// gW (+)= delta input' for delta (rows x N) and input (cols x N).
+template <typename T, typename MD, typename MI, typename MG>
+void WeightGradient(const MD& delta, const MI& input, bool accumulate, MG& gW) {
+  gemm::Epilogue<T> ep;
+  ep.accumulate = accumulate;
+  gemm::Multiply<T>(static_cast<int>(delta.rows()), static_cast<int>(input.rows()), static_cast<int>(delta.cols()),
+                    delta.data(), delta.outerStride(), input.data(), input.outerStride(), 1, gW.data(),
+                    gW.outerStride(), ep);
+}
+
+// out = W' delta, times (gate > 0) if gate is given; Wt receives W' (column-major).
+template <typename T, typename MW, typename MD, typename MO, typename MT, typename MGate>
+void LayerBackward(const MW& W, const MD& delta, MT& Wt, MO& out, const MGate* gate) {
+  Wt = W.transpose();
+  gemm::Epilogue<T> ep;
+  if (gate != nullptr) {
+    ep.gate = gate->data();
+    ep.ldg = gate->outerStride();
+  }
+  gemm::Multiply<T>(static_cast<int>(Wt.rows()), static_cast<int>(delta.cols()), static_cast<int>(Wt.cols()), Wt.data(),
+                    Wt.outerStride(), delta.data(), 1, delta.outerStride(), out.data(), out.outerStride(), ep);
 }
 
 }  // namespace
@@ -150,6 +190,10 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
     ws->activations_f[0] = X.cast<float>();
     for (int l = 0; l < L; ++l) {
       Eigen::MatrixXf& z = ws->activations_f[l + 1];
+      if (kOwnKernel) {
+        LayerForward<float>(weight_f_[l], bias_f_[l].data(), l + 1 < L, ws->activations_f[l], z);
+        continue;
+      }
       z.noalias() = weight_f_[l] * ws->activations_f[l];
       z.colwise() += bias_f_[l];
       if (l + 1 < L) z = z.cwiseMax(0.0f);
@@ -164,6 +208,10 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
   ws->activations[0] = X;
   for (int l = 0; l < L; ++l) {
     MatrixXd& z = ws->activations[l + 1];
+    if (kOwnKernel) {
+      LayerForward<double>(weight(l), bias(l).data(), l + 1 < L, ws->activations[l], z);
+      continue;
+    }
     z.noalias() = weight(l) * ws->activations[l];
     z.colwise() += bias(l);
     if (l + 1 < L) z = z.cwiseMax(0.0);
@@ -242,7 +290,11 @@ void Mlp::BackwardImplF(const Activation& activation, Index N, const Eigen::Ref<
     Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
     Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
     EnsureShape(ws->gradient_f, sizes_[l + 1], sizes_[l]);
-    ws->gradient_f.noalias() = delta * input.transpose();
+    if (kOwnKernel) {
+      WeightGradient<float>(delta, input, false, ws->gradient_f);
+    } else {
+      ws->gradient_f.noalias() = delta * input.transpose();
+    }
     if (accumulate) {
       gW += ws->gradient_f.cast<double>();
       gb += delta.rowwise().sum().cast<double>();
@@ -252,8 +304,13 @@ void Mlp::BackwardImplF(const Activation& activation, Index N, const Eigen::Ref<
     }
     if (l > 0) {
       Eigen::MatrixXf& prev = ws->deltas_f[l - 1];
-      prev.noalias() = weight_f_[l].transpose() * delta;
-      prev.array() *= (input.array() > 0.0f).template cast<float>();
+      if (kOwnKernel) {
+        ws->weight_t_f.resize(L);
+        LayerBackward<float>(weight_f_[l], delta, ws->weight_t_f[l], prev, &input);
+      } else {
+        prev.noalias() = weight_f_[l].transpose() * delta;
+        prev.array() *= (input.array() > 0.0f).template cast<float>();
+      }
     } else if (dX != nullptr) {
       EnsureShape(*dX, input_dim(), N);
       *dX = (weight_f_[0].transpose() * delta).cast<double>();
@@ -276,18 +333,28 @@ void Mlp::BackwardImpl(const Activation& activation, Index N, const Eigen::Ref<c
     Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
     Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
     const auto& input = activation(l);
-    if (accumulate) {
+    if (kOwnKernel) {
+      WeightGradient<double>(delta, input, accumulate, gW);
+    } else if (accumulate) {
       gW.noalias() += delta * input.transpose();
-      gb += delta.rowwise().sum();
     } else {
       gW.noalias() = delta * input.transpose();
+    }
+    if (accumulate) {
+      gb += delta.rowwise().sum();
+    } else {
       gb = delta.rowwise().sum();
     }
     if (l > 0) {
       MatrixXd& prev = ws->deltas[l - 1];
-      prev.noalias() = weight(l).transpose() * delta;
       // ReLU'(pre) = 1 where the output is > 0, else 0 (the derivative at 0 is taken as 0).
-      prev.array() *= (input.array() > 0.0).template cast<double>();
+      if (kOwnKernel) {
+        ws->weight_t.resize(L);
+        LayerBackward<double>(weight(l), delta, ws->weight_t[l], prev, &input);
+      } else {
+        prev.noalias() = weight(l).transpose() * delta;
+        prev.array() *= (input.array() > 0.0).template cast<double>();
+      }
     } else if (dX != nullptr) {
       EnsureShape(*dX, input_dim(), N);
       dX->noalias() = weight(0).transpose() * delta;

@@ -48,6 +48,8 @@ struct MlpWorkspace {
   std::vector<Eigen::MatrixXf> activations_f;
   std::vector<Eigen::MatrixXf> deltas_f;
   Eigen::MatrixXf gradient_f;  ///< one layer's weight gradient before it is added in double
+  std::vector<Eigen::MatrixXd> weight_t;  ///< per layer, W' for the backward pass (policy/gemm.h)
+  std::vector<Eigen::MatrixXf> weight_t_f;
 
   /// The output of the last Forward, d_out x N.
   const Eigen::MatrixXd& output() const { return activations.back(); }

@@ -1,0 +1,118 @@
+// policy::gemm::Multiply against a long-double triple loop (an independent reference): every
+// shape class the kernel distinguishes (row blocks of one and two vectors and their remainders,
+// 1..8 remaining columns, inner dimensions from 1 to several hundred), both strides of B, and
+// each epilogue, in double and float. The tolerance is the rounding bound of a k-term dot
+// product, 2 k eps sum |a b|.
+
+#include "policy/gemm.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "channel/random.h"
+
+namespace wcs::policy::gemm {
+namespace {
+
+template <typename T>
+void CheckShape(int m, int n, int k, bool b_transposed, bool accumulate, bool bias, bool relu, bool gate,
+                std::uint64_t seed, double* worst) {
+  channel::RandomStream rs(seed, channel::Purpose::kTest, m * 1000 + n, k);
+  const int lda = m + 3, ldc = m + 1, ldg = m + 2;
+  const int ldb = b_transposed ? n + 2 : k + 5;  // B stored as (n x k)' or k x n, with padding
+  std::vector<T> a(static_cast<std::size_t>(lda) * k), b(static_cast<std::size_t>(ldb) * (b_transposed ? k : n));
+  std::vector<T> c(static_cast<std::size_t>(ldc) * n), g(static_cast<std::size_t>(ldg) * n), bs(m);
+  for (auto& v : a) v = static_cast<T>(rs.Normal());
+  for (auto& v : b) v = static_cast<T>(rs.Normal());
+  for (auto& v : c) v = static_cast<T>(rs.Normal());
+  for (auto& v : g) v = static_cast<T>(rs.Normal());
+  for (auto& v : bs) v = static_cast<T>(rs.Normal());
+  const std::vector<T> c0 = c;
+  auto B = [&](int p, int j) { return b_transposed ? b[j + static_cast<std::size_t>(p) * ldb] : b[p + static_cast<std::size_t>(j) * ldb]; };
+  Epilogue<T> ep;
+  ep.accumulate = accumulate;
+  ep.bias = bias ? bs.data() : nullptr;
+  ep.relu = relu;
+  ep.gate = gate ? g.data() : nullptr;
+  ep.ldg = ldg;
+  if (b_transposed) {
+    Multiply<T>(m, n, k, a.data(), lda, b.data(), ldb, 1, c.data(), ldc, ep);
+  } else {
+    Multiply<T>(m, n, k, a.data(), lda, b.data(), 1, ldb, c.data(), ldc, ep);
+  }
+  const double eps = std::numeric_limits<T>::epsilon();
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < ldc; ++i) {
+      const std::size_t at = i + static_cast<std::size_t>(j) * ldc;
+      if (i >= m) {  // padding rows of C are never written
+        ASSERT_EQ(c[at], c0[at]) << "wrote padding row " << i;
+        continue;
+      }
+      long double s = 0, mag = 0;
+      for (int p = 0; p < k; ++p) {
+        const long double t = static_cast<long double>(a[i + static_cast<std::size_t>(p) * lda]) * B(p, j);
+        s += t;
+        mag += std::fabs(t);
+      }
+      if (accumulate) {
+        s += c0[at];
+        mag += std::fabs(static_cast<long double>(c0[at]));
+      }
+      if (bias) {
+        s += bs[i];
+        mag += std::fabs(static_cast<long double>(bs[i]));
+      }
+      const double bound = 2.0 * (k + 2) * eps * static_cast<double>(mag) + 1e-300;
+      if (relu && s < 0) s = 0;
+      if (gate && !(g[i + static_cast<std::size_t>(j) * ldg] > 0)) s = 0;
+      const double err = std::abs(static_cast<double>(c[at]) - static_cast<double>(s));
+      ASSERT_LE(err, bound) << "m " << m << " n " << n << " k " << k << " (" << i << ", " << j << ")";
+      *worst = std::max(*worst, err / bound);
+    }
+  }
+}
+
+template <typename T>
+void AllShapes() {
+  double worst = 0.0;
+  const std::uint64_t seed = sizeof(T);
+  for (int m : {1, 7, 8, 9, 10, 16, 17, 21, 31, 32, 33, 64, 65})
+    for (int n : {1, 3, 7, 8, 9, 16, 21, 64, 67})
+      for (int k : {1, 2, 21, 64, 130})
+        for (int bt = 0; bt < 2; ++bt) CheckShape<T>(m, n, k, bt == 1, false, false, false, false, seed, &worst);
+  for (int m : {10, 21, 64})
+    for (int n : {5, 64})
+      for (int mask = 1; mask < 16; ++mask)
+        CheckShape<T>(m, n, 64, mask % 3 == 0, mask & 1, mask & 2, mask & 4, mask & 8, seed, &worst);
+  CheckShape<T>(64, 64, 500, true, true, false, false, false, seed, &worst);  // the trainer's gradient blocks
+  std::printf("[ measure  ] %s: largest error / rounding bound %.3f (kernel: %s)\n", sizeof(T) == 8 ? "double" : "float",
+              worst, Vectorised() ? "AVX-512" : "scalar loop");
+}
+
+TEST(Gemm, DoubleMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<double>(); }
+TEST(Gemm, FloatMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<float>(); }
+
+TEST(Gemm, ReluAndGateKeepNotANumberAsEigenDoes) {
+  // A NaN product stays NaN through ReLU (cwiseMax(0) keeps it) and through a gate that is open;
+  // a closed gate multiplies by 0, which also keeps NaN (NaN * 0), as the Eigen path does.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double a[2] = {nan, 1.0}, b[1] = {1.0};
+  const double gate_open[2] = {1.0, 1.0}, gate_closed[2] = {-1.0, -1.0};
+  for (const double* g : {gate_open, gate_closed}) {
+    double c[2] = {0, 0};
+    Epilogue<double> ep;
+    ep.relu = true;
+    ep.gate = g;
+    ep.ldg = 2;
+    Multiply<double>(2, 1, 1, a, 2, b, 1, 1, c, 2, ep);
+    EXPECT_TRUE(std::isnan(c[0]));
+    EXPECT_EQ(c[1], g[1] > 0 ? 1.0 : 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace wcs::policy::gemm
