@@ -125,7 +125,7 @@ int RunBench(const Args& args) {
     bench::EvaluateWorkload w(10, 2000, 40, threads, prec);
     add("evaluate paper-noisy 2000x40 four policies", 10, static_cast<double>(w.sample_steps(4)), 0, [&] { w.Run(); });
     add("evaluate paper-noisy 2000x40 baselines", 10, static_cast<double>(w.sample_steps(3)), 0, [&] {
-      for (const char* name : {"equal", "control-aware", "myopic-optimal"}) w.Run(name);
+      w.Run(std::vector<std::string>{"equal", "control-aware", "myopic-optimal"});
     });
   }
   // Simulation against the number of plants (300 episodes x 10 steps, one thread).

@@ -128,12 +128,11 @@ int RunSimulate(const Args& args) {
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
 
-  std::vector<rl::SimulationResult> results;
+  std::vector<const policy::AllocationPolicy*> views;
+  for (const auto& p : policies) views.push_back(p.get());
+  const std::vector<rl::SimulationResult> results = rl::SimulateAll(system, views, so);
   std::vector<rl::CostSummary> summaries;
-  for (const auto& p : policies) {
-    results.push_back(rl::Simulate(system, *p, so));
-    summaries.push_back(rl::Summarise(results.back().cost, results.back().diverged));
-  }
+  for (const auto& r : results) summaries.push_back(rl::Summarise(r.cost, r.diverged));
 
   std::ostringstream json;
   if (names.size() > 1) json << "[";

@@ -13,10 +13,11 @@ Evaluation EvaluatePolicies(const rl::System& system, const std::vector<const po
                             const rl::SimulationOptions& options) {
   Evaluation ev;
   ev.options = options;
-  for (const auto* p : policies) {
+  std::vector<rl::SimulationResult> results = rl::SimulateAll(system, policies, options);
+  for (std::size_t k = 0; k < policies.size(); ++k) {
     PolicyEvaluation pe;
-    pe.name = p->name();
-    pe.result = rl::Simulate(system, *p, options);
+    pe.name = policies[k]->name();
+    pe.result = std::move(results[k]);
     pe.summary = rl::Summarise(pe.result.cost, pe.result.diverged);
     ev.policies.push_back(std::move(pe));
   }

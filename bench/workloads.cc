@@ -1,5 +1,7 @@
 #include "bench/workloads.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "channel/random.h"
@@ -180,16 +182,26 @@ EvaluateWorkload::EvaluateWorkload(int m, int episodes, int horizon, int threads
 }
 
 void EvaluateWorkload::Run(const std::string& only) {
+  if (only.empty()) {
+    Run(names_);
+  } else {
+    Run(std::vector<std::string>{only});
+  }
+}
+
+void EvaluateWorkload::Run(const std::vector<std::string>& names) {
   rl::SimulationOptions so;
   so.episodes = episodes_;
   so.horizon = horizon_;
   so.seed = 1;
   so.threads = threads_;
-  for (const auto& p : policies_) {
-    if (!only.empty() && p->name() != only) continue;
-    const rl::SimulationResult r = rl::Simulate(*system_, *p, so);
+  // As wcs evaluate does: every policy on the same episodes, the draws made once (SimulateAll).
+  std::vector<const policy::AllocationPolicy*> run;
+  for (const auto& p : policies_)
+    if (std::find(names.begin(), names.end(), p->name()) != names.end()) run.push_back(p.get());
+  WCS_CHECK(!run.empty(), "evaluation workload: no such policy");
+  for (const rl::SimulationResult& r : rl::SimulateAll(*system_, run, so))
     WCS_CHECK(r.cost.size() == episodes_, "evaluation returned the wrong number of episodes");
-  }
 }
 
 }  // namespace wcs::bench

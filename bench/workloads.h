@@ -96,8 +96,11 @@ class EvaluateWorkload {
  public:
   EvaluateWorkload(int m, int episodes, int horizon, int threads,
                    policy::MlpPrecision precision = policy::MlpPrecision::kFloat64);
-  /// Runs all four policies (or only the one named, if not empty).
+  /// Runs all four policies (or only the one named, if not empty) on the same episodes, the draws
+  /// made once for all of them (rl::SimulateAll, as wcs evaluate does).
   void Run(const std::string& only = "");
+  /// Runs the named policies together.
+  void Run(const std::vector<std::string>& names);
   long sample_steps(int policies) const { return static_cast<long>(episodes_) * horizon_ * policies; }
   const std::vector<std::string>& names() const { return names_; }
 

@@ -71,6 +71,8 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   dx_.setZero(nx, capacity);
   h_.setZero(m, capacity);
   packet_draw_.setZero(m, capacity);
+  obs_noise_x_.setZero(nx, capacity);
+  process_noise_.setZero(nx, capacity);
   fading_rate_.resize(m);
   for (int i = 0; i < m; ++i) fading_rate_[i] = sys_.plants()[i].fading_rate;
   h_obs_.setZero(m, capacity);
@@ -133,6 +135,7 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
             "initial_scale: expected " << n << " entries, got " << initial_scale->size());
   n_ = n;
   t_ = 0;
+  observed_ = -1;
   seed_ = seed;
   first_ = first_episode;
   if (batch_) batch_->ForgetHistory();
@@ -162,33 +165,61 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
 
 void Environment::Observe() {
   const int m = sys_.m(), nx = sys_.state_dim();
+  observed_ = t_;
   const double sx = std::sqrt(sys_.spec().observation_state_variance);
   const double sh = std::sqrt(sys_.spec().observation_fading_variance);
   // All episodes' draws of a purpose at once (channel::Normals / Exponentials: the numbers one
-  // scalar call per entry gives), then the noise is applied to the whole batch.
-  channel::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
-  const double* rate = fading_rate_.data();
-  for (int e = 0; e < n_; ++e) {
-    double* he = h_.col(e).data();
-    for (int i = 0; i < m; ++i) he[i] /= rate[i];
-  }
+  // scalar call per entry gives), then the noise is applied to the whole batch. Fading and its
+  // observation do not depend on the state: a follower copies them.
   const Eigen::Index nxe = Eigen::Index{nx} * n_, me = Eigen::Index{m} * n_;
+  if (leader_ != nullptr) {
+    CheckLeader(false);
+    h_.leftCols(n_) = leader_->h_.leftCols(n_);
+    h_obs_.leftCols(n_) = leader_->h_obs_.leftCols(n_);
+  } else {
+    channel::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
+    const double* rate = fading_rate_.data();
+    for (int e = 0; e < n_; ++e) {
+      double* he = h_.col(e).data();
+      for (int i = 0; i < m; ++i) he[i] /= rate[i];
+    }
+    const double* h = h_.data();
+    double* ho = h_obs_.data();
+    if (sh > 0) {
+      channel::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
+      for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j] + sh * ho[j];
+    } else {
+      for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j];
+    }
+    if (sx > 0) channel::Normals(key_obs_x_.data(), t_, n_, nx, obs_noise_x_.data(), nx);
+  }
   const double* x = x_.data();
   double* xo = x_obs_.data();
   if (sx > 0) {
-    channel::Normals(key_obs_x_.data(), t_, n_, nx, xo, nx);
-    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j] + sx * xo[j];
+    const double* noise = (leader_ != nullptr ? leader_->obs_noise_x_ : obs_noise_x_).data();
+    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j] + sx * noise[j];
   } else {
     for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j];
   }
-  const double* h = h_.data();
-  double* ho = h_obs_.data();
-  if (sh > 0) {
-    channel::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
-    for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j] + sh * ho[j];
-  } else {
-    for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j];
+}
+
+const Matrix& Environment::PacketAndNoiseDraws() {
+  if (leader_ != nullptr) {
+    CheckLeader(true);
+    return leader_->packet_draw_;
   }
+  channel::Exponentials(key_packet_.data(), t_, n_, sys_.m(), packet_draw_.data(), sys_.m());
+  channel::Normals(key_noise_.data(), t_, n_, sys_.state_dim(), process_noise_.data(), sys_.state_dim());
+  return packet_draw_;
+}
+
+void Environment::CheckLeader(bool stepped) const {
+  // The leader's draws of step t_ are in its buffers from its Observe of step t_ until its next
+  // Observe; its Step of t_ (which draws the packets and noise) must come before ours.
+  WCS_CHECK(&leader_->sys_ == &sys_ && leader_->capacity_ == capacity_ && leader_->n_ == n_ &&
+                leader_->first_ == first_ && leader_->seed_ == seed_ && leader_->observed_ == t_ &&
+                (!stepped || leader_->t_ == t_ + 1),
+            "FollowDraws: the leader is not at the same episodes and step");
 }
 
 void Environment::Step(const Eigen::Ref<const Matrix>& p) {
@@ -225,11 +256,11 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   // Packets: success with probability q(h, p); a lost packet applies u* or holds the last input.
   // The draw is taken whatever the allocation, so policies compared on common random numbers
   // see the same draws.
-  channel::Exponentials(key_packet_.data(), t_, n_, m, packet_draw_.data(), m);
+  const Matrix& packet_draw = PacketAndNoiseDraws();
   for (int e = 0; e < n_; ++e) {
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
-      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet_draw_(i, e));
+      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet_draw(i, e));
       success_(i, e) = ok ? 1.0 : 0.0;
       if (pm.q == 1) {  // selects instead of branches and segment copies (outcomes are coin flips)
         const Eigen::Index j = Eigen::Index{e} * nu + pm.input_offset;
@@ -300,7 +331,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       if (!diverged_[e]) x_.col(e) = next_.col(e);
   }
   // Process noise at the sample instant: standard normal draws in dx_, shaped by W's factor.
-  channel::Normals(key_noise_.data(), t_, n_, nx, dx_.data(), nx);
+  dx_.leftCols(n_) = (leader_ != nullptr ? leader_->process_noise_ : process_noise_).leftCols(n_);
   for (int e = 0; e < n_; ++e)
     if (diverged_[e]) dx_.col(e).setZero();
   cost_.head(n_).setZero();
@@ -389,8 +420,8 @@ void Environment::StepScalarDiscrete(const Eigen::Ref<const Matrix>& p) {
   const double* b = scalar_.b.data();
   const double* w = scalar_.w.data();
   const double* q = scalar_.q.data();
-  channel::Exponentials(key_packet_.data(), t_, n_, m, packet_draw_.data(), m);
-  channel::Normals(key_noise_.data(), t_, n_, m, dx_.data(), m);
+  const Matrix& packet_draw = PacketAndNoiseDraws();
+  const Matrix& process_noise = leader_ != nullptr ? leader_->process_noise_ : process_noise_;
   const Matrix& xc_all = spec.controller_uses_observation ? x_obs_ : x_;
   for (int e = 0; e < n_; ++e) {
     const Eigen::Index col = Eigen::Index{e} * m;
@@ -398,8 +429,8 @@ void Environment::StepScalarDiscrete(const Eigen::Ref<const Matrix>& p) {
     const double* xc = xc_all.data() + col;
     const double* h = h_.data() + col;
     const double* pe = p.data() + Eigen::Index{e} * p.outerStride();
-    const double* draw = packet_draw_.data() + col;
-    const double* noise = dx_.data() + col;
+    const double* draw = packet_draw.data() + col;
+    const double* noise = process_noise.data() + col;
     double* succ = success_.data() + col;
     double* applied = u_applied_.data() + col;
     double* last = u_last_.data() + col;

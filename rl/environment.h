@@ -99,6 +99,12 @@ class Environment {
   /// Integrator statistics summed over all plants (nonlinear mode).
   plants::IntegratorStats integrator_stats() const;
 
+  /// Takes this step's random draws from `leader` (another Environment of the same System and
+  /// capacity, Reset with the same seed and episodes) instead of drawing them: common random
+  /// numbers without drawing them again, for several policies run side by side. The leader must
+  /// Observe (and Step) before its followers at every step. nullptr: draw again.
+  void FollowDraws(const Environment* leader) { leader_ = leader; }
+
   /// States whose magnitude exceeds this are treated as diverged.
   static constexpr double kDivergenceBound = 1e100;
 
@@ -111,6 +117,13 @@ class Environment {
   std::uint64_t first_ = 0;
   Matrix x_, x_obs_, h_, h_obs_, success_, u_cmd_, u_applied_, u_last_, dx_, next_;
   Matrix packet_draw_;   // this step's Exp(1) packet draws, m x n
+  Matrix obs_noise_x_;   // this step's standard normal observation noise of the states, nx x n
+  Matrix process_noise_; // this step's standard normal process noise, nx x n
+  const Environment* leader_ = nullptr;  // FollowDraws
+  int observed_ = -1;  // the step of the last Observe
+  void CheckLeader(bool stepped) const;
+  // Draws this step's packets and process noise (or finds the leader's); returns the packet draws.
+  const Matrix& PacketAndNoiseDraws();
   // Every plant scalar and discrete-time dynamics: Step takes StepScalarDiscrete with these
   // per-plant coefficients (-K, x*, u*, A, B, W's factor, Q).
   bool scalar_discrete_ = false;

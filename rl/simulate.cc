@@ -15,72 +15,94 @@ constexpr int kChunk = 128;  // episodes per work item; fixed so results never d
 
 SimulationResult Simulate(const System& system, const policy::AllocationPolicy& policy,
                           const SimulationOptions& options) {
+  return std::move(SimulateAll(system, {&policy}, options).front());
+}
+
+std::vector<SimulationResult> SimulateAll(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
+                                          const SimulationOptions& options) {
   WCS_REQUIRE(options.episodes > 0, "episodes must be > 0, got " << options.episodes);
   WCS_REQUIRE(options.horizon > 0, "horizon must be > 0, got " << options.horizon);
   WCS_REQUIRE(options.threads > 0, "threads must be > 0, got " << options.threads);
+  WCS_CHECK(!policies.empty(), "SimulateAll needs at least one policy");
   const int N = options.episodes, T = options.horizon, m = system.m();
+  const int P = static_cast<int>(policies.size());
   const double gamma = system.spec().discount;
-  SimulationResult result;
-  result.cost.setZero(N);
-  result.discounted_cost.setZero(N);
-  result.diverged.assign(N, 0);
-  if (options.record_trajectory) {
-    Trajectory tr;
-    tr.x.setZero(system.state_dim(), T + 1);
-    tr.x_obs.setZero(system.state_dim(), T);
-    tr.h.setZero(m, T);
-    tr.h_obs.setZero(m, T);
-    tr.p.setZero(m, T);
-    tr.success.setZero(m, T);
-    tr.u.setZero(system.input_dim(), T);
-    tr.stage_cost.setZero(T);
-    result.trajectory = std::move(tr);
+  std::vector<SimulationResult> results(P);
+  for (SimulationResult& result : results) {
+    result.cost.setZero(N);
+    result.discounted_cost.setZero(N);
+    result.diverged.assign(N, 0);
+    if (options.record_trajectory) {
+      Trajectory tr;
+      tr.x.setZero(system.state_dim(), T + 1);
+      tr.x_obs.setZero(system.state_dim(), T);
+      tr.h.setZero(m, T);
+      tr.h_obs.setZero(m, T);
+      tr.p.setZero(m, T);
+      tr.success.setZero(m, T);
+      tr.u.setZero(system.input_dim(), T);
+      tr.stage_cost.setZero(T);
+      result.trajectory = std::move(tr);
+    }
   }
   const int chunks = (N + kChunk - 1) / kChunk;
   std::exception_ptr failure;
-  std::vector<plants::IntegratorStats> stats(chunks);
+  std::vector<std::vector<plants::IntegratorStats>> stats(P, std::vector<plants::IntegratorStats>(chunks));
 
 #pragma omp parallel num_threads(options.threads)
   {
-    Environment env(system, std::min(kChunk, N));
+    // One environment per policy; the first draws each step's random numbers and the others take
+    // them (Environment::FollowDraws): every policy sees the same draws, drawn once.
+    std::vector<Environment> envs;
+    envs.reserve(P);
+    for (int k = 0; k < P; ++k) envs.emplace_back(system, std::min(kChunk, N));
+    for (int k = 1; k < P; ++k) envs[k].FollowDraws(&envs[0]);
     Matrix p(m, std::min(kChunk, N));
 #pragma omp for schedule(dynamic, 1)
     for (int c = 0; c < chunks; ++c) {
       try {
         const int first = c * kChunk;
         const int n = std::min(kChunk, N - first);
-        const plants::IntegratorStats before = env.integrator_stats();
-        env.Reset(options.seed, options.first_episode + first, n);
-        const bool record = result.trajectory && c == 0;
-        if (record) result.trajectory->x.col(0) = env.x().col(0);
+        std::vector<plants::IntegratorStats> before(P);
+        for (int k = 0; k < P; ++k) {
+          before[k] = envs[k].integrator_stats();
+          envs[k].Reset(options.seed, options.first_episode + first, n);
+          if (results[k].trajectory && c == 0) results[k].trajectory->x.col(0) = envs[k].x().col(0);
+        }
         double discount = 1.0;
         for (int t = 0; t < T; ++t) {
-          env.Observe();
-          auto pb = p.leftCols(n);
-          policy.Allocate(env.x_obs(), env.h_obs(), pb);
-          env.Step(pb);
-          result.cost.segment(first, n) += env.stage_cost();
-          result.discounted_cost.segment(first, n) += discount * env.stage_cost();
-          discount *= gamma;
-          if (record) {
-            Trajectory& tr = *result.trajectory;
-            tr.x_obs.col(t) = env.x_obs().col(0);
-            tr.h.col(t) = env.h().col(0);
-            tr.h_obs.col(t) = env.h_obs().col(0);
-            tr.p.col(t) = pb.col(0);
-            tr.success.col(t) = env.success().col(0);
-            tr.u.col(t) = env.u_applied().col(0);
-            tr.x.col(t + 1) = env.x().col(0);
-            tr.stage_cost[t] = env.stage_cost()[0];
+          for (int k = 0; k < P; ++k) {
+            Environment& env = envs[k];
+            SimulationResult& result = results[k];
+            env.Observe();
+            auto pb = p.leftCols(n);
+            policies[k]->Allocate(env.x_obs(), env.h_obs(), pb);
+            env.Step(pb);
+            result.cost.segment(first, n) += env.stage_cost();
+            result.discounted_cost.segment(first, n) += discount * env.stage_cost();
+            if (result.trajectory && c == 0) {
+              Trajectory& tr = *result.trajectory;
+              tr.x_obs.col(t) = env.x_obs().col(0);
+              tr.h.col(t) = env.h().col(0);
+              tr.h_obs.col(t) = env.h_obs().col(0);
+              tr.p.col(t) = pb.col(0);
+              tr.success.col(t) = env.success().col(0);
+              tr.u.col(t) = env.u_applied().col(0);
+              tr.x.col(t + 1) = env.x().col(0);
+              tr.stage_cost[t] = env.stage_cost()[0];
+            }
           }
+          discount *= gamma;
         }
-        for (int e = 0; e < n; ++e) result.diverged[first + e] = env.diverged(e) ? 1 : 0;
-        const plants::IntegratorStats after = env.integrator_stats();
-        stats[c].steps = after.steps - before.steps;
-        stats[c].rhs_evals = after.rhs_evals - before.rhs_evals;
-        stats[c].jac_evals = after.jac_evals - before.jac_evals;
-        stats[c].error_test_fails = after.error_test_fails - before.error_test_fails;
-        stats[c].nonlinear_fails = after.nonlinear_fails - before.nonlinear_fails;
+        for (int k = 0; k < P; ++k) {
+          for (int e = 0; e < n; ++e) results[k].diverged[first + e] = envs[k].diverged(e) ? 1 : 0;
+          const plants::IntegratorStats after = envs[k].integrator_stats();
+          stats[k][c].steps = after.steps - before[k].steps;
+          stats[k][c].rhs_evals = after.rhs_evals - before[k].rhs_evals;
+          stats[k][c].jac_evals = after.jac_evals - before[k].jac_evals;
+          stats[k][c].error_test_fails = after.error_test_fails - before[k].error_test_fails;
+          stats[k][c].nonlinear_fails = after.nonlinear_fails - before[k].nonlinear_fails;
+        }
       } catch (...) {
 #pragma omp critical(wcs_simulate_failure)
         if (!failure) failure = std::current_exception();
@@ -88,14 +110,16 @@ SimulationResult Simulate(const System& system, const policy::AllocationPolicy& 
     }
   }
   if (failure) std::rethrow_exception(failure);
-  for (const auto& s : stats) {
-    result.integrator.steps += s.steps;
-    result.integrator.rhs_evals += s.rhs_evals;
-    result.integrator.jac_evals += s.jac_evals;
-    result.integrator.error_test_fails += s.error_test_fails;
-    result.integrator.nonlinear_fails += s.nonlinear_fails;
+  for (int k = 0; k < P; ++k) {
+    for (const auto& s : stats[k]) {
+      results[k].integrator.steps += s.steps;
+      results[k].integrator.rhs_evals += s.rhs_evals;
+      results[k].integrator.jac_evals += s.jac_evals;
+      results[k].integrator.error_test_fails += s.error_test_fails;
+      results[k].integrator.nonlinear_fails += s.nonlinear_fails;
+    }
   }
-  return result;
+  return results;
 }
 
 CostSummary Summarise(const Vector& cost, const std::vector<unsigned char>& diverged) {

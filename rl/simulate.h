@@ -45,6 +45,12 @@ struct SimulationResult {
 SimulationResult Simulate(const System& system, const policy::AllocationPolicy& policy,
                           const SimulationOptions& options);
 
+/// Simulate for several policies on the same episodes at once: result k is exactly
+/// Simulate(system, *policies[k], options), but each step's random draws are made once and shared
+/// (the policies see common random numbers either way).
+std::vector<SimulationResult> SimulateAll(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
+                                          const SimulationOptions& options);
+
 /// Mean, standard error and median of per-episode costs, over the episodes that did not diverge.
 struct CostSummary {
   int episodes = 0;   ///< all episodes

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "common/check.h"
+#include "plants/plant.h"
 #include "policy/baselines.h"
 #include "rl/environment.h"
 #include "tests/rl/paper_scenario.h"
@@ -221,6 +222,98 @@ TEST(Simulate, DivergedEpisodesAreCountedAndKeptOutOfTheStatistics) {
   EXPECT_TRUE(std::isfinite(s.std_error));
   std::printf("[ measure  ] runaway plant: %d of 500 episodes diverged; kept mean %.3e median %.3e std %.3e\n",
               s.diverged, s.mean, s.median, s.std_dev);
+}
+
+// SimulateAll draws each step once and shares the draws (Environment::FollowDraws); each policy's
+// result must be exactly what Simulate gives it alone, drawing everything itself. Three systems
+// cover the scalar fast path, episodes that diverge under one policy and not another, and the
+// general path (a two-state plant, lost packets holding the last input, the controller acting on
+// the observation), on one and two threads, with trajectories.
+ScenarioSpec MixedSpec() {
+  ScenarioSpec s = PaperNoisySpec();
+  s.plants.resize(3);
+  Matrix Ac(2, 2), Bc(2, 1);
+  Ac << 0.0, 1.0, 2.0, -0.5;
+  Bc << 0.0, 1.0;
+  PlantSpec osc;
+  osc.name = "oscillator";
+  osc.plant = std::make_shared<plants::LinearPlant>(Ac, Bc);
+  osc.controller_Q = Matrix::Identity(2, 2);
+  osc.controller_R = Matrix::Constant(1, 1, 0.1);
+  osc.process_noise = 0.5 * Matrix::Identity(2, 2);
+  osc.initial_covariance = Matrix::Identity(2, 2);
+  osc.cost_Q = Matrix::Identity(2, 2);
+  osc.fading_rate = 0.5;
+  s.plants.push_back(osc);
+  s.loss_action = LossAction::kHold;
+  s.controller_uses_observation = true;
+  return s;
+}
+
+void ExpectSameResult(const SimulationResult& a, const SimulationResult& b, const std::string& what) {
+  ASSERT_EQ(a.cost.size(), b.cost.size()) << what;
+  EXPECT_EQ(std::memcmp(a.cost.data(), b.cost.data(), a.cost.size() * sizeof(double)), 0) << what;
+  EXPECT_EQ(std::memcmp(a.discounted_cost.data(), b.discounted_cost.data(), a.cost.size() * sizeof(double)), 0) << what;
+  EXPECT_EQ(a.diverged, b.diverged) << what;
+  ASSERT_EQ(a.trajectory.has_value(), b.trajectory.has_value()) << what;
+  if (a.trajectory) {
+    EXPECT_EQ(a.trajectory->x, b.trajectory->x) << what;
+    EXPECT_EQ(a.trajectory->h_obs, b.trajectory->h_obs) << what;
+    EXPECT_EQ(a.trajectory->success, b.trajectory->success) << what;
+    EXPECT_EQ(a.trajectory->u, b.trajectory->u) << what;
+  }
+}
+
+TEST(SimulateAll, EachPolicyGetsExactlyItsOwnSimulation) {
+  ScenarioSpec runaway;
+  runaway.p_max = 0.4;
+  runaway.plants.push_back(testing::ScalarPlantSpec("runaway", 50.0));
+  runaway.plants.push_back(testing::ScalarPlantSpec("calm", 0.5));
+  runaway.observation_state_variance = 0.4;
+  const std::vector<std::pair<std::string, ScenarioSpec>> specs = {
+      {"paper-noisy", PaperNoisySpec()}, {"runaway", runaway}, {"mixed", MixedSpec()}};
+  for (const auto& [name, spec] : specs) {
+    const System sys(spec);
+    const policy::EqualPolicy equal(sys.layout());
+    const policy::ControlAwarePolicy aware(sys.layout());
+    for (int threads : {1, 2}) {
+      SimulationOptions o;
+      o.episodes = 300;  // three chunks, the last one partial
+      o.horizon = 60;
+      o.seed = 9;
+      o.threads = threads;
+      o.record_trajectory = true;
+      const std::vector<SimulationResult> all = SimulateAll(sys, {&equal, &aware, &equal}, o);
+      ASSERT_EQ(all.size(), 3u);
+      const SimulationResult e = Simulate(sys, equal, o), a = Simulate(sys, aware, o);
+      const std::string where = name + ", " + std::to_string(threads) + " thread(s)";
+      ExpectSameResult(all[0], e, where + ": equal (the leader)");
+      ExpectSameResult(all[1], a, where + ": control-aware (a follower)");
+      ExpectSameResult(all[2], e, where + ": equal (a follower)");
+      // The policies differ, so the shared draws did not make the results equal.
+      EXPECT_NE(all[0].cost, all[1].cost) << where;
+      if (name == "runaway") {
+        EXPECT_NE(all[0].diverged, all[1].diverged) << where;
+      }
+    }
+  }
+}
+
+TEST(SimulateAll, AFollowerOutOfStepWithItsLeaderIsAProgrammingError) {
+  const System sys(PaperNoisySpec());
+  Environment leader(sys, 8), follower(sys, 8);
+  follower.FollowDraws(&leader);
+  leader.Reset(1, 0, 8);
+  follower.Reset(1, 0, 8);
+  EXPECT_THROW(follower.Observe(), std::logic_error);  // the leader has not observed yet
+  leader.Observe();
+  follower.Observe();
+  const Matrix p = Matrix::Constant(sys.m(), 8, 0.3);
+  EXPECT_THROW(follower.Step(p), std::logic_error);  // the leader has not stepped yet
+  leader.Step(p);
+  follower.Step(p);
+  follower.Reset(1, 8, 8);  // other episodes
+  EXPECT_THROW(follower.Observe(), std::logic_error);
 }
 
 TEST(Simulate, RejectsBadOptions) {
