@@ -205,7 +205,7 @@ PretrainStats Trainer::Prepare() {
 
 IterationStats Trainer::Iterate(int it) {
   const auto start = std::chrono::steady_clock::now();
-  const int m = sys_.m(), nx = sys_.state_dim(), k = policy_.k(), N = N_, T = T_;
+  const int m = sys_.m(), k = policy_.k(), N = N_, T = T_;
   const double gamma = sys_.spec().discount;
   const int K = std::max(1, o_.iterations - 1);
   const double frac = std::min(1.0, static_cast<double>(it) / K);
@@ -230,8 +230,6 @@ IterationStats Trainer::Iterate(int it) {
     gradient_ws_.resize(blocks);
     parts_.assign(blocks, Eigen::VectorXd::Zero(policy_.num_params()));
     W_.resize(cols);
-    X_.resize(nx, cols);
-    H_.resize(m, cols);
     Z_.resize(k, cols);
     R_.resize(N, T);  // stage cost r_{t+1}
     L_.resize(N, T);  // log ||x_obs,t||^2
@@ -247,7 +245,7 @@ IterationStats Trainer::Iterate(int it) {
     }
   }
   const Eigen::Index per = k / policy_.network().output_dim();
-  Matrix &X = X_, &H = H_, &Z = Z_, &R = R_, &L = L_;
+  Matrix &Z = Z_, &R = R_, &L = L_;
   std::vector<unsigned char> diverged(N, 0);
   ForChunks(N, o_.threads, [&](int c, int first, int n) {
     Environment& env = envs_[c];
@@ -262,8 +260,6 @@ IterationStats Trainer::Iterate(int it) {
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       auto z = Z.middleCols(col, n);
       channel::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
-      X.middleCols(col, n) = env.x_obs();
-      H.middleCols(col, n) = env.h_obs();
       const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws);
       for (std::size_t l = 0; l < act_.size(); ++l)
         if (act_[l].size() > 0) act_[l].middleCols(col * per, n * per) = ws.mlp.activations[l];

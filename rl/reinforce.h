@@ -123,7 +123,7 @@ class Trainer {
   std::vector<Environment> envs_;
   std::vector<policy::LearnedPolicyWorkspace> rollout_ws_, gradient_ws_;
   std::vector<Eigen::VectorXd> parts_;
-  Matrix X_, H_, Z_, R_, L_, A_;
+  Matrix Z_, R_, L_, A_;
   Vector W_;  // per-sample gradient weights
   // The network's activations at every rollout step (layer l of the MLP: act_[l], network columns
   // of the stored batch in the same chunk-major order), so the gradient phase does not run the
