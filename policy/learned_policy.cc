@@ -165,23 +165,38 @@ void LearnedPolicy::FitNormalisation(const Eigen::Ref<const Matrix>& x_obs, cons
 }
 
 const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                                    LearnedPolicyWorkspace* ws) const {
+                                    LearnedPolicyWorkspace* ws, Mlp::ActivationSink* sink) const {
   Features(x_obs, h_obs, &ws->features);
   const Eigen::Index cols = ws->features.cols(), N = x_obs.cols();
   const int f = feature_dim();
-  ws->net_in.resize(mlp_.input_dim(), cols);
-  ws->net_in.topRows(f) = (ws->features.colwise() - offset_).array().colwise() / scale_.array();
+  // float64 with a sink: the input goes straight to the sink's layer 0, the network reads it there.
+  const bool in_sink = sink != nullptr && mlp_.precision() == MlpPrecision::kFloat64;
+  double* in_data = nullptr;
+  if (in_sink) {
+    WCS_CHECK(!sink->d.empty() && sink->d[0].rows() == mlp_.input_dim() && sink->d[0].cols() == cols,
+              "Logits: the sink's input view has the wrong shape");
+    in_data = sink->d[0].data();
+  } else {
+    ws->net_in.resize(mlp_.input_dim(), cols);
+    in_data = ws->net_in.data();
+  }
+  Eigen::Map<Matrix> net_in(in_data, mlp_.input_dim(), cols);
+  net_in.topRows(f) = (ws->features.colwise() - offset_).array().colwise() / scale_.array();
   if (config_.architecture == Architecture::kPerPlant && config_.embedding_dim > 0) {
     const int E = config_.embedding_dim;
     const Eigen::Map<const Matrix> emb(theta_.data() + mlp_.num_params(), E, m_);
-    for (Eigen::Index e = 0; e < N; ++e) ws->net_in.block(f, e * m_, E, m_) = emb;
+    for (Eigen::Index e = 0; e < N; ++e) net_in.block(f, e * m_, E, m_) = emb;
   }
-  const Matrix& y = mlp_.Forward(ws->net_in, &ws->mlp);
-  if (config_.architecture == Architecture::kCentral) {
-    ws->logits = y;
+  const double* y = nullptr;
+  if (sink != nullptr) {
+    mlp_.ForwardInto(net_in, *sink);
+    y = sink->d.back().data();
   } else {
-    ws->logits = Eigen::Map<const Matrix>(y.data(), m_, N);
+    y = mlp_.Forward(net_in, &ws->mlp).data();
   }
+  // Central: the network's k x N output; per plant: its 1 x (N m) output, plant-major per sample.
+  const Eigen::Index rows = config_.architecture == Architecture::kCentral ? mlp_.output_dim() : m_;
+  ws->logits = Eigen::Map<const Matrix>(y, rows, N);
   return ws->logits;
 }
 

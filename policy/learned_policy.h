@@ -98,9 +98,12 @@ class LearnedPolicy : public AllocationPolicy {
   const Vector& normalisation_offset() const { return offset_; }
   const Vector& normalisation_scale() const { return scale_; }
 
-  /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits.
+  /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits. With
+  /// `sink`, the network's activations (its input included) are written there instead of to
+  /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
+  /// BackwardLogits from those views; the logits are the same to the bit.
   const Matrix& Logits(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                       LearnedPolicyWorkspace* ws) const;
+                       LearnedPolicyWorkspace* ws, Mlp::ActivationSink* sink = nullptr) const;
   /// Adds dL/dtheta to grad for dL/dmu = dmu (k x N) at the last Logits on ws, or, when
   /// `activations` is given, at the network activations it views (a Logits call's
   /// ws->mlp.activations stored elsewhere; network columns = N, or N x m per plant).

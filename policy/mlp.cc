@@ -219,6 +219,45 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
   return ws->activations[L];
 }
 
+void Mlp::ForwardInto(const Eigen::Ref<const MatrixXd>& X, ActivationSink& sink) const {
+  WCS_CHECK(X.rows() == input_dim(), "Mlp::ForwardInto: expected " << input_dim() << " input rows, got " << X.rows());
+  const Index N = X.cols();
+  const int L = num_layers();
+  WCS_CHECK(static_cast<int>(sink.d.size()) == L + 1 && sink.d[L].rows() == output_dim() && sink.d[L].cols() == N,
+            "Mlp::ForwardInto: the sink needs " << L + 1 << " double views, the output " << output_dim() << " x " << N);
+  if (precision_ == MlpPrecision::kFloat32) {
+    WCS_CHECK(static_cast<int>(sink.f.size()) == L + 1, "Mlp::ForwardInto: the sink needs " << L + 1 << " float views");
+    for (int l = 0; l <= L; ++l)
+      WCS_CHECK(sink.f[l].rows() == sizes_[l] && sink.f[l].cols() == N, "Mlp::ForwardInto: float view " << l << " has the wrong shape");
+    sink.f[0] = X.cast<float>();
+    for (int l = 0; l < L; ++l) {
+      Eigen::Map<Eigen::MatrixXf>& z = sink.f[l + 1];
+      if (kOwnKernel) {
+        LayerForward<float>(weight_f_[l], bias_f_[l].data(), l + 1 < L, sink.f[l], z);
+        continue;
+      }
+      z.noalias() = weight_f_[l] * sink.f[l];
+      z.colwise() += bias_f_[l];
+      if (l + 1 < L) z = z.cwiseMax(0.0f);
+    }
+    sink.d[L] = sink.f[L].cast<double>();
+    return;
+  }
+  for (int l = 0; l <= L; ++l)
+    WCS_CHECK(sink.d[l].rows() == sizes_[l] && sink.d[l].cols() == N, "Mlp::ForwardInto: view " << l << " has the wrong shape");
+  if (X.data() != sink.d[0].data() || X.outerStride() != sink.d[0].outerStride()) sink.d[0] = X;
+  for (int l = 0; l < L; ++l) {
+    Eigen::Map<MatrixXd>& z = sink.d[l + 1];
+    if (kOwnKernel) {
+      LayerForward<double>(weight(l), bias(l).data(), l + 1 < L, sink.d[l], z);
+      continue;
+    }
+    z.noalias() = weight(l) * sink.d[l];
+    z.colwise() += bias(l);
+    if (l + 1 < L) z = z.cwiseMax(0.0);
+  }
+}
+
 void Mlp::Backward(const Eigen::Ref<const MatrixXd>& dY, MlpWorkspace* ws, Eigen::Ref<VectorXd> grad,
                    MatrixXd* dX, bool accumulate) const {
   WCS_CHECK(ws != nullptr, "Mlp::Backward needs a workspace");

@@ -128,6 +128,20 @@ class Mlp {
   /// next Forward on the same workspace.
   const Eigen::MatrixXd& Forward(const Eigen::Ref<const Eigen::MatrixXd>& X, MlpWorkspace* ws) const;
 
+  /// Where a forward pass stores a batch's activations when they must outlive a workspace (the
+  /// rollout keeps every step's for the gradient phase): view l is layer l, d_l x N, the layout of
+  /// MlpWorkspace::activations. float64: `d` holds the L + 1 layers. float32: `f` holds the
+  /// L + 1 layers in single precision and `d` only the output, `d[L]` (the other entries of `d`
+  /// may be empty views). The views may be column blocks of larger matrices.
+  struct ActivationSink {
+    std::vector<Eigen::Map<Eigen::MatrixXd>> d;
+    std::vector<Eigen::Map<Eigen::MatrixXf>> f;
+  };
+  /// The forward pass of Forward, written to `sink` instead of a workspace (so the activations are
+  /// not copied out afterwards); the same arithmetic, so the same values to the bit. X may be
+  /// `sink.d[0]` itself (float64: the input is then not copied). The output is `sink.d[L]`.
+  void ForwardInto(const Eigen::Ref<const Eigen::MatrixXd>& X, ActivationSink& sink) const;
+
   /// Backpropagation for the last Forward on `ws`: given G = dLoss/dY (d_out x N) of a scalar loss
   /// that depends on Y = f(X), writes dLoss/dtheta (num_params(), summed over the N columns, in
   /// theta's layout) to `grad`, overwriting it, or adding to it when `accumulate` is true. If `dX`

@@ -253,6 +253,7 @@ IterationStats Trainer::Iterate(int it) {
     env.Reset(train_seed_, first_global + first, n, &scales);
     policy::LearnedPolicyWorkspace& ws = rollout_ws_[c];
     Matrix a(k, n), p(m, n);
+    policy::Mlp::ActivationSink sink;
     std::vector<channel::EpisodeKey> policy_keys(n);
     for (int e = 0; e < n; ++e) policy_keys[e] = channel::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
     for (int t = 0; t < T; ++t) {
@@ -260,10 +261,15 @@ IterationStats Trainer::Iterate(int it) {
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       auto z = Z.middleCols(col, n);
       channel::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
-      const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws);
-      for (std::size_t l = 0; l < act_.size(); ++l)
-        if (act_[l].size() > 0) act_[l].middleCols(col * per, n * per) = ws.mlp.activations[l];
-      for (std::size_t l = 0; l < act_f_.size(); ++l) act_f_[l].middleCols(col * per, n * per) = ws.mlp.activations_f[l];
+      // The network writes this step's activations straight into their columns of the store.
+      sink.d.clear();
+      sink.f.clear();
+      for (Matrix& layer : act_) {
+        if (layer.size() == 0) sink.d.emplace_back(nullptr, 0, 0);  // float32: only the output is double
+        else sink.d.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
+      }
+      for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
+      const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do

@@ -66,6 +66,26 @@ TEST_P(LearnedPolicyGradient, BackwardMatchesFiniteDifferences) {
   pol.Logits(X, H, &ws);
   Vector grad = Vector::Zero(pol.num_params());
   pol.BackwardLogits(W, &ws, grad);
+  {
+    // The rollout's path: Logits writing the network's activations into a store, and the gradient
+    // backpropagated from views of it, give the same logits and gradient to the bit.
+    const std::vector<int>& sizes = pol.network().layer_sizes();
+    const Eigen::Index cols = c.architecture == Architecture::kCentral ? N : Eigen::Index{N} * m;
+    std::vector<Matrix> store;
+    Mlp::ActivationSink sink;
+    Mlp::ActivationViews views;
+    for (int d : sizes) store.emplace_back(Matrix::Constant(d, cols, std::nan("")));
+    for (Matrix& a : store) {
+      sink.d.emplace_back(a.data(), a.rows(), a.cols());
+      views.emplace_back(a.data(), a.rows(), a.cols());
+    }
+    LearnedPolicyWorkspace other;
+    EXPECT_EQ(pol.Logits(X, H, &other, &sink), ws.logits);
+    Vector from_store = Vector::Zero(pol.num_params());
+    LearnedPolicyWorkspace grad_ws;
+    pol.BackwardLogits(W, &grad_ws, from_store, &views);
+    EXPECT_EQ(from_store, grad);
+  }
   const double h = 1e-6;
   double worst = 0.0;
   for (Eigen::Index j = 0; j < pol.num_params(); ++j) {

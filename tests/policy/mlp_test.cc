@@ -172,6 +172,54 @@ TEST(Mlp, BackwardFromStoredActivationsMatchesFiniteDifferences) {
   EXPECT_ANY_THROW(net.BackwardFrom(bad, C, &other, grad));
 }
 
+TEST(Mlp, ForwardIntoColumnBlocksEqualsForwardToTheBit) {
+  // The rollout's path: each step's forward pass writes its activations into its column block of
+  // one store per layer. It must be Forward's arithmetic exactly, in both precisions, whether the
+  // input is copied in or already sits in the store's layer 0.
+  for (const MlpPrecision precision : {MlpPrecision::kFloat64, MlpPrecision::kFloat32}) {
+    Mlp net(Mlp::LayerSizes(21, 10));
+    net.Initialize({MlpInitScheme::kHeUniform, 5, 0.5});
+    net.set_params(net.params() + 0.1 * RandomMatrix(net.num_params(), 1, 30));  // non-zero biases
+    net.set_precision(precision);
+    const bool single = precision == MlpPrecision::kFloat32;
+    const MatrixXd X = RandomMatrix(21, 37, 31);
+    const std::vector<int>& sizes = net.layer_sizes();
+    std::vector<MatrixXd> store(sizes.size());
+    std::vector<Eigen::MatrixXf> store_f(single ? sizes.size() : 0);
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      store[l] = MatrixXd::Constant(sizes[l], 37, std::nan(""));
+      if (single) store_f[l] = Eigen::MatrixXf::Constant(sizes[l], 37, std::nanf(""));
+    }
+    for (auto [first, count] : {std::pair{0, 16}, std::pair{16, 21}}) {
+      Mlp::ActivationSink sink;
+      for (MatrixXd& a : store) sink.d.emplace_back(a.data() + first * a.rows(), a.rows(), count);
+      for (Eigen::MatrixXf& a : store_f) sink.f.emplace_back(a.data() + first * a.rows(), a.rows(), count);
+      if (first == 0) {
+        net.ForwardInto(X.middleCols(first, count), sink);  // input copied (or cast) in
+      } else if (!single) {
+        sink.d[0] = X.middleCols(first, count);  // input already in place
+        net.ForwardInto(sink.d[0], sink);
+      } else {
+        net.ForwardInto(X.middleCols(first, count), sink);
+      }
+    }
+    MlpWorkspace ws;
+    const MatrixXd Y = net.Forward(X, &ws);
+    EXPECT_EQ(store.back(), Y);
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      if (single) EXPECT_EQ(store_f[l], ws.activations_f[l]) << "layer " << l;
+      else EXPECT_EQ(store[l], ws.activations[l]) << "layer " << l;
+    }
+    // A sink of the wrong shape is refused.
+    Mlp::ActivationSink bad;
+    for (MatrixXd& a : store) bad.d.emplace_back(a.data(), a.rows(), 5);
+    for (Eigen::MatrixXf& a : store_f) bad.f.emplace_back(a.data(), a.rows(), 5);
+    EXPECT_ANY_THROW(net.ForwardInto(X.leftCols(6), bad));
+    bad.d.pop_back();
+    EXPECT_ANY_THROW(net.ForwardInto(X.leftCols(5), bad));
+  }
+}
+
 TEST(Mlp, SinglePrecisionAgreesWithDoubleToFloatRounding) {
   // The paper-noisy network (21-64-64-10) on a 50-sample batch: the float32 passes against the
   // float64 ones (themselves checked against finite differences above). Rounding of float
