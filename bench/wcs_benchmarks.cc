@@ -8,8 +8,11 @@
 #include <cstdlib>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "bench/workloads.h"
+#include "channel/random.h"
+#include "policy/myopic_optimal.h"
 #include "common/allocator.h"
 
 namespace {
@@ -101,6 +104,30 @@ void BM_Evaluate(benchmark::State& state) {
   Rates(state, static_cast<double>(w.sample_steps(4)), 10);
 }
 BENCHMARK(BM_Evaluate)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The myopic-optimal water-filling of one sample instant (policy::MyopicOptimalPolicy::WaterFill)
+// for m plants: 1024 instances with h ~ Exp(1) and D = M d^2 spread over several decades, as in
+// an evaluation; counter: instants/s.
+void BM_WaterFill(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  constexpr int kInstances = 1024;
+  wcs::channel::RandomStream rs(3, wcs::channel::Purpose::kTest, 0, 0);
+  std::vector<double> h(std::size_t{kInstances} * m), D(h.size()), p(m);
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    h[i] = rs.Exponential();
+    const double d = 3.0 * rs.Normal();
+    D[i] = 0.8 * d * d;
+  }
+  for (auto _ : state) {
+    for (int n = 0; n < kInstances; ++n) {
+      wcs::policy::MyopicOptimalPolicy::WaterFill(h.data() + std::size_t{n} * m, D.data() + std::size_t{n} * m, m, 1.0 * m,
+                                                  p.data());
+      benchmark::DoNotOptimize(p.data());
+    }
+  }
+  state.counters["instants/s"] = benchmark::Counter(kInstances, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WaterFill)->Arg(10)->Arg(30)->Arg(100);
 
 // Simulation alone (equal allocation) against the number of plants: 300 episodes x 10 steps.
 void BM_SimulationScaling(benchmark::State& state) {

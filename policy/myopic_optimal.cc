@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
+
 #include "common/check.h"
 
 namespace wcs::policy {
@@ -115,6 +119,27 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   // Decreasing L; ties by index so the order (and the result) is deterministic. For small k each
   // candidate's place is counted without branches (the data are random, so a sort's branches
   // mispredict); it is the same order: idx[] is increasing, so "ties by index" is "by position".
+#ifdef __AVX512F__
+  if (k <= 16) {
+    // The same count, 16 candidates per compare: lanes b with L_b > L_a, or L_b == L_a and b < a.
+    alignas(64) double L[16];
+    int order[16];
+    for (int j = 0; j < k; ++j) L[j] = log_w[idx[j]];
+    const unsigned valid = (1u << k) - 1u;
+    const __m512d lo = _mm512_maskz_load_pd(static_cast<__mmask8>(valid), L);
+    const __m512d hi = _mm512_maskz_load_pd(static_cast<__mmask8>(valid >> 8), L + 8);
+    for (int a = 0; a < k; ++a) {
+      const __m512d la = _mm512_set1_pd(L[a]);
+      const unsigned before = (1u << a) - 1u;
+      const unsigned gt = _mm512_mask_cmp_pd_mask(static_cast<__mmask8>(valid), lo, la, _CMP_GT_OQ) |
+                          (unsigned{_mm512_mask_cmp_pd_mask(static_cast<__mmask8>(valid >> 8), hi, la, _CMP_GT_OQ)} << 8);
+      const unsigned eq = _mm512_mask_cmp_pd_mask(static_cast<__mmask8>(before), lo, la, _CMP_EQ_OQ) |
+                          (unsigned{_mm512_mask_cmp_pd_mask(static_cast<__mmask8>(before >> 8), hi, la, _CMP_EQ_OQ)} << 8);
+      order[__builtin_popcount(gt | eq)] = idx[a];
+    }
+    for (int j = 0; j < k; ++j) idx[j] = order[j];
+  } else
+#endif
   if (k <= kRankMax) {
     double L[kRankMax];
     int order[kRankMax];
@@ -137,10 +162,12 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   // first j + 1 where the next plant's L does not exceed level_j (all k if none). The prefix sums
   // run in order; the divisions are independent of each other (no division in a carried chain).
   const double top = Ls[0];
+  for (int j = 0; j < k; ++j) S[j] = (Ls[j] - top) / hs[j];  // the terms first, in vector divisions
+  for (int j = 0; j < k; ++j) R[j] = 1.0 / hs[j];
   double s = 0.0, r = 0.0;
   for (int j = 0; j < k; ++j) {
-    s += (Ls[j] - top) / hs[j];
-    r += 1.0 / hs[j];
+    s += S[j];
+    r += R[j];
     S[j] = s;
     R[j] = r;
   }
