@@ -129,6 +129,27 @@ void BM_WaterFill(benchmark::State& state) {
 }
 BENCHMARK(BM_WaterFill)->Arg(10)->Arg(30)->Arg(100);
 
+// Random draws as the simulator takes them (channel::Normals / Exponentials): one step of `streams`
+// episode streams, `len` draws each; counter: draws/s.
+template <bool kNormal>
+void BM_Draws(benchmark::State& state) {
+  const int streams = static_cast<int>(state.range(0)), len = static_cast<int>(state.range(1));
+  std::vector<wcs::channel::EpisodeKey> keys(streams);
+  for (int e = 0; e < streams; ++e) keys[e] = wcs::channel::EpisodeKey(1, wcs::channel::Purpose::kTest, e);
+  std::vector<double> out(static_cast<std::size_t>(streams) * len);
+  std::uint64_t step = 0;
+  for (auto _ : state) {
+    if (kNormal) wcs::channel::Normals(keys.data(), step++, streams, len, out.data(), len);
+    else wcs::channel::Exponentials(keys.data(), step++, streams, len, out.data(), len);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["draws/s"] = benchmark::Counter(static_cast<double>(streams) * len, benchmark::Counter::kIsIterationInvariantRate);
+}
+void BM_Normals(benchmark::State& s) { BM_Draws<true>(s); }
+void BM_Exponentials(benchmark::State& s) { BM_Draws<false>(s); }
+BENCHMARK(BM_Normals)->Args({50, 10})->Args({1, 1000});
+BENCHMARK(BM_Exponentials)->Args({50, 10})->Args({1, 1000});
+
 // Simulation alone (equal allocation) against the number of plants: 300 episodes x 10 steps.
 void BM_SimulationScaling(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));

@@ -7,7 +7,6 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "channel/ziggurat_tables.h"
 
 namespace wcs::channel {
 
@@ -46,6 +45,27 @@ struct EpisodeKey {
   std::uint64_t value = 0;
 };
 
+namespace detail {
+
+// The generator's arithmetic (channel/random.cc), shared bit for bit by the scalar draws and the
+// 8-lane AVX-512 ones: every multiply-add is an explicit fma, the file is compiled without
+// floating-point contraction, and the polynomials are fixed constants, so the numbers depend
+// neither on the platform's libm nor on the build's instruction set.
+
+/// ln(u) for a normal double u > 0 (the draws use u in (0, 1)). u = m 2^e with m in [0.75, 1.5)
+/// by exact bit operations, f = m - 1 (exact), ln(1 + f) = 2 atanh(s) with s = f / (2 + f),
+/// |s| <= 1/5, by its series to s^25 (truncation below 1e-19 relative), plus e ln 2 with ln 2 in
+/// two parts. Within a few ulp of the exact value (checked against std::log in random_test.cc).
+double Log(double u);
+
+/// One Box-Muller pair from two 64-bit words: radius sqrt(-2 ln u) with u = ((a >> 11) + 1/2) /
+/// 2^53 in (0, 1), angle 2 pi k / 2^53 with k = b >> 11, reduced exactly in integers to the
+/// nearest quarter turn n and a remainder phi in [-pi/4, pi/4), whose sine and cosine are Taylor
+/// polynomials (truncation below 5e-17 absolute). *z0 = r cos(angle), *z1 = r sin(angle).
+void BoxMuller(std::uint64_t a, std::uint64_t b, double* z0, double* z1);
+
+}  // namespace detail
+
 class RandomStream {
  public:
   RandomStream(std::uint64_t seed, Purpose purpose, std::uint64_t episode, std::uint64_t step)
@@ -64,71 +84,31 @@ class RandomStream {
   /// Uniform on the open interval (0, 1), 53 random bits.
   double Uniform() { return (static_cast<double>(NextU64() >> 11) + 0.5) * 0x1.0p-53; }
 
-  /// Standard normal by the 256-layer ziggurat (Marsaglia and Tsang, 2000; the ZIGNOR layout of
-  /// Doornik, 2005): one 64-bit draw gives the layer (low 8 bits) and a signed uniform (high 53
-  /// bits, disjoint from the layer bits); about 98.8% of draws return after one multiply and one
-  /// compare. The wedges use exp, the tail beyond R Marsaglia's method (two logs): both rare.
-  /// Tables are fixed constants (channel/ziggurat_tables.h), so the numbers do not depend on
-  /// the platform's libm.
-  double Normal() { return NormalFrom(NextU64()); }
+  /// Standard normal by the Box-Muller transform (detail::BoxMuller): Normal() calls come in
+  /// pairs, the first of a pair draws two words and returns r cos, the second returns the kept
+  /// r sin. The radius reaches 8.65 (u >= 2^-54); the tail beyond it has probability 5e-18.
+  /// No table, no rejection, so it vectorises (Normals()).
+  double Normal();
 
-  /// Unit exponential (mean 1) by the 256-layer ziggurat; the tail beyond R is R + Exp(1) by
-  /// memorylessness.
-  double Exponential() { return ExponentialFrom(NextU64()); }
+  /// Unit exponential (mean 1) by inversion, -ln u with u = Uniform() (one word); the largest
+  /// value is 37.43 (u >= 2^-54).
+  double Exponential();
 
   /// Exponential with the given rate (mean 1 / rate).
   double Exponential(double rate) { return Exponential() / rate; }
 
   /// out[0..n) = n successive Normal() calls (the same numbers, the stream left where those calls
-  /// leave it): the form hot loops use, so that a vectorised generator can replace it in one place.
+  /// leave it), 8 pairs at a time in AVX-512 builds.
   void Normals(double* out, int n);
   /// out[0..n) = n successive Exponential() calls, in the same way.
   void Exponentials(double* out, int n);
 
  private:
-  // The rest of a Normal() whose first 64-bit draw was `bits` (the ziggurat's loop).
-  double NormalFrom(std::uint64_t bits) {
-    using namespace ziggurat;
-    for (;;) {
-      const int i = static_cast<int>(bits & 0xff);
-      const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-52 - 1.0;  // (-1, 1), symmetric
-      const double x = u * kNormalX[i];
-      if (std::abs(x) < kNormalX[i + 1]) return x;
-      if (i == 0) return NormalTail(u < 0);
-      if (kNormalF[i + 1] + (kNormalF[i] - kNormalF[i + 1]) * Uniform() < std::exp(-0.5 * x * x)) return x;
-      bits = NextU64();
-    }
-  }
-
-  double ExponentialFrom(std::uint64_t bits) {
-    using namespace ziggurat;
-    for (;;) {
-      const int i = static_cast<int>(bits & 0xff);
-      const double u = (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
-      const double x = u * kExpX[i];
-      if (x < kExpX[i + 1]) return x;
-      if (i == 0) return kExpR - std::log(Uniform());
-      if (kExpF[i + 1] + (kExpF[i] - kExpF[i + 1]) * Uniform() < std::exp(-x)) return x;
-      bits = NextU64();
-    }
-  }
-
-  // The normal tail |z| > R (Marsaglia, 1964): x = -ln(U1) / R, accepted when -2 ln(U2) >= x^2.
-  double NormalTail(bool negative) {
-    const double r = ziggurat::kNormalR;
-    double x, y;
-    do {
-      x = -std::log(Uniform()) / r;
-      y = -std::log(Uniform());
-    } while (2.0 * y < x * x);
-    return negative ? -(r + x) : r + x;
-  }
-
   std::uint64_t state_;
+  double spare_ = 0.0;  // the second value of the last pair, while has_spare_
+  bool has_spare_ = false;
 };
 
-/// Draws of one step for many streams at once: for e < n, out[e * stride + k] (k < len) is the k-th
-/// of `len` successive Normal() calls of RandomStream(keys[e], step).
 void Normals(const EpisodeKey* keys, std::uint64_t step, int n, int len, double* out, std::ptrdiff_t stride);
 /// The same for Exponential().
 void Exponentials(const EpisodeKey* keys, std::uint64_t step, int n, int len, double* out, std::ptrdiff_t stride);

@@ -79,7 +79,14 @@ void ScaledSoftmax(const Eigen::Ref<const Matrix>& logits, double scale, Eigen::
     }
     out.col(n) = logits.col(n).head(R).array() - top;  // <= 0, and the maximum gives exactly 0
   }
-  out.array() = out.array().exp();
+  if (out.outerStride() == R) {
+    // Contiguous: one linear pass, so every entry but the block's last few takes Eigen's vector
+    // exp (per column, 2 of the paper's 10 entries fell to a libm call: 4% of an iteration).
+    Eigen::Map<Eigen::ArrayXd> flat(out.data(), R * N);
+    flat = flat.exp();
+  } else {
+    out.array() = out.array().exp();
+  }
   for (Index n = 0; n < N; ++n) {
     double total = out.col(n).sum();
     if (R < K) {

@@ -1,6 +1,7 @@
 // channel::RandomStream: the SplitMix64 mixer against its published reference sequence,
-// determinism and independence of streams, and each distribution (the ziggurat normal and
-// exponential included) against exact moments, CDF (Kolmogorov-Smirnov, chi-square) and tails.
+// determinism and independence of streams, the generator's own logarithm, sine and cosine against
+// long-double references, the batched (vectorised) draws against the scalar ones bit for bit, and
+// each distribution against exact moments, CDF (Kolmogorov-Smirnov, chi-square) and tails.
 
 #include "channel/random.h"
 
@@ -51,29 +52,27 @@ TEST(RandomStream, SameKeyGivesTheSameNumbers) {
 }
 
 // The batched draws against the scalar calls they stand for: every length from 0 to 40 (whole
-// and partial blocks of eight, as a vectorised generator takes them), 20000 streams, so that
-// first tries fail at every position and the tails are reached. The two must agree bit for bit and leave the stream in the same place.
+// and partial blocks of eight, as the vectorised generator takes them), 20000 streams, half of
+// them entered with a normal pending (the second of a Box-Muller pair). The two must agree bit
+// for bit and leave the stream in the same place.
 template <class Batch, class Scalar>
 void ExpectBatchEqualsScalar(const char* what, Batch batch, Scalar scalar) {
-  long long rejected_streams = 0, compared = 0;
+  long long compared = 0;
   std::vector<double> got(40), want(40);
   for (std::uint64_t episode = 0; episode < 20000; ++episode) {
     const int n = static_cast<int>(episode % 41);
-    RandomStream a(11, Purpose::kTest, episode, 5), b(11, Purpose::kTest, episode, 5), words(11, Purpose::kTest, episode, 5);
+    RandomStream a(11, Purpose::kTest, episode, 5), b(11, Purpose::kTest, episode, 5);
+    if (episode % 2 == 1) ASSERT_EQ(a.Normal(), b.Normal());  // a spare left in both
     batch(a, got.data(), n);
     for (int k = 0; k < n; ++k) want[k] = scalar(b);
     for (int k = 0; k < n; ++k) {
       ASSERT_EQ(got[k], want[k]) << what << ": stream " << episode << ", draw " << k << " of " << n;
       ++compared;
     }
-    const std::uint64_t next = b.NextU64();
-    ASSERT_EQ(a.NextU64(), next) << what << ": stream " << episode << " left in another place";
-    for (int k = 0; k < n; ++k) words.NextU64();
-    rejected_streams += words.NextU64() != next;  // the scalar calls took more than one word each
+    ASSERT_EQ(a.Normal(), b.Normal()) << what << ": stream " << episode << " left with another spare";
+    ASSERT_EQ(a.NextU64(), b.NextU64()) << what << ": stream " << episode << " left in another place";
   }
   EXPECT_EQ(compared, 20000LL / 41 * (40 * 41 / 2) + [] { long long s = 0; for (int n = 0; n < 20000 % 41; ++n) s += n; return s; }());
-  // About 1.2% of first tries fail: thousands of streams must have gone through the slow path.
-  EXPECT_GT(rejected_streams, 1000) << what;
 }
 
 TEST(RandomStream, BatchedNormalsAreTheScalarNormals) {
@@ -90,24 +89,83 @@ TEST(RandomStream, BatchedExponentialsAreTheScalarExponentials) {
 // length, a stride wider than the length whose gaps must stay untouched.
 template <class Batch, class Scalar>
 void ExpectStreamsEqualScalar(const char* what, Batch batch, Scalar scalar) {
-  constexpr int kStreams = 700;
-  long long redrawn = 0;
-  for (int len = 0; len <= 20; ++len) {
+  // 700 streams of up to 20 draws (eight streams per vector), and 3 of up to 80 or 7 of 65..80
+  // (each stream vectorised by itself).
+  std::vector<std::pair<int, int>> cases;
+  for (int len = 0; len <= 20; ++len) cases.emplace_back(700, len);
+  for (int len = 60; len <= 80; ++len) cases.emplace_back(len % 2 == 0 ? 3 : 7, len);
+  for (auto [kStreams, len] : cases) {
     const int stride = len + 3;
     std::vector<EpisodeKey> keys(kStreams);
     for (int e = 0; e < kStreams; ++e) keys[e] = EpisodeKey(5, Purpose::kTest, 1000 * len + e);
     std::vector<double> got(static_cast<std::size_t>(kStreams) * stride, -7.0);
     batch(keys.data(), 9, kStreams, len, got.data(), stride);
     for (int e = 0; e < kStreams; ++e) {
-      RandomStream rs(keys[e], 9), words(keys[e], 9);
+      RandomStream rs(keys[e], 9);
       for (int k = 0; k < len; ++k)
         ASSERT_EQ(got[e * stride + k], scalar(rs)) << what << ": length " << len << ", stream " << e << ", draw " << k;
       for (int k = len; k < stride; ++k) ASSERT_EQ(got[e * stride + k], -7.0) << what << ": wrote into the gap";
-      for (int k = 0; k < len; ++k) words.NextU64();
-      redrawn += words.NextU64() != rs.NextU64();
     }
   }
-  EXPECT_GT(redrawn, 500) << what << ": the redraw path must have been taken";
+}
+
+// The generator's logarithm against long double over the draws' whole range (u = 2^-54 .. 1) and
+// beyond it (any normal double): within 2 ulp of the correctly rounded value, and exact at 1.
+TEST(GeneratorMath, LogIsWithinTwoUlp) {
+  RandomStream rs(3, Purpose::kTest, 1, 0);
+  double worst = 0.0;
+  auto check = [&](double u) {
+    const long double ref = std::log(static_cast<long double>(u));
+    const double got = detail::Log(u);
+    const double ulp = std::nextafter(std::abs(static_cast<double>(ref)), INFINITY) - std::abs(static_cast<double>(ref));
+    const double err = ref == 0 ? std::abs(got) : static_cast<double>(std::abs(static_cast<long double>(got) - ref)) / ulp;
+    worst = std::max(worst, err);
+    ASSERT_LE(err, 2.0) << "u = " << u << " (" << std::hexfloat << u << ")";
+  };
+  for (int k = 0; k < 2000000; ++k) check(rs.Uniform());
+  for (int k = 0; k < 200000; ++k) check(std::ldexp(1.0 + rs.Uniform(), static_cast<int>(rs.NextU64() % 2000) - 1000));
+  for (double u : {0x1.0p-54, 0x1.0p-53, 0.75, std::nextafter(0.75, 0.0), 1.5, std::nextafter(1.5, 0.0),
+                   std::nextafter(1.0, 0.0), std::nextafter(1.0, 2.0), 0.5, 2.0, 1e-300, 1e300})
+    check(u);
+  EXPECT_EQ(detail::Log(1.0), 0.0);
+  std::printf("[ measure  ] log: worst error %.2f ulp\n", worst);
+}
+
+// Box-Muller pairs against long double: r = sqrt(-2 ln u), angle 2 pi k / 2^53, at random words and
+// at the quarter-turn boundaries of the exact reduction; error below 1e-15 r.
+TEST(GeneratorMath, BoxMullerPairsMatchTheExactTransform) {
+  RandomStream rs(4, Purpose::kTest, 1, 0);
+  const long double two_pi = 6.283185307179586476925286766559005768L;
+  double worst = 0.0;
+  auto check = [&](std::uint64_t a, std::uint64_t b) {
+    double z0, z1;
+    detail::BoxMuller(a, b, &z0, &z1);
+    // u as the generator forms it (Uniform()'s rounding of k + 1/2 included).
+    const long double u = (static_cast<double>(a >> 11) + 0.5) * 0x1.0p-53;
+    const long double r = std::sqrt(-2.0L * std::log(u));
+    const long double angle = two_pi * static_cast<long double>(b >> 11) / 9007199254740992.0L;
+    // (u rounds to 1 for the last word, k = 2^53 - 1, as Uniform() does: radius 0.)
+    const long double scale = r > 0 ? r : 1.0L;
+    const double e0 = static_cast<double>(std::abs(z0 - r * std::cos(angle)) / scale);
+    const double e1 = static_cast<double>(std::abs(z1 - r * std::sin(angle)) / scale);
+    worst = std::max({worst, e0, e1});
+    ASSERT_LT(e0, 1e-15) << std::hex << a << " " << b;
+    ASSERT_LT(e1, 1e-15) << std::hex << a << " " << b;
+  };
+  for (int k = 0; k < 1000000; ++k) {
+    const std::uint64_t a = rs.NextU64();
+    check(a, rs.NextU64());
+  }
+  for (std::uint64_t q = 0; q <= 4; ++q)
+    for (std::int64_t d : {-2, -1, 0, 1, 2})
+      for (std::int64_t half : {std::int64_t{0}, std::int64_t{1} << 50}) {
+        const std::int64_t k = static_cast<std::int64_t>(q << 51) + half + d;
+        if (k < 0 || k >= (std::int64_t{1} << 53)) continue;
+        check(rs.NextU64(), static_cast<std::uint64_t>(k) << 11);
+      }
+  check(0, 0);                              // the largest radius, angle 0
+  check(~std::uint64_t{0}, ~std::uint64_t{0});  // the smallest radius, the last angle
+  std::printf("[ measure  ] Box-Muller: worst error %.2e r\n", worst);
 }
 
 TEST(RandomStream, ManyStreamNormalsAreTheScalarNormals) {
@@ -243,8 +301,9 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<Distribution>& param_info) { return param_info.param.name; });
 
 TEST(RandomStream, ConsecutiveNormalsAreUncorrelated) {
-  // Consecutive ziggurat draws come from consecutive words of one stream: they and their squares
-  // must be uncorrelated (E[z1^2 z2^2] = 1 for independent normals).
+  // Consecutive draws are the two halves of one Box-Muller pair (same radius, angles a quarter
+  // apart in the formula): they and their squares must be uncorrelated (E[z1^2 z2^2] = 1 for
+  // independent normals).
   RandomStream rs(5, Purpose::kTest, 0, 0);
   constexpr int kPairs = 500000;
   double s12 = 0, s1122 = 0;
@@ -293,10 +352,9 @@ double ChiSquareEquiprobable(const std::vector<double>& x, double (*cdf)(double)
   return chi2;
 }
 
-// The ziggurat's rarely taken branches (wedges, the tail beyond R, the base layer) are where an
-// error in the tables or the rejection steps would show: the whole distribution is tested
-// against the exact CDF, and the tail's mass and mean separately.
-TEST(RandomStream, NormalMatchesTheExactDistributionIncludingWedgesAndTail) {
+// The whole distribution against the exact CDF, and the tail's mass and mean separately (where a
+// polynomial's error at small u, large radius, would show).
+TEST(RandomStream, NormalMatchesTheExactDistributionIncludingTheTail) {
   constexpr int kN = 4000000;
   RandomStream rs(31, Purpose::kTest, 7, 0);
   std::vector<double> x(kN);
@@ -307,9 +365,8 @@ TEST(RandomStream, NormalMatchesTheExactDistributionIncludingWedgesAndTail) {
   const double chi2 = ChiSquareEquiprobable(x, NormalCdf, 1000, -10, 10);
   EXPECT_LT(ks, 1.95);
   EXPECT_LT(chi2, 999 + 4 * std::sqrt(2 * 999.0));
-  // Beyond R = 3.654 (the tail algorithm): mass 2 (1 - Phi(R)) = 2.58e-4 and E[|z| | |z| > R] =
-  // phi(R) / (1 - Phi(R)).
-  const double r = ziggurat::kNormalR;
+  // Beyond R = 3.654: mass 2 (1 - Phi(R)) = 2.58e-4 and E[|z| | |z| > R] = phi(R) / (1 - Phi(R)).
+  const double r = 3.6541528853610088;
   const double tail_p = 2 * (1 - NormalCdf(r));
   double count = 0, sum = 0, pos = 0;
   for (double v : x)
@@ -328,7 +385,7 @@ TEST(RandomStream, NormalMatchesTheExactDistributionIncludingWedgesAndTail) {
               ks, chi2, count / kN, tail_p, sum / count, tail_mean);
 }
 
-TEST(RandomStream, ExponentialMatchesTheExactDistributionIncludingWedgesAndTail) {
+TEST(RandomStream, ExponentialMatchesTheExactDistributionIncludingTheTail) {
   constexpr int kN = 4000000;
   RandomStream rs(32, Purpose::kTest, 7, 0);
   std::vector<double> x(kN);
@@ -338,7 +395,7 @@ TEST(RandomStream, ExponentialMatchesTheExactDistributionIncludingWedgesAndTail)
   EXPECT_LT(ks, 1.95);
   EXPECT_LT(chi2, 999 + 4 * std::sqrt(2 * 999.0));
   // Beyond R = 7.697: mass e^{-R} = 4.5e-4; by memorylessness the excess over R is Exp(1).
-  const double r = ziggurat::kExpR;
+  const double r = 7.69711747013105;
   double count = 0, excess = 0;
   for (double v : x)
     if (v > r) {

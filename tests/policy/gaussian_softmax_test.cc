@@ -222,7 +222,10 @@ TEST(GaussianSoftmax, PowerIsStableForHugeLogits) {
   head.Power(logits, p);
   ASSERT_TRUE(p.allFinite());
   EXPECT_NEAR(p(0, 0), 6.0, 1e-12);
-  EXPECT_EQ(p(1, 0), 0.0);
+  // exp(-2000) relative to the top: zero to double precision (Eigen's vectorised exp stops at
+  // the smallest normal numbers instead of 0, so "zero" is anything that small).
+  EXPECT_GE(p(1, 0), 0.0);
+  EXPECT_LE(p(1, 0), 1e-300);
   EXPECT_NEAR(p(2, 1), 6.0 / (1.0 + 2.0 * std::exp(-2.0)), 1e-12);
   EXPECT_NEAR(p(0, 2), 6.0 / (1.0 + std::exp(-1.0)), 1e-12);
   for (Index n = 0; n < 3; ++n) EXPECT_NEAR(p.col(n).sum(), 6.0, 1e-12);
@@ -231,7 +234,7 @@ TEST(GaussianSoftmax, PowerIsStableForHugeLogits) {
   Matrix big(3, 1), q(2, 1);
   big << -1e3, -1e3, 1e3;  // all power unused
   extra.Power(big, q);
-  EXPECT_EQ(q.sum(), 0.0);
+  EXPECT_LE(q.sum(), 1e-300);
 }
 
 TEST(GaussianSoftmax, NonFiniteLogitsAreReported) {

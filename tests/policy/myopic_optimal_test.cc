@@ -119,18 +119,29 @@ TEST(WaterFilling, ClosedFormAgreesWithBisection) {
       const double p_max = std::exp(2.0 * rs.Normal());
       MyopicOptimalPolicy::WaterFill(h.data(), D.data(), m, p_max, a.data());
       MyopicOptimalPolicy::WaterFillBisection(h.data(), D.data(), m, p_max, b.data());
+      // Conditioning: the bisection stops when log nu is known to 1e-15 |log nu|, which moves an
+      // active plant's power by that over its h; through the budget, every plant's power moves by
+      // the same amount relative to p_max. So the two may differ by 1e-15 |log nu| / min active h
+      // (large when a plant with a tiny h is active) besides the 1e-9 p_max of the closed form.
+      double log_nu = 0.0, h_min = INFINITY;
+      for (int i = 0; i < m; ++i)
+        if (b[i] > 0 && h[i] > 0 && D[i] > 0) {  // an active plant
+          log_nu = std::log(h[i] * D[i]) - h[i] * b[i];
+          h_min = std::min(h_min, h[i]);
+        }
+      const double tol = 1e-9 + 4e-15 * std::max(1.0, std::abs(log_nu)) / (h_min * p_max);
       double sum = 0.0;
       for (int i = 0; i < m; ++i) {
         ASSERT_GE(a[i], 0.0);
         sum += a[i];
         const double err = std::abs(a[i] - b[i]) / p_max;
-        worst = std::max(worst, err);
-        ASSERT_LE(err, 1e-9) << "m " << m << " trial " << trial << " plant " << i << ": " << a[i] << " vs " << b[i];
+        worst = std::max(worst, std::min(err, 1e-9 * err / tol));  // in units of the 1e-9 budget
+        ASSERT_LE(err, tol) << "m " << m << " trial " << trial << " plant " << i << ": " << a[i] << " vs " << b[i];
       }
       EXPECT_NEAR(sum, p_max, 1e-12 * p_max);
     }
   }
-  std::printf("[ measure  ] closed form vs bisection: largest |difference| / p_max %.2e\n", worst);
+  std::printf("[ measure  ] closed form vs bisection: largest |difference| / tolerance x 1e-9: %.2e\n", worst);
 }
 
 TEST(WaterFilling, FallsBackWhenTheInverseFadingOverflows) {
