@@ -5,10 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#ifdef __AVX512F__
-#include <immintrin.h>
-#endif
-
 #include "common/check.h"
 
 namespace wcs::policy {
@@ -80,30 +76,17 @@ void MyopicOptimalPolicy::WaterFillBisection(const double* h, const double* D, i
 }
 
 void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, double p_max, double* p) {
-  // Scratch: per plant L_i = ln(h_i D_i) and the candidates' indices; per place j of the order,
-  // L, h, the prefix sums and the level. On the stack for up to 64 plants.
   constexpr int kStack = 64, kRankMax = 32;
-  constexpr int kArrays = 7;
-  double stack[kArrays * kStack];
   int idx_stack[kStack];
-  thread_local std::vector<double> heap;
+  double log_w_stack[kStack];
   thread_local std::vector<int> idx_heap;
-  double* buf = stack;
-  int* idx = idx_stack;
+  thread_local std::vector<double> log_w_heap;
   if (m > kStack) {
-    heap.resize(static_cast<std::size_t>(kArrays) * m);
     idx_heap.resize(m);
-    buf = heap.data();
-    idx = idx_heap.data();
+    log_w_heap.resize(m);
   }
-  const int cap = m > kStack ? m : kStack;
-  double* log_w = buf;
-  double* Ls = buf + cap;      // L in decreasing order
-  double* hs = buf + 2 * cap;  // h in that order
-  double* S = buf + 3 * cap;   // S_j = sum_{i <= j} (L_i - L_top) / h_i
-  double* R = buf + 4 * cap;   // R_j = sum_{i <= j} 1 / h_i
-  double* level_of = buf + 5 * cap;
-  double* v = buf + 6 * cap;
+  int* idx = m > kStack ? idx_heap.data() : idx_stack;
+  double* log_w = m > kStack ? log_w_heap.data() : log_w_stack;
   int k = 0;  // candidates: h_i > 0 and D_i > 0
   for (int i = 0; i < m; ++i) {
     p[i] = 0.0;
@@ -119,27 +102,6 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   // Decreasing L; ties by index so the order (and the result) is deterministic. For small k each
   // candidate's place is counted without branches (the data are random, so a sort's branches
   // mispredict); it is the same order: idx[] is increasing, so "ties by index" is "by position".
-#ifdef __AVX512F__
-  if (k <= 16) {
-    // The same count, 16 candidates per compare: lanes b with L_b > L_a, or L_b == L_a and b < a.
-    alignas(64) double L[16];
-    int order[16];
-    for (int j = 0; j < k; ++j) L[j] = log_w[idx[j]];
-    const unsigned valid = (1u << k) - 1u;
-    const __m512d lo = _mm512_maskz_load_pd(static_cast<__mmask8>(valid), L);
-    const __m512d hi = _mm512_maskz_load_pd(static_cast<__mmask8>(valid >> 8), L + 8);
-    for (int a = 0; a < k; ++a) {
-      const __m512d la = _mm512_set1_pd(L[a]);
-      const unsigned before = (1u << a) - 1u;
-      const unsigned gt = _mm512_mask_cmp_pd_mask(static_cast<__mmask8>(valid), lo, la, _CMP_GT_OQ) |
-                          (unsigned{_mm512_mask_cmp_pd_mask(static_cast<__mmask8>(valid >> 8), hi, la, _CMP_GT_OQ)} << 8);
-      const unsigned eq = _mm512_mask_cmp_pd_mask(static_cast<__mmask8>(before), lo, la, _CMP_EQ_OQ) |
-                          (unsigned{_mm512_mask_cmp_pd_mask(static_cast<__mmask8>(before >> 8), hi, la, _CMP_EQ_OQ)} << 8);
-      order[__builtin_popcount(gt | eq)] = idx[a];
-    }
-    for (int j = 0; j < k; ++j) idx[j] = order[j];
-  } else
-#endif
   if (k <= kRankMax) {
     double L[kRankMax];
     int order[kRankMax];
@@ -153,47 +115,36 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   } else {
     std::sort(idx, idx + k, [&](int a, int b) { return log_w[a] > log_w[b] || (log_w[a] == log_w[b] && a < b); });
   }
+  // Levels relative to the largest L (finite differences even when the logs are large):
+  // level_j = L_top + (sum (L_i - L_top) / h_i - p_max) / sum 1 / h_i over the first j.
+  const double top = log_w[idx[0]];
+  double s = 0.0, r = 0.0, level = 0.0;
+  int active = 0;
   for (int j = 0; j < k; ++j) {
-    Ls[j] = log_w[idx[j]];
-    hs[j] = h[idx[j]];
+    const int i = idx[j];
+    s += (log_w[i] - top) / h[i];
+    r += 1.0 / h[i];
+    level = top + (s - p_max) / r;
+    active = j + 1;
+    if (j + 1 < k && !(log_w[idx[j + 1]] > level)) break;  // the next plant gets nothing
   }
-  // The level if the first j + 1 plants are active, relative to the largest L (finite differences
-  // even when the logs are large): level_j = L_top + (S_j - p_max) / R_j. The active set is the
-  // first j + 1 where the next plant's L does not exceed level_j (all k if none). The prefix sums
-  // run in order; the divisions are independent of each other (no division in a carried chain).
-  const double top = Ls[0];
-  for (int j = 0; j < k; ++j) S[j] = (Ls[j] - top) / hs[j];  // the terms first, in vector divisions
-  for (int j = 0; j < k; ++j) R[j] = 1.0 / hs[j];
-  double s = 0.0, r = 0.0;
-  for (int j = 0; j < k; ++j) {
-    s += S[j];
-    r += R[j];
-    S[j] = s;
-    R[j] = r;
-  }
-  for (int j = 0; j < k; ++j) level_of[j] = top + (S[j] - p_max) / R[j];
-  int active = k;
-  for (int j = 0; j + 1 < k; ++j) {
-    if (!(Ls[j + 1] > level_of[j])) {  // the next plant gets nothing
-      active = j + 1;
-      break;
-    }
-  }
-  const double level = level_of[active - 1];
-  if (!std::isfinite(level) || !std::isfinite(S[active - 1]) || !std::isfinite(R[active - 1])) {
+  if (!std::isfinite(level) || !std::isfinite(s) || !std::isfinite(r)) {
     WaterFillBisection(h, D, m, p_max, p);
     return;
   }
-  for (int j = 0; j < active; ++j) v[j] = std::max(0.0, (Ls[j] - level) / hs[j]);
   double sum = 0.0;
-  for (int j = 0; j < active; ++j) sum += v[j];
+  for (int j = 0; j < active; ++j) {
+    const int i = idx[j];
+    p[i] = std::max(0.0, (log_w[i] - level) / h[i]);
+    sum += p[i];
+  }
   if (!(sum > 0) || !std::isfinite(sum)) {
     WaterFillBisection(h, D, m, p_max, p);
     return;
   }
   // Remove rounding so the budget is met exactly (to rounding).
   const double scale = p_max / sum;
-  for (int j = 0; j < active; ++j) p[idx[j]] = v[j] * scale;
+  for (int j = 0; j < active; ++j) p[idx[j]] *= scale;
 }
 
 void MyopicOptimalPolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
