@@ -120,7 +120,7 @@ void BM_WaterFill(benchmark::State& state) {
   }
   for (auto _ : state) {
     for (int n = 0; n < kInstances; ++n) {
-      wcs::policy::MyopicOptimalPolicy::WaterFill(h.data() + std::size_t{n} * m, D.data() + std::size_t{n} * m, m, 1.0 * m,
+      wcs::policy::MyopicOptimalPolicy::WaterFill(h.data() + static_cast<std::size_t>(n) * m, D.data() + static_cast<std::size_t>(n) * m, m, 1.0 * m,
                                                   p.data());
       benchmark::DoNotOptimize(p.data());
     }
