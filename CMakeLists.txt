@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.18)
 project(wcs VERSION 0.1.0 LANGUAGES CXX)
 
 # Wireless control systems toolkit: plants on CVODE, fading channels, allocation policies,
-# reinforcement learning. One static library per folder, one thin executable.
+# reinforcement learning. One static library per folder (docs/architecture.md), installed and
+# exported as wcs::<folder> with find_package(wcs) (docs/library.md), and one thin executable.
 
 option(WCS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WCS_EIGEN_NAN_INIT "Initialise Eigen matrices with NaN to catch reads of unset values" OFF)
@@ -60,14 +61,22 @@ if(WCS_MARCH)
   message(STATUS "wcs: compiling for -march=${WCS_MARCH} (WCS_ARCH=generic for portable binaries)")
 endif()
 
-# Settings every wcs target shares: the language level, warnings, sanitizers.
+# Settings every wcs target is built with: warnings, sanitizers, the internal include root. They
+# stay in the build (wcs_options is linked privately); what a consumer must share with the
+# libraries (C++17, the instruction set) is in wcs_abi, which is exported.
 add_library(wcs_options INTERFACE)
-target_compile_features(wcs_options INTERFACE cxx_std_17)
 target_include_directories(wcs_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_options(wcs_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                              -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
+# The ABI every user of the libraries shares: C++17, and the instruction set the libraries were
+# compiled for. Eigen's allocation alignment follows the instruction set (64 bytes with AVX-512,
+# 16 with the baseline), so code that frees an Eigen matrix the libraries allocated must be
+# compiled for the same target: the exported wcs::common carries -march to consumers.
+add_library(wcs_abi INTERFACE)
+target_compile_features(wcs_abi INTERFACE cxx_std_17)
+target_link_libraries(wcs_options INTERFACE wcs_abi)
 if(WCS_MARCH)
-  target_compile_options(wcs_options INTERFACE -march=${WCS_MARCH})
+  target_compile_options(wcs_abi INTERFACE -march=${WCS_MARCH})
   # GCC 12's own AVX-512 headers trip -Wuninitialized and -Wmaybe-uninitialized inside Eigen's
   # kernels (_mm512_undefined_* in avx512fintrin.h, not our code); clang keeps both warnings on
   # our code in the -Werror CI build.
@@ -101,14 +110,59 @@ endif()
 if(WCS_EIGEN_NAN_INIT)
   target_compile_definitions(wcs_options INTERFACE EIGEN_INITIALIZE_MATRICES_BY_NAN)
 endif()
-target_compile_definitions(wcs_options INTERFACE WCS_VERSION="${PROJECT_VERSION}")
 
+# The version, as a generated public header (wcs/version.h).
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/wcs/version.h @ONLY)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(WCS_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/wcs)
+
+# wcs_library(NAME SOURCES... [PUBLIC deps...] [PRIVATE deps...]): the library of one folder,
+# target wcs_NAME, alias and exported name wcs::NAME. Public headers are include/wcs/NAME/*.h
+# (installed); headers beside the sources are internal.
+function(wcs_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(wcs_${name} STATIC ${ARG_SOURCES})
+  add_library(wcs::${name} ALIAS wcs_${name})
+  set_target_properties(wcs_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME wcs_${name})
+  target_include_directories(wcs_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                                $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(wcs_${name} PUBLIC ${ARG_PUBLIC} PRIVATE $<BUILD_INTERFACE:wcs_options> ${ARG_PRIVATE})
+  install(TARGETS wcs_${name} EXPORT wcsTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endfunction()
+
+add_subdirectory(common)
 add_subdirectory(plants)
 add_subdirectory(channel)
 add_subdirectory(policy)
 add_subdirectory(rl)
+add_subdirectory(formats)
+add_subdirectory(studies)
 add_subdirectory(bench)
 add_subdirectory(app)
+
+# wcs::wcs: all of it.
+add_library(wcs_all INTERFACE)
+add_library(wcs::wcs ALIAS wcs_all)
+set_target_properties(wcs_all PROPERTIES EXPORT_NAME wcs)
+target_link_libraries(wcs_all INTERFACE wcs_common wcs_plants wcs_channel wcs_policy wcs_rl wcs_formats
+                                        wcs_studies wcs_app)
+set_target_properties(wcs_abi PROPERTIES EXPORT_NAME abi)
+install(TARGETS wcs_abi wcs_all EXPORT wcsTargets)
+
+# Installation: headers, the executable, the example scenarios, and the CMake package
+# (find_package(wcs) gives wcs::wcs and the per-folder targets).
+install(DIRECTORY include/wcs DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES ${PROJECT_BINARY_DIR}/include/wcs/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wcs)
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/wcs/scenarios FILES_MATCHING PATTERN "*.yaml")
+install(EXPORT wcsTargets NAMESPACE wcs:: DESTINATION ${WCS_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/wcsConfig.cmake.in ${PROJECT_BINARY_DIR}/wcsConfig.cmake
+                              INSTALL_DESTINATION ${WCS_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/wcsConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/wcsConfig.cmake ${PROJECT_BINARY_DIR}/wcsConfigVersion.cmake
+        DESTINATION ${WCS_INSTALL_CMAKEDIR})
 
 if(WCS_FUZZ)
   add_subdirectory(fuzz)

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::app {
 
@@ -54,25 +54,5 @@ std::vector<int> ParseSizes(const std::string& flag, const std::string& text) {
   return out;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
 
 }  // namespace wcs::app

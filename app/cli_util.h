@@ -26,7 +26,5 @@ void AddSetOption(po::options_description& options, std::vector<std::string>* ov
 /// [1, 4096].
 std::vector<int> ParseSizes(const std::string& flag, const std::string& text);
 
-/// A JSON string literal with escapes.
-std::string JsonString(const std::string& s);
 
 }  // namespace wcs::app

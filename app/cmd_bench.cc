@@ -11,9 +11,9 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/output.h"
 #include "bench/workloads.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
 
 namespace wcs::app {
 
@@ -147,10 +147,10 @@ int RunBench(const Args& args) {
     char plant_rate[32] = "-";
     if (r.m > 0) std::snprintf(plant_rate, sizeof plant_rate, "%.4g", rate * r.m);
     std::printf("%-46s %12.4f %16.4g %16s %10s\n", r.name.c_str(), 1e3 * r.seconds, rate, plant_rate, gf);
-    out += r.name + "," + std::to_string(r.m) + "," + FormatDouble(r.seconds) + "," + FormatDouble(r.sample_steps) + "," +
-           FormatDouble(rate) + "," + FormatDouble(rate * r.m) + "," + (r.flops > 0 ? FormatDouble(r.flops / r.seconds * 1e-9) : "") + "\n";
+    out += r.name + "," + std::to_string(r.m) + "," + formats::FormatDouble(r.seconds) + "," + formats::FormatDouble(r.sample_steps) + "," +
+           formats::FormatDouble(rate) + "," + formats::FormatDouble(rate * r.m) + "," + (r.flops > 0 ? formats::FormatDouble(r.flops / r.seconds * 1e-9) : "") + "\n";
   }
-  if (!csv.empty()) WriteFileAtomic(csv, out);
+  if (!csv.empty()) formats::WriteFileAtomic(csv, out);
   return 0;
 }
 

@@ -7,8 +7,8 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/output.h"
-#include "app/scenario_io.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/scenario_file.h"
 
 namespace wcs::app {
 
@@ -35,18 +35,18 @@ int RunDiscretise(const Args& args) {
   if (!ParseCommandLine("discretise", "SCENARIO [--json] [--set KEY.PATH=VALUE ...]", args, options, positional, vm))
     return 0;
 
-  const LoadedScenario scenario = LoadScenario(scenario_path, overrides);
-  const rl::System system = BuildSystem(scenario);
+  const formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  const rl::System system = formats::BuildSystem(scenario);
   std::ostringstream os;
   if (vm.count("json")) {
-    os << "{\"sample_period\": " << FormatDouble(system.spec().sample_period) << ", \"plants\": [";
+    os << "{\"sample_period\": " << formats::FormatDouble(system.spec().sample_period) << ", \"plants\": [";
     bool first = true;
     for (const rl::PlantModel& pm : system.plants()) {
-      os << (first ? "" : ", ") << "{\"name\": " << JsonString(pm.name)
-         << ", \"model\": " << JsonString(pm.plant->model())
-         << ", \"Ac\": " << MatrixJson(pm.linearisation.Ac) << ", \"Bc\": " << MatrixJson(pm.linearisation.Bc)
-         << ", \"A\": " << MatrixJson(pm.discretisation.A) << ", \"B\": " << MatrixJson(pm.discretisation.B)
-         << ", \"K\": " << MatrixJson(pm.K) << "}";
+      os << (first ? "" : ", ") << "{\"name\": " << formats::JsonString(pm.name)
+         << ", \"model\": " << formats::JsonString(pm.plant->model())
+         << ", \"Ac\": " << formats::MatrixJson(pm.linearisation.Ac) << ", \"Bc\": " << formats::MatrixJson(pm.linearisation.Bc)
+         << ", \"A\": " << formats::MatrixJson(pm.discretisation.A) << ", \"B\": " << formats::MatrixJson(pm.discretisation.B)
+         << ", \"K\": " << formats::MatrixJson(pm.K) << "}";
       first = false;
     }
     os << "]}\n";

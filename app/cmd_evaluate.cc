@@ -5,12 +5,14 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/evaluate_job.h"
-#include "app/output.h"
-#include "app/policy_io.h"
-#include "app/scenario_io.h"
-#include "common/check.h"
-#include "rl/baseline_policies.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/formats/results.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/evaluate.h"
+#include "wcs/version.h"
 
 namespace wcs::app {
 
@@ -42,13 +44,13 @@ int RunEvaluate(const Args& args) {
   WCS_REQUIRE(!vm.count("horizon") || (horizon > 0 && horizon <= 10000000), "--horizon must be in [1, 1e7], got " << horizon);
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
-  if (vm.count("out")) CheckOutputDirectory(out_dir, {"eval.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
+  if (vm.count("out")) formats::CheckOutputDirectory(out_dir, {"eval.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
 
-  LoadedScenario scenario = LoadScenario(scenario_path, overrides);
+  formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
-  const rl::System system = BuildSystem(scenario);
-  PolicyFileInfo policy_info;
-  const auto learned = LoadPolicy(policy_file, system, vm.count("allow-other-scenario") > 0, &policy_info);
+  const rl::System system = formats::BuildSystem(scenario);
+  formats::PolicyFileInfo policy_info;
+  const auto learned = formats::LoadPolicy(policy_file, system, vm.count("allow-other-scenario") > 0, &policy_info);
   std::vector<std::unique_ptr<policy::AllocationPolicy>> baselines;
   std::vector<const policy::AllocationPolicy*> all = {learned.get()};
   for (const auto& name : rl::BaselinePolicyNames()) {
@@ -60,16 +62,16 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
-  const Evaluation ev = EvaluatePolicies(system, all, so);
-  const std::string json = EvaluationJson(ev, "control-aware");
+  const rl::Evaluation ev = rl::EvaluatePolicies(system, all, so);
+  const std::string json = formats::EvaluationJson(ev, "control-aware");
   if (vm.count("out")) {
-    EnsureDirectory(out_dir);
-    WriteFileAtomic(out_dir + "/scenario.yaml", ResolvedScenarioYaml(system.spec()));
-    WriteFileAtomic(out_dir + "/eval.csv", EvaluationCsv(ev));
-    WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"evaluate\", \"scenario\": " +
-                                                   JsonString(system.spec().name) + ", \"scenario_hash\": " + JsonString(ScenarioHash(system.spec())) +
-                                                   ", \"seed\": " + std::to_string(so.seed) + ", \"policy_file\": " + JsonString(policy_file) +
-                                                   ", \"policy_scenario_hash\": " + JsonString(policy_info.scenario_hash) +
+    formats::EnsureDirectory(out_dir);
+    formats::WriteFileAtomic(out_dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
+    formats::WriteFileAtomic(out_dir + "/eval.csv", formats::EvaluationCsv(ev));
+    formats::WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"evaluate\", \"scenario\": " +
+                                                   formats::JsonString(system.spec().name) + ", \"scenario_hash\": " + formats::JsonString(formats::ScenarioHash(system.spec())) +
+                                                   ", \"seed\": " + std::to_string(so.seed) + ", \"policy_file\": " + formats::JsonString(policy_file) +
+                                                   ", \"policy_scenario_hash\": " + formats::JsonString(policy_info.scenario_hash) +
                                                    ", \"policy_training_seed\": " + std::to_string(policy_info.seed) +
                                                    ", \"evaluation\": " + json + "}\n");
   }
@@ -78,7 +80,7 @@ int RunEvaluate(const Args& args) {
   } else {
     std::printf("scenario %s: %d test episodes x %d steps, seed %llu, common random numbers\n", system.spec().name.c_str(),
                 so.episodes, so.horizon, static_cast<unsigned long long>(so.seed));
-    std::cout << EvaluationTable(ev, "control-aware");
+    std::cout << formats::EvaluationTable(ev, "control-aware");
   }
   return 0;
 }

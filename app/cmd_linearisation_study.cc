@@ -12,15 +12,16 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/figures.h"
 #include "app/learner_flags.h"
-#include "app/linearisation_study.h"
-#include "app/output.h"
-#include "app/policy_io.h"
-#include "app/scenario_io.h"
-#include "app/train_job.h"
-#include "common/check.h"
-#include "rl/baseline_policies.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/studies/figures.h"
+#include "wcs/studies/linearisation_study.h"
+#include "wcs/studies/training.h"
+#include "wcs/version.h"
 
 namespace wcs::app {
 
@@ -51,7 +52,7 @@ struct CrossCheckRow {
   double amplitude = 0.0;
   std::string policy;
   rl::CostSummary summary;
-  PairedGap to_heuristic, to_trained_nonlinear;
+  studies::PairedGap to_heuristic, to_trained_nonlinear;
   double left = 0.0;
 };
 
@@ -60,32 +61,32 @@ std::string CrossCheckCsv(const std::vector<CrossCheckRow>& rows) {
   os << "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
         "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region\n";
   for (const CrossCheckRow& r : rows)
-    os << FormatDouble(r.amplitude) << "," << r.policy << "," << r.summary.episodes << "," << r.summary.diverged << ","
-       << FormatDouble(r.summary.mean) << "," << FormatDouble(r.summary.std_error) << "," << FormatDouble(r.summary.median)
-       << "," << FormatDouble(r.to_heuristic.gap) << "," << FormatDouble(r.to_heuristic.std_error) << ","
-       << FormatDouble(r.to_trained_nonlinear.gap) << "," << FormatDouble(r.to_trained_nonlinear.std_error) << ","
-       << FormatDouble(r.left) << "\n";
+    os << formats::FormatDouble(r.amplitude) << "," << r.policy << "," << r.summary.episodes << "," << r.summary.diverged << ","
+       << formats::FormatDouble(r.summary.mean) << "," << formats::FormatDouble(r.summary.std_error) << "," << formats::FormatDouble(r.summary.median)
+       << "," << formats::FormatDouble(r.to_heuristic.gap) << "," << formats::FormatDouble(r.to_heuristic.std_error) << ","
+       << formats::FormatDouble(r.to_trained_nonlinear.gap) << "," << formats::FormatDouble(r.to_trained_nonlinear.std_error) << ","
+       << formats::FormatDouble(r.left) << "\n";
   return os.str();
 }
 
 std::string JsonNumbers(const std::vector<double>& v) {
   std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + FormatDouble(v[i]);
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + formats::FormatDouble(v[i]);
   return s + "]";
 }
 
 // The local order log(e_k / e_{k-1}) / log(a_k / a_{k-1}) between consecutive amplitudes (sorted)
 // of one noise scale, and the least-squares slope over all of them.
-void PrintOrders(const std::vector<StudyPoint>& points, double scale, std::ostream& os) {
+void PrintOrders(const std::vector<studies::StudyPoint>& points, double scale, std::ostream& os) {
   std::vector<double> a, e;
-  for (const StudyPoint& p : points)
+  for (const studies::StudyPoint& p : points)
     if (p.noise_scale == scale) {
       a.push_back(p.amplitude);
       e.push_back(p.rms_error);
     }
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", LogLogSlope(a, e, 0.0, INFINITY));
-  os << "noise scale " << FormatDouble(scale) << ": least-squares slope of log(RMS error) on log(amplitude) = " << buf << "\n";
+  std::snprintf(buf, sizeof buf, "%.3f", studies::LogLogSlope(a, e, 0.0, INFINITY));
+  os << "noise scale " << formats::FormatDouble(scale) << ": least-squares slope of log(RMS error) on log(amplitude) = " << buf << "\n";
 }
 
 }  // namespace
@@ -143,7 +144,7 @@ int RunLinearisationStudy(const Args& args) {
   learner_vm.erase("episodes");
   learner_vm.erase("horizon");
   learner_flags.Validate(learner_vm);
-  StudyOptions so;
+  studies::StudyOptions so;
   so.amplitudes = ParseNumbers("--amplitudes", amplitudes_arg);
   so.noise_scales = ParseNumbers("--noise-scale", noise_arg);
   WCS_REQUIRE(!vm.count("episodes") || (episodes > 0 && episodes <= 100000000), "--episodes must be in [1, 1e8], got " << episodes);
@@ -155,7 +156,7 @@ int RunLinearisationStudy(const Args& args) {
               "--train-horizon must be in [1, 1e6], got " << train_horizon);
   WCS_REQUIRE(allocation == "own" || allocation == "shared", "--allocation: expected own or shared, got '" << allocation << "'");
   WCS_REQUIRE(!(vm.count("policy") && vm.count("policy-file")), "--policy and --policy-file: give one of them, not both");
-  so.allocation = allocation == "own" ? AllocationCoupling::kOwn : AllocationCoupling::kShared;
+  so.allocation = allocation == "own" ? studies::AllocationCoupling::kOwn : studies::AllocationCoupling::kShared;
   so.threads = threads;
   std::vector<double> train_amplitudes;
   if (vm.count("train-amplitudes")) {
@@ -164,17 +165,17 @@ int RunLinearisationStudy(const Args& args) {
                 "--train-amplitudes: expected LO,HI with 0 < LO <= HI, got '" << train_amplitudes_arg << "'");
   }
 
-  LoadedScenario scenario = LoadScenario(scenario_path, overrides);
+  formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   // The nonlinear variant through BuildSystem, so that a plant's error names its line.
-  LoadedScenario nonlinear = scenario;
-  nonlinear.spec = StudyVariant(scenario.spec, rl::Dynamics::kNonlinear, 1.0);
-  const rl::System system = BuildSystem(nonlinear);
+  formats::LoadedScenario nonlinear = scenario;
+  nonlinear.spec = studies::StudyVariant(scenario.spec, rl::Dynamics::kNonlinear, 1.0);
+  const rl::System system = formats::BuildSystem(nonlinear);
   bool any_nonlinear = false;
   for (const rl::PlantModel& pm : system.plants()) any_nonlinear = any_nonlinear || !pm.plant->is_linear();
   WCS_REQUIRE(any_nonlinear, scenario_path << ": plants: every plant is linear, so its linearisation is exact; the study "
                                               "needs at least one nonlinear plant (pendulum, cartpole, expression)");
-  const double sigma_ref = InitialScaleReference(system);
+  const double sigma_ref = studies::InitialScaleReference(system);
   so.episodes = vm.count("episodes") ? static_cast<int>(episodes) : system.spec().test_episodes;
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
@@ -183,10 +184,10 @@ int RunLinearisationStudy(const Args& args) {
   std::unique_ptr<policy::AllocationPolicy> study_policy;
   std::string policy_label;
   if (vm.count("policy-file")) {
-    PolicyFileInfo info;
-    auto learned = LoadPolicy(policy_file, system, /*allow_other_scenario=*/true, &info);
-    const std::string h_nl = ScenarioHash(system.spec());
-    const std::string h_lin = ScenarioHash(StudyVariant(system.spec(), rl::Dynamics::kLinearised, 1.0));
+    formats::PolicyFileInfo info;
+    auto learned = formats::LoadPolicy(policy_file, system, /*allow_other_scenario=*/true, &info);
+    const std::string h_nl = formats::ScenarioHash(system.spec());
+    const std::string h_lin = formats::ScenarioHash(studies::StudyVariant(system.spec(), rl::Dynamics::kLinearised, 1.0));
     WCS_REQUIRE(vm.count("allow-other-scenario") || info.scenario_hash == h_nl || info.scenario_hash == h_lin,
                 policy_file << ": scenario_hash: the policy was trained on scenario '" << info.scenario_name << "' ("
                             << info.scenario_hash << "), not on this one in nonlinear (" << h_nl << ") or linearised ("
@@ -197,13 +198,13 @@ int RunLinearisationStudy(const Args& args) {
     policy_label = vm.count("policy") ? policy_name : "control-aware";
     study_policy = rl::MakeBaselinePolicy(policy_label, system);
   }
-  ValidityRegion region;
-  if (!vm.count("validity")) region = DefaultValidityRegion(system);
-  else if (validity_arg != "none") region = ParseValidityRegion("--validity", validity_arg, system);
+  studies::ValidityRegion region;
+  if (!vm.count("validity")) region = studies::DefaultValidityRegion(system);
+  else if (validity_arg != "none") region = studies::ParseValidityRegion("--validity", validity_arg, system);
 
-  TrainJob job_lin, job_nl;
+  studies::TrainJob job_lin, job_nl;
   if (crosscheck) {
-    LearnerSpec learner = learner_flags.Resolve(scenario, learner_vm, /*paper_pretrain=*/true);
+    formats::LearnerSpec learner = learner_flags.Resolve(scenario, learner_vm, /*paper_pretrain=*/true);
     learner.train.threads = threads;
     learner.train.seed = system.spec().seed;
     if (vm.count("train-episodes")) learner.train.episodes = static_cast<int>(train_episodes);
@@ -219,23 +220,23 @@ int RunLinearisationStudy(const Args& args) {
     job_nl.scenario = nonlinear;
     job_nl.learner = learner;
     job_lin.scenario = scenario;
-    job_lin.scenario.spec = StudyVariant(scenario.spec, rl::Dynamics::kLinearised, 1.0);
+    job_lin.scenario.spec = studies::StudyVariant(scenario.spec, rl::Dynamics::kLinearised, 1.0);
     job_lin.learner = learner;
   }
-  CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png"}, vm.count("force") > 0);
+  formats::CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png"}, vm.count("force") > 0);
 
   // The study.
   const int n_points = static_cast<int>(so.amplitudes.size() * so.noise_scales.size());
   if (!quiet)
     std::fprintf(stderr, "linearisation-study: %d points x %d episodes x %d steps, nonlinear (CVODE) and linearised\n",
                  n_points, so.episodes, so.horizon);
-  std::vector<StudyPoint> points;
+  std::vector<studies::StudyPoint> points;
   for (double s : so.noise_scales) {
-    StudyOptions one = so;
+    studies::StudyOptions one = so;
     one.noise_scales = {s};
     for (double a : so.amplitudes) {
       one.amplitudes = {a};
-      points.push_back(StudyLinearisationError(system.spec(), *study_policy, region, one).front());
+      points.push_back(studies::StudyLinearisationError(system.spec(), *study_policy, region, one).front());
       if (!quiet)
         std::fprintf(stderr, "  point %zu/%d: amplitude %g, noise scale %g: RMS error %.3g, relative cost gap %.3g\n",
                      points.size(), n_points, a, s, points.back().rms_error, points.back().relative_gap);
@@ -244,7 +245,7 @@ int RunLinearisationStudy(const Args& args) {
 
   // The cross-check: a policy trained on each model, both evaluated on the nonlinear plant.
   std::vector<CrossCheckRow> rows;
-  TrainResult trained_lin, trained_nl;
+  studies::TrainResult trained_lin, trained_nl;
   if (crosscheck) {
     auto progress = [&](const char* what, int total) {
       return [what, total, quiet](const rl::IterationStats& s) {
@@ -254,26 +255,26 @@ int RunLinearisationStudy(const Args& args) {
       };
     };
     const int iterations = job_lin.learner.train.iterations;
-    trained_lin = RunTrainJob(job_lin, progress("linearised", iterations));
-    trained_nl = RunTrainJob(job_nl, progress("nonlinear", iterations));
+    trained_lin = studies::RunTrainJob(job_lin, progress("linearised", iterations));
+    trained_nl = studies::RunTrainJob(job_nl, progress("nonlinear", iterations));
     const auto heuristic = rl::MakeBaselinePolicy("control-aware", system);
     const std::vector<std::pair<std::string, const policy::AllocationPolicy*>> policies = {
         {"trained-linearised", trained_lin.policy.get()},
         {"trained-nonlinear", trained_nl.policy.get()},
         {"control-aware", heuristic.get()}};
     for (double a : so.amplitudes) {
-      std::vector<AmplitudeEvaluation> evs;
-      for (const auto& [name, pol] : policies) evs.push_back(EvaluateAtAmplitude(system, *pol, region, a, so));
+      std::vector<studies::AmplitudeEvaluation> evs;
+      for (const auto& [name, pol] : policies) evs.push_back(studies::EvaluateAtAmplitude(system, *pol, region, a, so));
       for (std::size_t j = 0; j < policies.size(); ++j) {
         CrossCheckRow row;
         row.amplitude = a;
         row.policy = policies[j].first;
         row.summary = rl::Summarise(evs[j].cost, evs[j].diverged);
-        auto paired = [&](const AmplitudeEvaluation& ref) {
+        auto paired = [&](const studies::AmplitudeEvaluation& ref) {
           std::vector<unsigned char> excl(so.episodes);
           for (int e = 0; e < so.episodes; ++e)
             excl[e] = evs[j].diverged[e] || ref.diverged[e] || !std::isfinite(evs[j].cost[e]) || !std::isfinite(ref.cost[e]);
-          return RelativeGap(evs[j].cost, ref.cost, excl);
+          return studies::RelativeGap(evs[j].cost, ref.cost, excl);
         };
         row.to_heuristic = paired(evs[2]);
         row.to_trained_nonlinear = paired(evs[1]);
@@ -288,27 +289,27 @@ int RunLinearisationStudy(const Args& args) {
 
   // Outputs, only now that everything succeeded.
   std::ostringstream summary;
-  summary << "{\"wcs_version\": " << JsonString(WCS_VERSION) << ", \"command\": \"linearisation-study\", \"scenario\": "
-          << JsonString(system.spec().name) << ", \"scenario_file\": " << JsonString(scenario_path) << ", \"overrides\": [";
-  for (std::size_t k = 0; k < overrides.size(); ++k) summary << (k ? ", " : "") << JsonString(overrides[k]);
+  summary << "{\"wcs_version\": " << formats::JsonString(WCS_VERSION) << ", \"command\": \"linearisation-study\", \"scenario\": "
+          << formats::JsonString(system.spec().name) << ", \"scenario_file\": " << formats::JsonString(scenario_path) << ", \"overrides\": [";
+  for (std::size_t k = 0; k < overrides.size(); ++k) summary << (k ? ", " : "") << formats::JsonString(overrides[k]);
   summary << "]"
           << ", \"seed\": " << so.seed << ", \"episodes\": " << so.episodes << ", \"horizon\": " << so.horizon
           << ", \"amplitudes\": " << JsonNumbers(so.amplitudes) << ", \"noise_scales\": " << JsonNumbers(so.noise_scales)
-          << ", \"sigma_ref\": " << FormatDouble(sigma_ref) << ", \"policy\": " << JsonString(policy_label)
-          << ", \"allocation\": " << JsonString(ToString(so.allocation)) << ", \"validity\": " << JsonString(region.text)
+          << ", \"sigma_ref\": " << formats::FormatDouble(sigma_ref) << ", \"policy\": " << formats::JsonString(policy_label)
+          << ", \"allocation\": " << formats::JsonString(ToString(so.allocation)) << ", \"validity\": " << formats::JsonString(region.text)
           << ", \"slopes\": {";
   for (std::size_t j = 0; j < so.noise_scales.size(); ++j) {
     std::vector<double> a, rms, mx, gap;
-    for (const StudyPoint& p : points)
+    for (const studies::StudyPoint& p : points)
       if (p.noise_scale == so.noise_scales[j]) {
         a.push_back(p.amplitude);
         rms.push_back(p.rms_error);
         mx.push_back(p.max_error);
         gap.push_back(std::abs(p.relative_gap));
       }
-    summary << (j ? ", " : "") << JsonString(FormatDouble(so.noise_scales[j])) << ": {\"rms_error\": "
-            << JsonNumber(LogLogSlope(a, rms, 0.0, INFINITY)) << ", \"max_error\": " << JsonNumber(LogLogSlope(a, mx, 0.0, INFINITY))
-            << ", \"abs_relative_gap\": " << JsonNumber(LogLogSlope(a, gap, 0.0, INFINITY)) << "}";
+    summary << (j ? ", " : "") << formats::JsonString(formats::FormatDouble(so.noise_scales[j])) << ": {\"rms_error\": "
+            << formats::JsonNumber(studies::LogLogSlope(a, rms, 0.0, INFINITY)) << ", \"max_error\": " << formats::JsonNumber(studies::LogLogSlope(a, mx, 0.0, INFINITY))
+            << ", \"abs_relative_gap\": " << formats::JsonNumber(studies::LogLogSlope(a, gap, 0.0, INFINITY)) << "}";
   }
   summary << "}";
   if (crosscheck) {
@@ -316,25 +317,25 @@ int RunLinearisationStudy(const Args& args) {
             << ", \"horizon\": " << trained_lin.horizon << ", \"train_amplitudes\": "
             << JsonNumbers({job_lin.learner.train.initial_scale_min * sigma_ref, job_lin.learner.train.initial_scale_max * sigma_ref})
             << ", \"final_mean_cost\": {\"linearised\": "
-            << JsonNumber(trained_lin.history.empty() ? NAN : trained_lin.history.back().mean_cost) << ", \"nonlinear\": "
-            << JsonNumber(trained_nl.history.empty() ? NAN : trained_nl.history.back().mean_cost) << "}}";
+            << formats::JsonNumber(trained_lin.history.empty() ? NAN : trained_lin.history.back().mean_cost) << ", \"nonlinear\": "
+            << formats::JsonNumber(trained_nl.history.empty() ? NAN : trained_nl.history.back().mean_cost) << "}}";
   }
-  summary << ", \"resolved_scenario\": " << JsonString(ResolvedScenarioYaml(system.spec())) << "}\n";
+  summary << ", \"resolved_scenario\": " << formats::JsonString(formats::ResolvedScenarioYaml(system.spec())) << "}\n";
 
-  EnsureDirectory(out_dir);
-  WriteFileAtomic(out_dir + "/scenario.yaml", ResolvedScenarioYaml(system.spec()));
-  WriteFileAtomic(out_dir + "/study.csv", StudyCsv(points));
+  formats::EnsureDirectory(out_dir);
+  formats::WriteFileAtomic(out_dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
+  formats::WriteFileAtomic(out_dir + "/study.csv", studies::StudyCsv(points));
   if (crosscheck) {
-    WriteFileAtomic(out_dir + "/crosscheck.csv", CrossCheckCsv(rows));
-    WriteTrainOutputs(out_dir + "/train-linearised", job_lin, trained_lin);
-    WriteTrainOutputs(out_dir + "/train-nonlinear", job_nl, trained_nl);
+    formats::WriteFileAtomic(out_dir + "/crosscheck.csv", CrossCheckCsv(rows));
+    studies::WriteTrainOutputs(out_dir + "/train-linearised", job_lin, trained_lin);
+    studies::WriteTrainOutputs(out_dir + "/train-nonlinear", job_nl, trained_nl);
   }
-  WriteFileAtomic(out_dir + "/fig-linearisation.csv", StudyFigureData(points));
-  WriteFileAtomic(out_dir + "/summary.json", summary.str());
+  formats::WriteFileAtomic(out_dir + "/fig-linearisation.csv", studies::StudyFigureData(points));
+  formats::WriteFileAtomic(out_dir + "/summary.json", summary.str());
   bool figure = false;
-  if (GnuplotAvailable()) {
-    RunGnuplot(out_dir, "fig-linearisation",
-               StudyFigureScript(points, system.spec().name + ": nonlinear vs linearised closed loops, policy " + policy_label +
+  if (studies::GnuplotAvailable()) {
+    studies::RunGnuplot(out_dir, "fig-linearisation",
+               studies::StudyFigureScript(points, system.spec().name + ": nonlinear vs linearised closed loops, policy " + policy_label +
                                              ", allocation " + ToString(so.allocation)));
     figure = true;
   } else {
@@ -349,7 +350,7 @@ int RunLinearisationStudy(const Args& args) {
               region.empty() ? "none" : region.text.c_str());
   std::printf("%9s %6s %11s %11s %12s %10s %12s %10s %9s %8s %8s\n", "amplitude", "noise", "rms error", "max error",
               "J nonlinear", "(se)", "J linearised", "(se)", "rel. gap", "left nl", "left lin");
-  for (const StudyPoint& p : points)
+  for (const studies::StudyPoint& p : points)
     std::printf("%9.4g %6.3g %11.3e %11.3e %12.5g %10.3g %12.5g %10.3g %9.3g %8.3f %8.3f\n", p.amplitude, p.noise_scale,
                 p.rms_error, p.max_error, p.cost_nonlinear.mean, p.cost_nonlinear.std_error, p.cost_linearised.mean,
                 p.cost_linearised.std_error, p.relative_gap, p.left_nonlinear, p.left_linearised);

@@ -10,15 +10,17 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/evaluate_job.h"
-#include "app/figures.h"
 #include "app/learner_flags.h"
-#include "app/output.h"
-#include "app/policy_io.h"
-#include "app/scenario_io.h"
-#include "app/train_job.h"
-#include "common/check.h"
-#include "rl/baseline_policies.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/formats/results.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/evaluate.h"
+#include "wcs/studies/figures.h"
+#include "wcs/studies/training.h"
+#include "wcs/version.h"
 
 namespace wcs::app {
 
@@ -70,12 +72,12 @@ int RunReproduce(const Args& args) {
   WCS_REQUIRE(!vm.count("test-episodes") || (test_episodes > 0 && test_episodes <= 10000000), "--test-episodes must be in [1, 1e7]");
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   if (!vm.count("out")) out_dir = "runs/" + experiment;
-  CheckOutputDirectory(out_dir, {"train.csv", "policy.json", "eval.csv", "summary.json"}, vm.count("force") > 0);
+  formats::CheckOutputDirectory(out_dir, {"train.csv", "policy.json", "eval.csv", "summary.json"}, vm.count("force") > 0);
   const bool quiet = vm.count("quiet") > 0;
 
   const std::string path = FindScenario(experiment);
-  TrainJob job;
-  job.scenario = LoadScenario(path, overrides);
+  studies::TrainJob job;
+  job.scenario = formats::LoadScenario(path, overrides);
   const std::uint64_t eval_seed = job.scenario.spec.seed;
   job.learner = learner_flags.Resolve(job.scenario, vm, /*paper_pretrain=*/experiment == "paper-noisy");
   job.learner.train.threads = threads;
@@ -83,14 +85,14 @@ int RunReproduce(const Args& args) {
 
   if (!quiet) std::fprintf(stderr, "reproduce %s: training (%d iterations)...\n", experiment.c_str(), job.learner.train.iterations);
   int last_percent = -1;
-  const TrainResult trained = RunTrainJob(job, [&](const rl::IterationStats& s) {
+  const studies::TrainResult trained = studies::RunTrainJob(job, [&](const rl::IterationStats& s) {
     const int pct = static_cast<int>(100.0 * (s.iteration + 1) / std::max(1, job.learner.train.iterations));
     if (!quiet && pct / 10 != last_percent / 10) {
       std::fprintf(stderr, "  iteration %d  mean training cost %.6g\n", s.iteration + 1, s.mean_cost);
       last_percent = pct;
     }
   });
-  WriteTrainOutputs(out_dir, job, trained);
+  studies::WriteTrainOutputs(out_dir, job, trained);
   const rl::System& system = *trained.system;
 
   // Evaluation on the scenario's seed (independent of the training streams).
@@ -107,11 +109,11 @@ int RunReproduce(const Args& args) {
   so.threads = threads;
   so.record_trajectory = true;
   if (!quiet) std::fprintf(stderr, "reproduce %s: evaluating on %d test episodes...\n", experiment.c_str(), so.episodes);
-  const Evaluation ev = EvaluatePolicies(system, all, so);
-  const std::string json = EvaluationJson(ev, "control-aware");
-  WriteFileAtomic(out_dir + "/eval.csv", EvaluationCsv(ev));
-  WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"reproduce\", \"experiment\": " +
-                                                 JsonString(experiment) + ", \"scenario_hash\": " + JsonString(ScenarioHash(system.spec())) +
+  const rl::Evaluation ev = rl::EvaluatePolicies(system, all, so);
+  const std::string json = formats::EvaluationJson(ev, "control-aware");
+  formats::WriteFileAtomic(out_dir + "/eval.csv", formats::EvaluationCsv(ev));
+  formats::WriteFileAtomic(out_dir + "/summary.json", "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"reproduce\", \"experiment\": " +
+                                                 formats::JsonString(experiment) + ", \"scenario_hash\": " + formats::JsonString(formats::ScenarioHash(system.spec())) +
                                                  ", \"training_seed\": " + std::to_string(job.learner.train.seed) +
                                                  ", \"evaluation_seed\": " + std::to_string(so.seed) + ", \"evaluation\": " + json + "}\n");
 
@@ -125,14 +127,14 @@ int RunReproduce(const Args& args) {
     for (const auto& pm : system.plants()) os << "," << pm.name << ".x0," << pm.name << ".h," << pm.name << ".p," << pm.name << ".success";
     os << "\n";
     for (int k = 0; k < tr.p.cols(); ++k) {
-      os << k << "," << FormatDouble(k * system.spec().sample_period);
+      os << k << "," << formats::FormatDouble(k * system.spec().sample_period);
       for (int i = 0; i < system.m(); ++i)
-        os << "," << FormatDouble(tr.x(system.plants()[i].offset, k)) << "," << FormatDouble(tr.h(i, k)) << ","
-           << FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
+        os << "," << formats::FormatDouble(tr.x(system.plants()[i].offset, k)) << "," << formats::FormatDouble(tr.h(i, k)) << ","
+           << formats::FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
       os << "\n";
     }
     const std::string file = "trajectory-" + pe.name + ".csv";
-    WriteFileAtomic(out_dir + "/" + file, os.str());
+    formats::WriteFileAtomic(out_dir + "/" + file, os.str());
     csvs.push_back(file);
     titles.push_back(pe.name);
   }
@@ -145,19 +147,19 @@ int RunReproduce(const Args& args) {
       sum += trained.history[i].mean_cost;
       if (i >= static_cast<std::size_t>(window)) sum -= trained.history[i - window].mean_cost;
       const double n = static_cast<double>(std::min<std::size_t>(i + 1, window));
-      os << i << "," << FormatDouble(trained.history[i].mean_cost) << "," << FormatDouble(sum / n) << "\n";
+      os << i << "," << formats::FormatDouble(trained.history[i].mean_cost) << "," << formats::FormatDouble(sum / n) << "\n";
     }
-    WriteFileAtomic(out_dir + "/training-curve.csv", os.str());
+    formats::WriteFileAtomic(out_dir + "/training-curve.csv", os.str());
     std::ostringstream wide;
     wide << "episode";
     for (const auto& pe : ev.policies) wide << "," << pe.name;
     wide << "\n";
     for (int e = 0; e < so.episodes; ++e) {
       wide << e;
-      for (const auto& pe : ev.policies) wide << "," << FormatDouble(pe.result.cost[e]);
+      for (const auto& pe : ev.policies) wide << "," << formats::FormatDouble(pe.result.cost[e]);
       wide << "\n";
     }
-    WriteFileAtomic(out_dir + "/eval-wide.csv", wide.str());
+    formats::WriteFileAtomic(out_dir + "/eval-wide.csv", wide.str());
     // Power to plant 1 over its state and fading, the other plants at x = x*, h = 1/lambda.
     std::ostringstream slice;
     slice << "x,h,p\n";
@@ -177,21 +179,21 @@ int RunReproduce(const Args& args) {
     for (int a = 0; a < nx; ++a) {
       for (int b = 0; b < nh; ++b) {
         const int c = a * nh + b;
-        slice << FormatDouble(X(0, c)) << "," << FormatDouble(H(0, c)) << "," << FormatDouble(P(0, c)) << "\n";
+        slice << formats::FormatDouble(X(0, c)) << "," << formats::FormatDouble(H(0, c)) << "," << formats::FormatDouble(P(0, c)) << "\n";
       }
       slice << "\n";
     }
-    WriteFileAtomic(out_dir + "/slice.csv", slice.str());
+    formats::WriteFileAtomic(out_dir + "/slice.csv", slice.str());
   }
-  if (GnuplotAvailable()) {
-    const std::string tag = experiment + " (" + std::to_string(system.m()) + " plants, p_{max} = " + FormatDouble(system.spec().p_max) + ")";
-    RunGnuplot(out_dir, "fig-training", TrainingCurveScript("training: " + tag, std::max(1, static_cast<int>(trained.history.size()) / 20)));
-    RunGnuplot(out_dir, "fig-episode", EpisodeScript(csvs.front(), plants, 1, "learned policy, test episode 0: " + tag));
-    RunGnuplot(out_dir, "fig-states-by-policy", StatesByPolicyScript(csvs, titles, plants));
-    RunGnuplot(out_dir, "fig-policy-slice", PolicySliceScript("learned power to plant 1, other plants at x = 0, h = 1/lambda"));
+  if (studies::GnuplotAvailable()) {
+    const std::string tag = experiment + " (" + std::to_string(system.m()) + " plants, p_{max} = " + formats::FormatDouble(system.spec().p_max) + ")";
+    studies::RunGnuplot(out_dir, "fig-training", studies::TrainingCurveScript("training: " + tag, std::max(1, static_cast<int>(trained.history.size()) / 20)));
+    studies::RunGnuplot(out_dir, "fig-episode", studies::EpisodeScript(csvs.front(), plants, 1, "learned policy, test episode 0: " + tag));
+    studies::RunGnuplot(out_dir, "fig-states-by-policy", studies::StatesByPolicyScript(csvs, titles, plants));
+    studies::RunGnuplot(out_dir, "fig-policy-slice", studies::PolicySliceScript("learned power to plant 1, other plants at x = 0, h = 1/lambda"));
     std::vector<std::string> names;
     for (const auto& pe : ev.policies) names.push_back(pe.name);
-    RunGnuplot(out_dir, "fig-test-comparison", TestComparisonScript(names, std::min(so.episodes, 100), "test comparison: " + tag));
+    studies::RunGnuplot(out_dir, "fig-test-comparison", studies::TestComparisonScript(names, std::min(so.episodes, 100), "test comparison: " + tag));
   } else {
     std::fprintf(stderr, "reproduce: gnuplot (pngcairo) not found, figures skipped; their data and scripts are in %s\n", out_dir.c_str());
   }
@@ -201,7 +203,7 @@ int RunReproduce(const Args& args) {
               static_cast<unsigned long long>(job.learner.train.seed), trained.seconds);
   std::printf("test: %d episodes x %d steps, seed %llu, common random numbers\n", so.episodes, so.horizon,
               static_cast<unsigned long long>(so.seed));
-  std::cout << EvaluationTable(ev, "control-aware");
+  std::cout << formats::EvaluationTable(ev, "control-aware");
   std::printf("results and figures in %s\n", out_dir.c_str());
   return 0;
 }

@@ -6,15 +6,15 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/learner_io.h"
-#include "app/scenario_io.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
+#include "wcs/formats/scenario_file.h"
 
 namespace wcs::app {
 
 namespace {
 
-bool HasLearnerSection(const LoadedScenario& sc) {
+bool HasLearnerSection(const formats::LoadedScenario& sc) {
   if (!sc.tree.IsMap()) return false;
   for (auto it = sc.tree.begin(); it != sc.tree.end(); ++it)
     if (it->first.IsScalar() && it->first.Scalar() == "learner") return true;
@@ -32,10 +32,10 @@ int RunScenarioCheck(const Args& args) {
   po::variables_map vm;
   if (!ParseCommandLine("scenario check", "SCENARIO [--set KEY.PATH=VALUE ...]", args, options, positional, vm))
     return 0;
-  const LoadedScenario scenario = LoadScenario(scenario_path, overrides);
-  BuildSystem(scenario);
-  std::string text = ResolvedScenarioYaml(scenario.spec);
-  if (HasLearnerSection(scenario)) text += LearnerYaml(ParseLearner(scenario, TunedLearner()));
+  const formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  formats::BuildSystem(scenario);
+  std::string text = formats::ResolvedScenarioYaml(scenario.spec);
+  if (HasLearnerSection(scenario)) text += formats::LearnerYaml(formats::ParseLearner(scenario, formats::TunedLearner()));
   std::cout << text;
   return 0;
 }

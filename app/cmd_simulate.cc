@@ -9,13 +9,14 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/output.h"
-#include "app/policy_io.h"
-#include "app/scenario_io.h"
-#include "common/check.h"
-#include "policy/policy.h"
-#include "rl/baseline_policies.h"
-#include "rl/simulate.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/policy/policy.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/simulate.h"
+#include "wcs/version.h"
 
 namespace wcs::app {
 
@@ -38,10 +39,10 @@ std::vector<std::string> SplitList(const std::string& s) {
 
 std::string SummaryJson(const std::string& policy, const rl::SimulationOptions& o, const rl::CostSummary& s) {
   std::ostringstream os;
-  os << "{\"policy\": " << JsonString(policy) << ", \"episodes\": " << o.episodes
-     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << JsonNumber(s.mean)
-     << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
-     << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
+  os << "{\"policy\": " << formats::JsonString(policy) << ", \"episodes\": " << o.episodes
+     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << formats::JsonNumber(s.mean)
+     << ", \"std_error\": " << formats::JsonNumber(s.std_error) << ", \"median\": " << formats::JsonNumber(s.median)
+     << ", \"std_dev\": " << formats::JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
   return os.str();
 }
 
@@ -60,22 +61,22 @@ std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
   os << ",stage_cost\n";
   const int T = static_cast<int>(tr.p.cols());
   for (int k = 0; k <= T; ++k) {
-    os << k << "," << FormatDouble(k * system.spec().sample_period);
+    os << k << "," << formats::FormatDouble(k * system.spec().sample_period);
     const bool full = k < T;
     for (int i = 0; i < system.m(); ++i) {
       const rl::PlantModel& pm = system.plants()[i];
-      for (int j = 0; j < pm.n; ++j) os << "," << FormatDouble(tr.x(pm.offset + j, k));
-      for (int j = 0; j < pm.n; ++j) os << "," << (full ? FormatDouble(tr.x_obs(pm.offset + j, k)) : "");
+      for (int j = 0; j < pm.n; ++j) os << "," << formats::FormatDouble(tr.x(pm.offset + j, k));
+      for (int j = 0; j < pm.n; ++j) os << "," << (full ? formats::FormatDouble(tr.x_obs(pm.offset + j, k)) : "");
       if (full) {
-        os << "," << FormatDouble(tr.h(i, k)) << "," << FormatDouble(tr.h_obs(i, k)) << ","
-           << FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
+        os << "," << formats::FormatDouble(tr.h(i, k)) << "," << formats::FormatDouble(tr.h_obs(i, k)) << ","
+           << formats::FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
       } else {
         os << ",,,,";
       }
-      for (int j = 0; j < pm.q; ++j) os << "," << (full ? FormatDouble(tr.u(pm.input_offset + j, k)) : "");
+      for (int j = 0; j < pm.q; ++j) os << "," << (full ? formats::FormatDouble(tr.u(pm.input_offset + j, k)) : "");
     }
     // stage_cost on row k is r_k (cost of the state x_k reached after step k-1); empty at k = 0.
-    os << "," << (k > 0 ? FormatDouble(tr.stage_cost[k - 1]) : "") << "\n";
+    os << "," << (k > 0 ? formats::FormatDouble(tr.stage_cost[k - 1]) : "") << "\n";
   }
   return os.str();
 }
@@ -114,12 +115,12 @@ int RunSimulate(const Args& args) {
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   const std::vector<std::string> names = SplitList(policies_arg);
-  LoadedScenario scenario = LoadScenario(scenario_path, overrides);
+  formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
-  const rl::System system = BuildSystem(scenario);
+  const rl::System system = formats::BuildSystem(scenario);
   std::vector<std::unique_ptr<policy::AllocationPolicy>> policies;
   for (const std::string& name : names) policies.push_back(rl::MakeBaselinePolicy(name, system));
-  if (vm.count("out")) CheckOutputDirectory(out_dir, {"costs.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
+  if (vm.count("out")) formats::CheckOutputDirectory(out_dir, {"costs.csv", "summary.json", "scenario.yaml"}, vm.count("force") > 0);
 
   rl::SimulationOptions so;
   so.episodes = vm.count("episodes") ? static_cast<int>(episodes) : system.spec().test_episodes;
@@ -141,7 +142,7 @@ int RunSimulate(const Args& args) {
   json << "\n";
 
   if (vm.count("out")) {
-    EnsureDirectory(out_dir);
+    formats::EnsureDirectory(out_dir);
     std::ostringstream costs;
     costs << "episode";
     for (const auto& n : names) costs << "," << n << ".cost," << n << ".discounted_cost," << n << ".diverged";
@@ -149,21 +150,21 @@ int RunSimulate(const Args& args) {
     for (int e = 0; e < so.episodes; ++e) {
       costs << so.first_episode + e;
       for (const auto& r : results)
-        costs << "," << FormatDouble(r.cost[e]) << "," << FormatDouble(r.discounted_cost[e]) << ","
+        costs << "," << formats::FormatDouble(r.cost[e]) << "," << formats::FormatDouble(r.discounted_cost[e]) << ","
               << static_cast<int>(r.diverged[e]);
       costs << "\n";
     }
     std::ostringstream summary;
-    summary << "{\"wcs_version\": " << JsonString(WCS_VERSION) << ", \"command\": \"simulate\", \"scenario\": "
-            << JsonString(system.spec().name) << ", \"scenario_hash\": " << JsonString(ScenarioHash(system.spec()))
+    summary << "{\"wcs_version\": " << formats::JsonString(WCS_VERSION) << ", \"command\": \"simulate\", \"scenario\": "
+            << formats::JsonString(system.spec().name) << ", \"scenario_hash\": " << formats::JsonString(formats::ScenarioHash(system.spec()))
             << ", \"seed\": " << so.seed << ", \"episodes\": " << so.episodes
             << ", \"horizon\": " << so.horizon << ", \"results\": " << (names.size() > 1 ? "" : "[")
             << json.str().substr(0, json.str().size() - 1) << (names.size() > 1 ? "" : "]") << "}\n";
-    WriteFileAtomic(out_dir + "/scenario.yaml", ResolvedScenarioYaml(system.spec()));
-    WriteFileAtomic(out_dir + "/costs.csv", costs.str());
+    formats::WriteFileAtomic(out_dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
+    formats::WriteFileAtomic(out_dir + "/costs.csv", costs.str());
     for (std::size_t k = 0; k < names.size(); ++k)
-      WriteFileAtomic(out_dir + "/trajectory-" + names[k] + ".csv", TrajectoryCsv(system, *results[k].trajectory));
-    WriteFileAtomic(out_dir + "/summary.json", summary.str());
+      formats::WriteFileAtomic(out_dir + "/trajectory-" + names[k] + ".csv", TrajectoryCsv(system, *results[k].trajectory));
+    formats::WriteFileAtomic(out_dir + "/summary.json", summary.str());
   }
 
   if (vm.count("json")) {

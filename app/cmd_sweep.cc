@@ -17,9 +17,9 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
-#include "app/output.h"
-#include "app/sweep.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/studies/sweep.h"
 
 namespace wcs::app {
 
@@ -50,16 +50,16 @@ Shard ParseShard(const std::string& text) {
 }
 
 // Runs one run, turning a failure into error.txt (the sweep goes on); false if it failed.
-bool RunOne(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads, bool quiet,
+bool RunOne(const std::string& dir, const studies::SweepPlan& plan, const studies::SweepRun& run, int threads, bool quiet,
             std::mutex& print, int* finished, int total, const std::string& who) {
   std::string error;
   double seconds = 0;
   try {
-    seconds = ExecuteRun(dir, plan, run, threads);
+    seconds = studies::ExecuteRun(dir, plan, run, threads);
   } catch (const std::exception& e) {
     error = e.what();
     try {
-      WriteFileAtomic(dir + "/" + run.dir + "/error.txt", error + "\n");
+      formats::WriteFileAtomic(dir + "/" + run.dir + "/error.txt", error + "\n");
     } catch (const std::exception&) {
     }
   }
@@ -73,22 +73,22 @@ bool RunOne(const std::string& dir, const SweepPlan& plan, const SweepRun& run, 
 }
 
 // The runs of `shard` that are not done yet, in index order.
-std::vector<SweepRun> Todo(const std::string& dir, const SweepPlan& plan, const Shard& shard, int* already) {
-  std::vector<SweepRun> todo;
+std::vector<studies::SweepRun> Todo(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int* already) {
+  std::vector<studies::SweepRun> todo;
   *already = 0;
-  for (const SweepRun& r : plan.runs) {
-    if (!InShard(r, shard.index, shard.count)) continue;
-    if (RunIsDone(dir, r.dir, r.hash)) ++*already;
+  for (const studies::SweepRun& r : plan.runs) {
+    if (!studies::InShard(r, shard.index, shard.count)) continue;
+    if (studies::RunIsDone(dir, r.dir, r.hash)) ++*already;
     else todo.push_back(r);
   }
   return todo;
 }
 
-int RunLocal(const std::string& dir, const SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
+int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
              bool quiet, bool figures) {
-  PrepareSweepDirectory(dir, plan, force);
+  studies::PrepareSweepDirectory(dir, plan, force);
   int already = 0;
-  const std::vector<SweepRun> todo = Todo(dir, plan, shard, &already);
+  const std::vector<studies::SweepRun> todo = Todo(dir, plan, shard, &already);
   if (!quiet)
     std::fprintf(stderr, "sweep %s: %zu runs%s, %d already done, %zu to run (%d jobs x %d threads)\n",
                  plan.spec.name.c_str(), plan.runs.size(),
@@ -107,7 +107,7 @@ int RunLocal(const std::string& dir, const SweepPlan& plan, const Shard& shard, 
   for (int j = 1; j < std::min<int>(jobs, static_cast<int>(todo.size())); ++j) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
-  const int done = MergeSweep(dir, figures);
+  const int done = studies::MergeSweep(dir, figures);
   if (!quiet)
     std::printf("sweep %s: %d of %zu runs done%s; %s/sweep.csv\n", plan.spec.name.c_str(), done, plan.runs.size(),
                 failed ? (", " + std::to_string(failed.load()) + " failed (see --status)").c_str() : "", dir.c_str());
@@ -135,7 +135,7 @@ void Wait(MPI_Request* req) {
 // Rank 0 hands out run indices on request (one int: the asking rank's thread count) and works
 // on runs itself with `jobs` threads; the other ranks ask for a run whenever a thread is free.
 // Rank 0 merges sweep.csv once every rank has been told there is nothing left.
-int RunMpi(const std::string& dir, const SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
+int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
            bool quiet, bool figures) {
   int provided = 0;
   MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
@@ -150,7 +150,7 @@ int RunMpi(const std::string& dir, const SweepPlan& plan, const Shard& shard, in
   std::string error;
   if (rank == 0) {
     try {
-      PrepareSweepDirectory(dir, plan, force);
+      studies::PrepareSweepDirectory(dir, plan, force);
     } catch (const InputError& e) {
       error = e.what();
     }
@@ -166,7 +166,7 @@ int RunMpi(const std::string& dir, const SweepPlan& plan, const Shard& shard, in
   const std::string who = " rank " + std::to_string(rank);
   if (rank == 0) {
     int already = 0;
-    const std::vector<SweepRun> todo = Todo(dir, plan, shard, &already);
+    const std::vector<studies::SweepRun> todo = Todo(dir, plan, shard, &already);
     if (!quiet)
       std::fprintf(stderr, "sweep %s: %zu runs, %d already done, %zu to run on %d ranks (%d jobs x %d threads each)\n",
                    plan.spec.name.c_str(), plan.runs.size(), already, todo.size(), size, jobs, threads);
@@ -242,7 +242,7 @@ int RunMpi(const std::string& dir, const SweepPlan& plan, const Shard& shard, in
   int total_failed = 0;
   MPI_Reduce(&failed, &total_failed, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD);
   if (rank != 0) return failed ? 1 : 0;
-  const int done = MergeSweep(dir, figures);
+  const int done = studies::MergeSweep(dir, figures);
   if (!quiet)
     std::printf("sweep %s: %d of %zu runs done on %d ranks%s; %s/sweep.csv\n", plan.spec.name.c_str(), done,
                 plan.runs.size(), size,
@@ -286,25 +286,25 @@ int RunSweep(const Args& args) {
   WCS_REQUIRE(shards >= 1 && shards <= 100000, "--shards must be in [1, 100000], got " << shards);
   const bool figures = vm.count("no-figures") == 0, quiet = vm.count("quiet") > 0;
   if (vm.count("status")) {
-    std::cout << SweepStatus(status_dir, shards);
+    std::cout << studies::SweepStatus(status_dir, shards);
     return 0;
   }
   if (vm.count("merge")) {
-    const int done = MergeSweep(merge_dir, figures);
+    const int done = studies::MergeSweep(merge_dir, figures);
     std::printf("merged %d done runs into %s/sweep.csv\n", done, merge_dir.c_str());
     return 0;
   }
   WCS_REQUIRE(vm.count("sweep"), "expected a sweep file (see: wcs sweep --help)");
   WCS_REQUIRE(vm.count("out"), "--out DIR is required to run a sweep (see: wcs sweep --help)");
   const Shard shard = vm.count("shard") ? ParseShard(shard_text) : Shard{};
-  CheckOutputDirectory(out_dir);
+  formats::CheckOutputDirectory(out_dir);
   WCS_REQUIRE(!vm.count("seeds") || (seeds >= 1 && seeds <= 100000), "--seeds must be in [1, 100000], got " << seeds);
-  SweepSpec spec = LoadSweep(sweep_path, overrides);
+  studies::SweepSpec spec = studies::LoadSweep(sweep_path, overrides);
   if (vm.count("seeds")) {
     spec.seeds.clear();
     spec.seed_count = seeds;
   }
-  const SweepPlan plan = PlanSweep(spec);
+  const studies::SweepPlan plan = studies::PlanSweep(spec);
 #ifdef WCS_HAVE_MPI
   if (UnderMpirun()) return RunMpi(out_dir, plan, shard, jobs, threads, vm.count("force") > 0, quiet, figures);
 #endif

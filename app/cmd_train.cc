@@ -13,11 +13,11 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "app/learner_flags.h"
-#include "app/output.h"
-#include "app/policy_io.h"
-#include "app/scenario_io.h"
-#include "app/train_job.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/studies/training.h"
 
 namespace wcs::app {
 
@@ -120,24 +120,24 @@ int RunTrain(const Args& args) {
   WCS_REQUIRE(checkpoint_every >= 0 && checkpoint_every <= 10000000, "--checkpoint-every must be in [0, 1e7], got " << checkpoint_every);
   WCS_REQUIRE(max_bad_steps >= 0 && max_bad_steps <= 10000000, "--max-bad-steps must be in [0, 1e7], got " << max_bad_steps);
   const bool resume = vm.count("resume") > 0;
-  TrainCheckpoint checkpoint;
+  formats::TrainCheckpoint checkpoint;
   if (resume) {
     WCS_REQUIRE(!vm.count("force"), "--resume and --force exclude each other (--force starts over)");
     WCS_REQUIRE(!vm.count("out") || out_dir == resume_dir, "--out: expected the --resume directory '" << resume_dir << "' or nothing, got '" << out_dir << "'");
     out_dir = resume_dir;
-    checkpoint = ReadCheckpoint(resume_dir);
+    checkpoint = formats::ReadCheckpoint(resume_dir);
     if (scenario_path.empty()) scenario_path = resume_dir + "/scenario.yaml";
   } else {
     WCS_REQUIRE(vm.count("scenario"), "the option '--scenario' is required but missing");
     WCS_REQUIRE(vm.count("out"), "the option '--out' is required but missing");
-    WCS_REQUIRE(vm.count("force") || !std::filesystem::exists(CheckpointPath(out_dir)),
+    WCS_REQUIRE(vm.count("force") || !std::filesystem::exists(formats::CheckpointPath(out_dir)),
                 "--out: '" << out_dir << "' holds an interrupted run (checkpoint.json): continue it with --resume " << out_dir
                            << " or start over with --force");
-    CheckOutputDirectory(out_dir, kRunFiles, vm.count("force") > 0);
+    formats::CheckOutputDirectory(out_dir, kRunFiles, vm.count("force") > 0);
   }
 
-  TrainJob job;
-  job.scenario = LoadScenario(scenario_path, overrides);
+  studies::TrainJob job;
+  job.scenario = formats::LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) job.scenario.spec.seed = static_cast<std::uint64_t>(seed);
   job.learner = learner_flags.Resolve(job.scenario, vm, /*paper_pretrain=*/true);
   job.learner.train.threads = threads;
@@ -147,7 +147,7 @@ int RunTrain(const Args& args) {
   job.max_bad_steps = static_cast<int>(max_bad_steps);
   job.stop_requested = [] { return g_stop_signal != 0; };
   if (resume) {
-    CheckResumable(job, checkpoint, resume_dir);
+    studies::CheckResumable(job, checkpoint, resume_dir);
     job.resume = &checkpoint;
     // A run killed while writing leaves its temporary files (NAME.tmp.PID) behind; the resumed
     // run owns the directory and rewrites every file, so they go.
@@ -157,29 +157,29 @@ int RunTrain(const Args& args) {
         std::filesystem::remove(entry.path(), ec);
   } else {
     // The resolved scenario first: it is what --resume DIR loads when no scenario is given.
-    EnsureDirectory(out_dir);
+    formats::EnsureDirectory(out_dir);
     std::error_code ec;
-    std::filesystem::remove(CheckpointPath(out_dir), ec);  // an old run's (with --force)
-    WriteFileAtomic(out_dir + "/scenario.yaml", TrainConfiguration(job));
+    std::filesystem::remove(formats::CheckpointPath(out_dir), ec);  // an old run's (with --force)
+    formats::WriteFileAtomic(out_dir + "/scenario.yaml", studies::TrainConfiguration(job));
   }
 
   Progress progress(job.learner.train.iterations, vm.count("quiet") > 0);
-  TrainResult result;
+  studies::TrainResult result;
   {
     StopSignals signals;
     try {
-      result = RunTrainJob(job, [&](const rl::IterationStats& s) { progress.Update(s); });
-    } catch (const TrainingStopped& stopped) {
+      result = studies::RunTrainJob(job, [&](const rl::IterationStats& s) { progress.Update(s); });
+    } catch (const studies::TrainingStopped& stopped) {
       const int sig = g_stop_signal;
       std::fprintf(stderr, "\nwcs train: stopped by %s after %d of %d iterations; checkpoint in %s; continue with: wcs train --resume %s\n",
                    sig == SIGINT ? "SIGINT" : "SIGTERM", stopped.iterations_done, job.learner.train.iterations,
-                   CheckpointPath(out_dir).c_str(), out_dir.c_str());
+                   formats::CheckpointPath(out_dir).c_str(), out_dir.c_str());
       return 128 + sig;  // the shell's convention for "ended by this signal"
     }
   }
-  WriteTrainOutputs(out_dir, job, result);
+  studies::WriteTrainOutputs(out_dir, job, result);
   std::error_code ec;
-  std::filesystem::remove(CheckpointPath(out_dir), ec);  // the run is complete: policy.json is its result
+  std::filesystem::remove(formats::CheckpointPath(out_dir), ec);  // the run is complete: policy.json is its result
   if (!vm.count("quiet"))
     std::printf("trained %d iterations x %d episodes x %d steps in %.1f s; final mean training cost %.6g\nresults in %s\n",
                 job.learner.train.iterations, result.episodes, result.horizon, result.seconds,

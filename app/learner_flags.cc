@@ -1,6 +1,6 @@
 #include "app/learner_flags.h"
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::app {
 
@@ -33,17 +33,17 @@ void LearnerFlags::Validate(const po::variables_map& vm) const {
               "--precision: expected float64 or float32, got '" << precision_ << "'");
 }
 
-LearnerSpec LearnerFlags::Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const {
+formats::LearnerSpec LearnerFlags::Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const {
   const bool paper = preset_ == "paper";
-  return ApplyFlags(ParseLearner(scenario_path, paper ? PaperLearner(paper_pretrain) : TunedLearner(), !paper), vm);
+  return ApplyFlags(formats::ParseLearner(scenario_path, paper ? formats::PaperLearner(paper_pretrain) : formats::TunedLearner(), !paper), vm);
 }
 
-LearnerSpec LearnerFlags::Resolve(const LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const {
+formats::LearnerSpec LearnerFlags::Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const {
   const bool paper = preset_ == "paper";
-  return ApplyFlags(ParseLearner(scenario, paper ? PaperLearner(paper_pretrain) : TunedLearner(), !paper), vm);
+  return ApplyFlags(formats::ParseLearner(scenario, paper ? formats::PaperLearner(paper_pretrain) : formats::TunedLearner(), !paper), vm);
 }
 
-LearnerSpec LearnerFlags::ApplyFlags(LearnerSpec s, const po::variables_map& vm) const {
+formats::LearnerSpec LearnerFlags::ApplyFlags(formats::LearnerSpec s, const po::variables_map& vm) const {
   if (vm.count("iterations")) s.train.iterations = static_cast<int>(iterations_);
   if (vm.count("episodes")) s.train.episodes = static_cast<int>(episodes_);
   if (vm.count("horizon")) {

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "app/cli_util.h"
-#include "app/learner_io.h"
+#include "wcs/formats/learner_section.h"
 
 namespace wcs::app {
 
@@ -17,12 +17,12 @@ class LearnerFlags {
   void Validate(const po::variables_map& vm) const;
   /// The learner for `scenario_path`: the preset's defaults, then the file's `learner:` section
   /// (ignored with --preset paper), then the flags.
-  LearnerSpec Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const;
+  formats::LearnerSpec Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const;
   /// Same, from a loaded scenario (its composed `learner:` section: base files and --set applied).
-  LearnerSpec Resolve(const LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const;
+  formats::LearnerSpec Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const;
 
  private:
-  LearnerSpec ApplyFlags(LearnerSpec s, const po::variables_map& vm) const;
+  formats::LearnerSpec ApplyFlags(formats::LearnerSpec s, const po::variables_map& vm) const;
 
   std::string preset_ = "tuned";
   std::string architecture_;

@@ -1,56 +1,9 @@
-// wcs: the command-line program. Dispatches to one subcommand; bad input exits with status 2
-// and one line on stderr, numerical failure with status 1.
+// wcs: the command-line program (wcs::app::Main).
 
-#include <algorithm>
-#include <exception>
-#include <iostream>
-#include <string>
-
-#include "app/commands.h"
-#include "common/allocator.h"
-#include "common/check.h"
-
-namespace {
-
-void PrintHelp() {
-  std::cout << "wcs " WCS_VERSION " - power allocation in wireless control systems\n\n"
-               "usage: wcs COMMAND [OPTIONS]\n       wcs COMMAND --help\n\ncommands:\n";
-  for (const auto& c : wcs::app::Commands()) {
-    std::string name = c.name;
-    name.resize(std::max<std::size_t>(name.size() + 2, 14), ' ');  // long names are not cut
-    std::cout << "  " << name << c.summary << "\n";
-  }
-  std::cout << "\nScenario files are described in docs/scenario-format.md.\n";
-}
-
-}  // namespace
+#include "wcs/app/cli.h"
+#include "wcs/common/allocator.h"
 
 int main(int argc, char** argv) {
   wcs::KeepFreedMemory();
-  const std::string first = argc > 1 ? argv[1] : "";
-  if (argc < 2 || first == "--help" || first == "-h" || first == "help") {
-    PrintHelp();
-    return argc < 2 ? 2 : 0;
-  }
-  if (first == "--version") {
-    std::cout << "wcs " WCS_VERSION "\n";
-    return 0;
-  }
-  for (const auto& c : wcs::app::Commands()) {
-    if (first != c.name) continue;
-    try {
-      return c.run(wcs::app::Args(argv + 2, argv + argc));
-    } catch (const wcs::InputError& e) {
-      std::cerr << "wcs " << c.name << ": error: " << e.what() << "\n";
-      return 2;
-    } catch (const wcs::NumericalError& e) {
-      std::cerr << "wcs " << c.name << ": numerical failure: " << e.what() << "\n";
-      return 1;
-    } catch (const std::exception& e) {
-      std::cerr << "wcs " << c.name << ": failure: " << e.what() << "\n";
-      return 1;
-    }
-  }
-  std::cerr << "wcs: error: unknown command '" << first << "' (see: wcs --help)\n";
-  return 2;
+  return wcs::app::Main(argc, argv);
 }

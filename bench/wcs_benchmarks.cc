@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "bench/workloads.h"
-#include "channel/random.h"
-#include "policy/myopic_optimal.h"
-#include "common/allocator.h"
+#include "wcs/common/allocator.h"
+#include "wcs/common/random.h"
+#include "wcs/policy/myopic_optimal.h"
 
 namespace {
 
@@ -111,7 +111,7 @@ BENCHMARK(BM_Evaluate)->UseRealTime()->Unit(benchmark::kMillisecond);
 void BM_WaterFill(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
   constexpr int kInstances = 1024;
-  wcs::channel::RandomStream rs(3, wcs::channel::Purpose::kTest, 0, 0);
+  wcs::random::RandomStream rs(3, wcs::random::Purpose::kTest, 0, 0);
   std::vector<double> h(std::size_t{kInstances} * m), D(h.size()), p(m);
   for (std::size_t i = 0; i < h.size(); ++i) {
     h[i] = rs.Exponential();
@@ -129,18 +129,18 @@ void BM_WaterFill(benchmark::State& state) {
 }
 BENCHMARK(BM_WaterFill)->Arg(10)->Arg(30)->Arg(100);
 
-// Random draws as the simulator takes them (channel::Normals / Exponentials): one step of `streams`
+// Random draws as the simulator takes them (random::Normals / Exponentials): one step of `streams`
 // episode streams, `len` draws each; counter: draws/s.
 template <bool kNormal>
 void BM_Draws(benchmark::State& state) {
   const int streams = static_cast<int>(state.range(0)), len = static_cast<int>(state.range(1));
-  std::vector<wcs::channel::EpisodeKey> keys(streams);
-  for (int e = 0; e < streams; ++e) keys[e] = wcs::channel::EpisodeKey(1, wcs::channel::Purpose::kTest, e);
+  std::vector<wcs::random::EpisodeKey> keys(streams);
+  for (int e = 0; e < streams; ++e) keys[e] = wcs::random::EpisodeKey(1, wcs::random::Purpose::kTest, e);
   std::vector<double> out(static_cast<std::size_t>(streams) * len);
   std::uint64_t step = 0;
   for (auto _ : state) {
-    if (kNormal) wcs::channel::Normals(keys.data(), step++, streams, len, out.data(), len);
-    else wcs::channel::Exponentials(keys.data(), step++, streams, len, out.data(), len);
+    if (kNormal) wcs::random::Normals(keys.data(), step++, streams, len, out.data(), len);
+    else wcs::random::Exponentials(keys.data(), step++, streams, len, out.data(), len);
     benchmark::DoNotOptimize(out.data());
   }
   state.counters["draws/s"] = benchmark::Counter(static_cast<double>(streams) * len, benchmark::Counter::kIsIterationInvariantRate);

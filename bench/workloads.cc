@@ -4,11 +4,11 @@
 
 #include <cmath>
 
-#include "channel/random.h"
-#include "common/check.h"
-#include "plants/plant.h"
-#include "rl/baseline_policies.h"
-#include "rl/simulate.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
+#include "wcs/plants/plant.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/simulate.h"
 
 namespace wcs::bench {
 
@@ -123,7 +123,7 @@ MlpWorkload::MlpWorkload(int batch, int m) : mlp_(policy::Mlp::LayerSizes(2 * m 
   policy::MlpInit init;
   init.seed = 3;
   mlp_.Initialize(init);
-  channel::RandomStream rs(3, channel::Purpose::kTest, 0, 0);
+  random::RandomStream rs(3, random::Purpose::kTest, 0, 0);
   X_.resize(mlp_.input_dim(), batch);
   for (Eigen::Index i = 0; i < X_.size(); ++i) X_.data()[i] = rs.Normal();
   dY_.resize(mlp_.output_dim(), batch);

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "policy/learned_policy.h"
-#include "rl/environment.h"
-#include "rl/reinforce.h"
-#include "rl/scenario.h"
+#include "wcs/policy/learned_policy.h"
+#include "wcs/rl/environment.h"
+#include "wcs/rl/reinforce.h"
+#include "wcs/rl/scenario.h"
 
 namespace wcs::bench {
 

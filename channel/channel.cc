@@ -1,8 +1,8 @@
-#include "channel/channel.h"
+#include "wcs/channel/channel.h"
 
 #include <cmath>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::channel {
 

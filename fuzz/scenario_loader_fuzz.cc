@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <string>
 
-#include "app/scenario_io.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/scenario_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -1,7 +1,7 @@
 #include <cmath>
 
-#include "common/check.h"
-#include "plants/plant.h"
+#include "wcs/common/check.h"
+#include "wcs/plants/plant.h"
 
 namespace wcs::plants {
 

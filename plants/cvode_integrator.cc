@@ -1,4 +1,4 @@
-#include "plants/cvode_integrator.h"
+#include "wcs/plants/cvode_integrator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 #if WCS_HAVE_LIBMVEC
 #include <immintrin.h>

@@ -1,6 +1,6 @@
-#include "plants/discretisation.h"
+#include "wcs/plants/discretisation.h"
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 

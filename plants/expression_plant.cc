@@ -1,4 +1,4 @@
-#include "plants/expression_plant.h"
+#include "wcs/plants/expression_plant.h"
 
 #include <omp.h>
 

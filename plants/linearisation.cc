@@ -1,9 +1,9 @@
-#include "plants/linearisation.h"
+#include "wcs/plants/linearisation.h"
 
 #include <cmath>
 #include <limits>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 

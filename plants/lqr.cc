@@ -1,11 +1,11 @@
-#include "plants/lqr.h"
+#include "wcs/plants/lqr.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 

@@ -1,6 +1,6 @@
-#include "plants/plant.h"
+#include "wcs/plants/plant.h"
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 

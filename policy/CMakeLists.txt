@@ -1,11 +1,5 @@
-add_library(wcs_policy STATIC
-  policy.cc
-  baselines.cc
-  myopic_optimal.cc
-  mlp.cc
-  gemm.cc
-  gaussian_softmax.cc
-  dirichlet.cc
-  learned_policy.cc)
-add_library(wcs::policy ALIAS wcs_policy)
-target_link_libraries(wcs_policy PUBLIC wcs_options wcs::plants wcs::channel Eigen3::Eigen)
+# Allocation policies: the batched interface, the baselines, the myopic water-filling, the
+# network and its action distributions. Knows nothing of plants or channels.
+wcs_library(policy
+  SOURCES policy.cc baselines.cc myopic_optimal.cc mlp.cc gemm.cc gaussian_softmax.cc dirichlet.cc learned_policy.cc
+  PUBLIC wcs::common Eigen3::Eigen)

@@ -1,10 +1,10 @@
-#include "policy/baselines.h"
+#include "wcs/policy/baselines.h"
 
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::policy {
 

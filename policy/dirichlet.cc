@@ -1,10 +1,10 @@
-#include "policy/dirichlet.h"
+#include "wcs/policy/dirichlet.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::policy {
 
@@ -46,7 +46,7 @@ double LogGamma(double x) {
 #endif
 }
 
-double SampleLogGamma(double alpha, channel::RandomStream& rng) {
+double SampleLogGamma(double alpha, random::RandomStream& rng) {
   WCS_CHECK(alpha > 0.0 && std::isfinite(alpha), "Gamma shape must be finite and > 0, got " << alpha);
   if (alpha < 1.0) {
     // G(alpha) = G(alpha + 1) * U^(1 / alpha) (Marsaglia and Tsang, 2000, Sec. 6).
@@ -70,9 +70,9 @@ double SampleLogGamma(double alpha, channel::RandomStream& rng) {
   }
 }
 
-double SampleGamma(double alpha, channel::RandomStream& rng) { return std::exp(SampleLogGamma(alpha, rng)); }
+double SampleGamma(double alpha, random::RandomStream& rng) { return std::exp(SampleLogGamma(alpha, rng)); }
 
-void SampleLogDirichlet(const Eigen::Ref<const Vector>& alpha, channel::RandomStream& rng,
+void SampleLogDirichlet(const Eigen::Ref<const Vector>& alpha, random::RandomStream& rng,
                         Eigen::Ref<Vector> log_y) {
   const Index K = alpha.size();
   WCS_CHECK(K > 0 && log_y.size() == K,
@@ -121,7 +121,7 @@ void DirichletHead::Alpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> 
   }
 }
 
-void DirichletHead::Sample(const Eigen::Ref<const Matrix>& alpha, channel::RandomStream& rng,
+void DirichletHead::Sample(const Eigen::Ref<const Matrix>& alpha, random::RandomStream& rng,
                            Eigen::Ref<Matrix> log_y) const {
   WCS_CHECK(alpha.rows() == k() && log_y.rows() == k() && log_y.cols() == alpha.cols(),
             "Dirichlet sample: expected " << k() << " x " << alpha.cols());

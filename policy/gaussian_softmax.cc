@@ -1,10 +1,10 @@
-#include "policy/gaussian_softmax.h"
+#include "wcs/policy/gaussian_softmax.h"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::policy {
 

@@ -1,9 +1,9 @@
-#include "policy/learned_policy.h"
+#include "wcs/policy/learned_policy.h"
 
 #include <cmath>
 
-#include "channel/random.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 
@@ -93,7 +93,7 @@ void LearnedPolicy::Initialize(std::uint64_t seed) {
   theta_.head(mlp_.num_params()) = mlp_.params();
   // Embeddings ~ N(0, 1): distinct plants start distinguishable.
   const Eigen::Index emb = theta_.size() - mlp_.num_params();
-  channel::RandomStream rs(seed, channel::Purpose::kTraining, Mlp::kInitStreamEpisode + 1, 0);
+  random::RandomStream rs(seed, random::Purpose::kTraining, Mlp::kInitStreamEpisode + 1, 0);
   for (Eigen::Index j = 0; j < emb; ++j) theta_[mlp_.num_params() + j] = rs.Normal();
 }
 

@@ -1,11 +1,11 @@
-#include "policy/mlp.h"
+#include "wcs/policy/mlp.h"
 
 #include <cmath>
 #include <utility>
 
-#include "channel/random.h"
-#include "common/check.h"
 #include "policy/gemm.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 
@@ -153,7 +153,7 @@ void Mlp::Initialize(const MlpInit& init) {
   WCS_REQUIRE(init.last_layer_scale >= 0.0 && std::isfinite(init.last_layer_scale),
               "MLP last_layer_scale must be finite and >= 0, got " << init.last_layer_scale);
   for (int l = 0; l < num_layers(); ++l) {
-    channel::RandomStream rng(init.seed, channel::Purpose::kTraining, kInitStreamEpisode,
+    random::RandomStream rng(init.seed, random::Purpose::kTraining, kInitStreamEpisode,
                               static_cast<std::uint64_t>(l));
     const double fan_in = sizes_[l];
     Eigen::Map<MatrixXd> W = mutable_weight(l);

@@ -1,11 +1,11 @@
-#include "policy/myopic_optimal.h"
+#include "wcs/policy/myopic_optimal.h"
 
 #include <vector>
 
 #include <algorithm>
 #include <cmath>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::policy {
 

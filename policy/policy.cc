@@ -1,7 +1,7 @@
-#include "policy/policy.h"
+#include "wcs/policy/policy.h"
 
-#include "common/check.h"
-#include "policy/baselines.h"
+#include "wcs/common/check.h"
+#include "wcs/policy/baselines.h"
 
 namespace wcs::policy {
 

@@ -1,8 +1,8 @@
-#include "rl/adam.h"
+#include "wcs/rl/adam.h"
 
 #include <cmath>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::rl {
 

@@ -1,8 +1,8 @@
-#include "rl/baseline_policies.h"
+#include "wcs/rl/baseline_policies.h"
 
-#include "common/check.h"
-#include "policy/baselines.h"
-#include "policy/myopic_optimal.h"
+#include "wcs/common/check.h"
+#include "wcs/policy/baselines.h"
+#include "wcs/policy/myopic_optimal.h"
 
 namespace wcs::rl {
 

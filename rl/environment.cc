@@ -1,4 +1,4 @@
-#include "rl/environment.h"
+#include "wcs/rl/environment.h"
 
 #include <cmath>
 #include <limits>
@@ -6,15 +6,15 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "channel/channel.h"
-#include "channel/random.h"
-#include "common/check.h"
-#include "plants/lqr.h"
+#include "wcs/channel/channel.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
+#include "wcs/plants/lqr.h"
 
 namespace wcs::rl {
 
-using channel::Purpose;
-using channel::RandomStream;
+using random::Purpose;
+using random::RandomStream;
 
 namespace {
 
@@ -143,11 +143,11 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   Vector z(nx);
   for (int e = 0; e < n; ++e) {
     const std::uint64_t ep = first_ + e;
-    key_fading_[e] = channel::EpisodeKey(seed, Purpose::kFading, ep);
-    key_obs_x_[e] = channel::EpisodeKey(seed, Purpose::kObserveState, ep);
-    key_obs_h_[e] = channel::EpisodeKey(seed, Purpose::kObserveFading, ep);
-    key_packet_[e] = channel::EpisodeKey(seed, Purpose::kPacket, ep);
-    key_noise_[e] = channel::EpisodeKey(seed, Purpose::kProcessNoise, ep);
+    key_fading_[e] = random::EpisodeKey(seed, Purpose::kFading, ep);
+    key_obs_x_[e] = random::EpisodeKey(seed, Purpose::kObserveState, ep);
+    key_obs_h_[e] = random::EpisodeKey(seed, Purpose::kObserveFading, ep);
+    key_packet_[e] = random::EpisodeKey(seed, Purpose::kPacket, ep);
+    key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, ep);
   }
   for (int e = 0; e < n; ++e) {
     RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
@@ -168,7 +168,7 @@ void Environment::Observe() {
   observed_ = t_;
   const double sx = std::sqrt(sys_.spec().observation_state_variance);
   const double sh = std::sqrt(sys_.spec().observation_fading_variance);
-  // All episodes' draws of a purpose at once (channel::Normals / Exponentials: the numbers one
+  // All episodes' draws of a purpose at once (random::Normals / Exponentials: the numbers one
   // scalar call per entry gives), then the noise is applied to the whole batch. Fading and its
   // observation do not depend on the state: a follower copies them.
   const Eigen::Index nxe = Eigen::Index{nx} * n_, me = Eigen::Index{m} * n_;
@@ -177,7 +177,7 @@ void Environment::Observe() {
     h_.leftCols(n_) = leader_->h_.leftCols(n_);
     h_obs_.leftCols(n_) = leader_->h_obs_.leftCols(n_);
   } else {
-    channel::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
+    random::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
     const double* rate = fading_rate_.data();
     for (int e = 0; e < n_; ++e) {
       double* he = h_.col(e).data();
@@ -186,12 +186,12 @@ void Environment::Observe() {
     const double* h = h_.data();
     double* ho = h_obs_.data();
     if (sh > 0) {
-      channel::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
+      random::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
       for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j] + sh * ho[j];
     } else {
       for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j];
     }
-    if (sx > 0) channel::Normals(key_obs_x_.data(), t_, n_, nx, obs_noise_x_.data(), nx);
+    if (sx > 0) random::Normals(key_obs_x_.data(), t_, n_, nx, obs_noise_x_.data(), nx);
   }
   const double* x = x_.data();
   double* xo = x_obs_.data();
@@ -208,8 +208,8 @@ const Matrix& Environment::PacketAndNoiseDraws() {
     CheckLeader(true);
     return leader_->packet_draw_;
   }
-  channel::Exponentials(key_packet_.data(), t_, n_, sys_.m(), packet_draw_.data(), sys_.m());
-  channel::Normals(key_noise_.data(), t_, n_, sys_.state_dim(), process_noise_.data(), sys_.state_dim());
+  random::Exponentials(key_packet_.data(), t_, n_, sys_.m(), packet_draw_.data(), sys_.m());
+  random::Normals(key_noise_.data(), t_, n_, sys_.state_dim(), process_noise_.data(), sys_.state_dim());
   return packet_draw_;
 }
 

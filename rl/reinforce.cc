@@ -1,4 +1,4 @@
-#include "rl/reinforce.h"
+#include "wcs/rl/reinforce.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,14 +6,14 @@
 #include <exception>
 #include <limits>
 
-#include "channel/random.h"
-#include "common/check.h"
-#include "policy/baselines.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
+#include "wcs/policy/baselines.h"
 
 namespace wcs::rl {
 
-using channel::Purpose;
-using channel::RandomStream;
+using random::Purpose;
+using random::RandomStream;
 
 namespace {
 
@@ -64,7 +64,7 @@ void TrainOptions::Validate() const {
 }
 
 std::uint64_t Trainer::TrainingSeed(std::uint64_t seed) {
-  return channel::Mix64(seed ^ 0x747261696e696e67ULL);  // "training"
+  return random::Mix64(seed ^ 0x747261696e696e67ULL);  // "training"
 }
 
 Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptions options)
@@ -97,7 +97,7 @@ PretrainStats Trainer::Prepare() {
   // Observations along rollouts of the control-aware heuristic, from the training distribution:
   // the data for the fixed input scaling and for pre-training.
   const int m = sys_.m(), nx = sys_.state_dim(), k = policy_.k();
-  const std::uint64_t seed = channel::Mix64(train_seed_ ^ 0x7072657472616eULL);  // "pretran"
+  const std::uint64_t seed = random::Mix64(train_seed_ ^ 0x7072657472616eULL);  // "pretran"
   const int N = N_, T = T_;
   Matrix X(nx, Eigen::Index{N} * T), H(m, Eigen::Index{N} * T), P(m, Eigen::Index{N} * T);
   const policy::ControlAwarePolicy heuristic(sys_.layout());
@@ -254,13 +254,13 @@ IterationStats Trainer::Iterate(int it) {
     policy::LearnedPolicyWorkspace& ws = rollout_ws_[c];
     Matrix a(k, n), p(m, n);
     policy::Mlp::ActivationSink sink;
-    std::vector<channel::EpisodeKey> policy_keys(n);
-    for (int e = 0; e < n; ++e) policy_keys[e] = channel::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
+    std::vector<random::EpisodeKey> policy_keys(n);
+    for (int e = 0; e < n; ++e) policy_keys[e] = random::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
     for (int t = 0; t < T; ++t) {
       env.Observe();
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       auto z = Z.middleCols(col, n);
-      channel::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
+      random::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
       // The network writes this step's activations straight into their columns of the store.
       sink.d.clear();
       sink.f.clear();

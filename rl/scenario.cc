@@ -1,10 +1,10 @@
-#include "rl/scenario.h"
+#include "wcs/rl/scenario.h"
 
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::rl {
 

@@ -1,11 +1,11 @@
-#include "rl/simulate.h"
+#include "wcs/rl/simulate.h"
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
 
-#include "common/check.h"
+#include "wcs/common/check.h"
 
 namespace wcs::rl {
 

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 # Shared helpers for tests; fixtures are found through compile definitions, never relative paths.
 add_library(wcs_test_support STATIC support/test_support.cc support/paper_monte_carlo.cc)
-target_link_libraries(wcs_test_support PUBLIC wcs_options GTest::gtest Eigen3::Eigen)
+target_link_libraries(wcs_test_support PUBLIC wcs_options wcs::common GTest::gtest Eigen3::Eigen)
 target_compile_definitions(wcs_test_support PUBLIC
   WCS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   WCS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -17,8 +17,11 @@ function(wcs_add_test source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(plants)
 add_subdirectory(channel)
 add_subdirectory(policy)
 add_subdirectory(rl)
+add_subdirectory(formats)
+add_subdirectory(studies)
 add_subdirectory(app)

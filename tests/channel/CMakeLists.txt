@@ -1,2 +1,1 @@
 wcs_add_test(channel_test wcs::channel)
-wcs_add_test(random_test wcs::channel)

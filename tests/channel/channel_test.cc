@@ -2,7 +2,7 @@
 // p / (lambda + p), checked by Monte Carlo with the library's own random streams; and the
 // validation of ChannelSpec.
 
-#include "channel/channel.h"
+#include "wcs/channel/channel.h"
 
 #include <cmath>
 #include <cstdio>
@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "channel/random.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::channel {
 namespace {
@@ -35,8 +35,8 @@ class PacketSuccess : public ::testing::TestWithParam<SuccessCase> {};
 TEST_P(PacketSuccess, FrequencyOverExponentialFadingMatchesClosedForm) {
   const auto [lambda, p] = GetParam();
   constexpr int kDraws = 1000000;
-  RandomStream fading(2024, Purpose::kTest, 1, 0);
-  RandomStream packet(2024, Purpose::kTest, 2, 0);
+  random::RandomStream fading(2024, random::Purpose::kTest, 1, 0);
+  random::RandomStream packet(2024, random::Purpose::kTest, 2, 0);
   long successes = 0;
   for (int k = 0; k < kDraws; ++k) {
     const double h = fading.Exponential(lambda);
@@ -59,7 +59,7 @@ TEST(PacketArrives, FrequencyAtFixedFadingMatchesSuccessProbability) {
   // The simulator's packet draw (e1 < h p with e1 ~ Exp(1)) against the closed form 1 - e^{-hp}.
   constexpr int kDraws = 1000000;
   for (const auto& [h, p] : {std::pair{0.05, 0.3}, std::pair{1.0, 0.7}, std::pair{2.5, 1.5}}) {
-    RandomStream packet(77, Purpose::kTest, 3, 0);
+    random::RandomStream packet(77, random::Purpose::kTest, 3, 0);
     long successes = 0;
     for (int k = 0; k < kDraws; ++k) successes += PacketArrives(h, p, packet.Exponential());
     const double q = SuccessProbability(h, p);

@@ -10,9 +10,9 @@
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "common/check.h"
-#include "plants/cvode_integrator.h"
-#include "plants/plant.h"
+#include "wcs/common/check.h"
+#include "wcs/plants/cvode_integrator.h"
+#include "wcs/plants/plant.h"
 
 namespace wcs::plants {
 namespace {

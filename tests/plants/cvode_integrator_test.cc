@@ -2,7 +2,7 @@
 // with a tiny fixed step on equations re-typed here from their documentation in plants/plant.h,
 // and the matrix exponential for a linear plant.
 
-#include "plants/cvode_integrator.h"
+#include "wcs/plants/cvode_integrator.h"
 
 #include <cmath>
 #include <cstdio>
@@ -17,8 +17,8 @@
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 namespace {

@@ -2,7 +2,7 @@
 // exponential of the augmented block matrix [[Ac, Bc], [0, 0]] Ts computed by Eigen's
 // MatrixFunctions (scaling and squaring with Pade approximants), and closed forms where they exist.
 
-#include "plants/discretisation.h"
+#include "wcs/plants/discretisation.h"
 
 #include <cmath>
 #include <cstdio>
@@ -14,8 +14,8 @@
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 namespace {

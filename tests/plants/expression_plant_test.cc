@@ -3,7 +3,7 @@
 // for the Jacobian expressions; evaluation from several threads at once; no allocation per call;
 // and the errors of bad models, with the field and entry they name.
 
-#include "plants/expression_plant.h"
+#include "wcs/plants/expression_plant.h"
 
 #include <gtest/gtest.h>
 
@@ -18,11 +18,11 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "plants/cvode_integrator.h"
-#include "plants/discretisation.h"
-#include "plants/linearisation.h"
-#include "plants/lqr.h"
 #include "tests/support/test_support.h"
+#include "wcs/plants/cvode_integrator.h"
+#include "wcs/plants/discretisation.h"
+#include "wcs/plants/linearisation.h"
+#include "wcs/plants/lqr.h"
 
 #if defined(__GNUC__) && !defined(__clang__)
 // The replacement pair below is malloc/free on both sides; GCC cannot see that through inlining.

@@ -1,7 +1,7 @@
 // plants::Linearise / LineariseNumerically against analytic Jacobians and the closed-form
 // linearised cart-pole, and the order of the linearisation error along closed-loop trajectories.
 
-#include "plants/linearisation.h"
+#include "wcs/plants/linearisation.h"
 
 #include <cmath>
 #include <cstdio>
@@ -13,10 +13,10 @@
 
 #include <gtest/gtest.h>
 
-#include "plants/cvode_integrator.h"
-#include "plants/discretisation.h"
-#include "plants/lqr.h"
 #include "tests/support/test_support.h"
+#include "wcs/plants/cvode_integrator.h"
+#include "wcs/plants/discretisation.h"
+#include "wcs/plants/lqr.h"
 
 namespace wcs::plants {
 namespace {

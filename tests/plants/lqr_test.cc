@@ -2,7 +2,7 @@
 // a decoupled case and, for a genuinely coupled multi-input case, a second method: the stable
 // invariant subspace of the symplectic matrix of the DARE.
 
-#include "plants/lqr.h"
+#include "wcs/plants/lqr.h"
 
 #include <cmath>
 #include <complex>
@@ -14,8 +14,8 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
 
 namespace wcs::plants {
 namespace {

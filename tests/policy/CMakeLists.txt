@@ -8,7 +8,7 @@ wcs_add_test(baselines_test wcs::policy)
 
 # Built from the policy sources themselves with Eigen's runtime heap check (and assertions on, even
 # in Release), so it cannot link the already-compiled wcs::policy.
-wcs_add_test(no_allocation_test wcs::channel)
+wcs_add_test(no_allocation_test wcs::common)
 target_sources(no_allocation_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/mlp.cc ${PROJECT_SOURCE_DIR}/policy/gemm.cc
                                           ${PROJECT_SOURCE_DIR}/policy/gaussian_softmax.cc)
 target_compile_definitions(no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)

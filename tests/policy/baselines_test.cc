@@ -1,12 +1,12 @@
-#include "policy/baselines.h"
+#include "wcs/policy/baselines.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "channel/random.h"
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -15,7 +15,7 @@ using Eigen::Index;
 
 // Uniform on (-1, 1), from an explicit test stream.
 Matrix RandomMatrix(Index rows, Index cols, std::uint64_t tag) {
-  channel::RandomStream rng(31, channel::Purpose::kTest, tag, 0);
+  random::RandomStream rng(31, random::Purpose::kTest, tag, 0);
   Matrix out(rows, cols);
   for (Index j = 0; j < cols; ++j) {
     for (Index i = 0; i < rows; ++i) out(i, j) = 2.0 * rng.Uniform() - 1.0;

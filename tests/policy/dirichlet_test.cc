@@ -1,4 +1,4 @@
-#include "policy/dirichlet.h"
+#include "wcs/policy/dirichlet.h"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "channel/random.h"
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -28,7 +28,7 @@ DirichletHead MakeHead(int m, double p_max, bool extra, AlphaLink link = AlphaLi
 }
 
 Matrix RandomMatrix(Index rows, Index cols, std::uint64_t tag, double scale = 1.0) {
-  channel::RandomStream rng(99, channel::Purpose::kTest, tag, 0);
+  random::RandomStream rng(99, random::Purpose::kTest, tag, 0);
   Matrix out(rows, cols);
   for (Index j = 0; j < cols; ++j) {
     for (Index i = 0; i < rows; ++i) out(i, j) = scale * rng.Normal();
@@ -121,7 +121,7 @@ TEST(Dirichlet, GradientsMatchFiniteDifferences) {
     const Matrix u = RandomMatrix(K, N, 1);
     Matrix alpha(K, N);
     head.Alpha(u, alpha);
-    channel::RandomStream rng(5, channel::Purpose::kTest, 2, 0);
+    random::RandomStream rng(5, random::Purpose::kTest, 2, 0);
     Matrix log_y(K, N);
     head.Sample(alpha, rng, log_y);
     const Vector w = RandomMatrix(N, 1, 3);
@@ -183,7 +183,7 @@ TEST(Dirichlet, AlphaLinksAreStableAndFloored) {
 TEST(GammaSampler, MeanAndVarianceMatchTheShapeWithinFourStandardErrors) {
   const int n = 200000;
   for (double alpha : {0.05, 0.3, 1.0, 2.5, 10.0}) {
-    channel::RandomStream rng(2024, channel::Purpose::kTest, static_cast<std::uint64_t>(alpha * 1000), 0);
+    random::RandomStream rng(2024, random::Purpose::kTest, static_cast<std::uint64_t>(alpha * 1000), 0);
     double sum = 0.0, sum2 = 0.0;
     std::vector<double> draws(n);
     for (int i = 0; i < n; ++i) {
@@ -205,7 +205,7 @@ TEST(GammaSampler, MeanAndVarianceMatchTheShapeWithinFourStandardErrors) {
 }
 
 TEST(GammaSampler, IsAPureFunctionOfTheStream) {
-  channel::RandomStream a(1, channel::Purpose::kPolicy, 3, 4), b(1, channel::Purpose::kPolicy, 3, 4);
+  random::RandomStream a(1, random::Purpose::kPolicy, 3, 4), b(1, random::Purpose::kPolicy, 3, 4);
   for (int i = 0; i < 100; ++i) EXPECT_EQ(SampleLogGamma(0.7, a), SampleLogGamma(0.7, b));
 }
 
@@ -214,7 +214,7 @@ TEST(DirichletSampler, MeanIsAlphaOverItsSumAndDrawsLieOnTheSimplex) {
   alpha << 0.5, 2.0, 4.5;
   const double alpha0 = alpha.sum();
   const int n = 100000;
-  channel::RandomStream rng(8, channel::Purpose::kTest, 0, 0);
+  random::RandomStream rng(8, random::Purpose::kTest, 0, 0);
   Vector log_y(3), sum = Vector::Zero(3);
   for (int i = 0; i < n; ++i) {
     SampleLogDirichlet(alpha, rng, log_y);
@@ -232,7 +232,7 @@ TEST(DirichletSampler, MeanIsAlphaOverItsSumAndDrawsLieOnTheSimplex) {
 
 TEST(DirichletSampler, TinyConcentrationsStayFiniteInLogSpace) {
   Vector alpha = Vector::Constant(4, 1e-3), log_y(4);
-  channel::RandomStream rng(9, channel::Purpose::kTest, 0, 0);
+  random::RandomStream rng(9, random::Purpose::kTest, 0, 0);
   for (int i = 0; i < 1000; ++i) {
     SampleLogDirichlet(alpha, rng, log_y);
     ASSERT_TRUE(log_y.allFinite());
@@ -246,7 +246,7 @@ TEST(Dirichlet, PowersAreFeasible) {
   const Matrix u = RandomMatrix(4, 6, 4);
   Matrix alpha(4, 6), log_y(4, 6), p(3, 6), mean(3, 6);
   head.Alpha(u, alpha);
-  channel::RandomStream rng(10, channel::Purpose::kTest, 0, 0);
+  random::RandomStream rng(10, random::Purpose::kTest, 0, 0);
   head.Sample(alpha, rng, log_y);
   head.Power(log_y, p);
   head.MeanPower(alpha, mean);

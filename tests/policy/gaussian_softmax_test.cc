@@ -1,13 +1,13 @@
-#include "policy/gaussian_softmax.h"
+#include "wcs/policy/gaussian_softmax.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "channel/random.h"
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -18,7 +18,7 @@ using wcs::testing::RelativeError;
 constexpr double kPi = 3.14159265358979323846;
 
 Matrix RandomMatrix(Index rows, Index cols, std::uint64_t tag, double scale = 1.0) {
-  channel::RandomStream rng(777, channel::Purpose::kTest, tag, 0);
+  random::RandomStream rng(777, random::Purpose::kTest, tag, 0);
   Matrix out(rows, cols);
   for (Index j = 0; j < cols; ++j) {
     for (Index i = 0; i < rows; ++i) out(i, j) = scale * rng.Normal();

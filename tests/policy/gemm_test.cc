@@ -13,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-#include "channel/random.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy::gemm {
 namespace {
@@ -21,7 +21,7 @@ namespace {
 template <typename T>
 void CheckShape(int m, int n, int k, bool b_transposed, bool accumulate, bool bias, bool relu, bool gate,
                 std::uint64_t seed, double* worst) {
-  channel::RandomStream rs(seed, channel::Purpose::kTest, m * 1000 + n, k);
+  random::RandomStream rs(seed, random::Purpose::kTest, m * 1000 + n, k);
   const int lda = m + 3, ldc = m + 1, ldg = m + 2;
   const int ldb = b_transposed ? n + 2 : k + 5;  // B stored as (n x k)' or k x n, with padding
   std::vector<T> a(static_cast<std::size_t>(lda) * k), b(static_cast<std::size_t>(ldb) * (b_transposed ? k : n));

@@ -1,11 +1,11 @@
-#include "policy/learned_policy.h"
+#include "wcs/policy/learned_policy.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "channel/random.h"
-#include "common/check.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -27,7 +27,7 @@ SystemLayout Layout(int m, int dim) {
 }
 
 Matrix RandomMatrix(int rows, int cols, std::uint64_t seed, double scale) {
-  channel::RandomStream rs(seed, channel::Purpose::kTest, rows, cols);
+  random::RandomStream rs(seed, random::Purpose::kTest, rows, cols);
   Matrix M(rows, cols);
   for (int j = 0; j < cols; ++j)
     for (int i = 0; i < rows; ++i) M(i, j) = scale * rs.Normal();

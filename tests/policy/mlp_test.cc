@@ -1,4 +1,4 @@
-#include "policy/mlp.h"
+#include "wcs/policy/mlp.h"
 
 #include <gtest/gtest.h>
 
@@ -7,9 +7,9 @@
 #include <utility>
 #include <vector>
 
-#include "channel/random.h"
-#include "common/check.h"
 #include "tests/support/test_support.h"
+#include "wcs/common/check.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -20,7 +20,7 @@ using wcs::testing::RelativeError;
 
 // Standard-normal matrix from the test purpose's stream `tag`.
 MatrixXd RandomMatrix(Eigen::Index rows, Eigen::Index cols, std::uint64_t tag) {
-  channel::RandomStream rng(12345, channel::Purpose::kTest, tag, 0);
+  random::RandomStream rng(12345, random::Purpose::kTest, tag, 0);
   MatrixXd out(rows, cols);
   for (Eigen::Index j = 0; j < cols; ++j) {
     for (Eigen::Index i = 0; i < rows; ++i) out(i, j) = rng.Normal();

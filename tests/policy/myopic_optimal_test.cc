@@ -1,4 +1,4 @@
-#include "policy/myopic_optimal.h"
+#include "wcs/policy/myopic_optimal.h"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "channel/channel.h"
-#include "channel/random.h"
+#include "wcs/channel/channel.h"
+#include "wcs/common/random.h"
 
 namespace wcs::policy {
 namespace {
@@ -44,7 +44,7 @@ TEST_P(WaterFillingVsBruteForce, ReachesTheBestGridPointForRandomInstances) {
   const int m = GetParam();
   const int grid = m == 2 ? 200000 : 1500;
   for (int trial = 0; trial < 20; ++trial) {
-    channel::RandomStream rs(17, channel::Purpose::kTest, m, trial);
+    random::RandomStream rs(17, random::Purpose::kTest, m, trial);
     std::vector<double> h(m), D(m), p(m);
     for (int i = 0; i < m; ++i) {
       h[i] = rs.Exponential(1.0);
@@ -105,7 +105,7 @@ TEST(WaterFilling, ClosedFormAgreesWithBisection) {
   double worst = 0.0;
   for (int m : {1, 2, 5, 10, 32, 33, 100, 1000}) {  // up to 32 candidates ranked, more sorted
     for (int trial = 0; trial < 200; ++trial) {
-      channel::RandomStream rs(23, channel::Purpose::kTest, m, trial);
+      random::RandomStream rs(23, random::Purpose::kTest, m, trial);
       std::vector<double> h(m), D(m), a(m), b(m);
       for (int i = 0; i < m; ++i) {
         h[i] = std::exp(6.0 * rs.Normal());  // fading over ~10 decades

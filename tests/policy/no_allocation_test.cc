@@ -14,8 +14,8 @@
 
 #include <gtest/gtest.h>
 
-#include "policy/gaussian_softmax.h"
-#include "policy/mlp.h"
+#include "wcs/policy/gaussian_softmax.h"
+#include "wcs/policy/mlp.h"
 
 namespace wcs::policy {
 namespace {

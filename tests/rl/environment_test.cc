@@ -2,7 +2,7 @@
 // that make every packet arrive or every packet get lost, so the expected next state is known in
 // closed form from the test's own scalar discretisation and LQR.
 
-#include "rl/environment.h"
+#include "wcs/rl/environment.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,9 +12,9 @@
 
 #include <gtest/gtest.h>
 
-#include "common/check.h"
-#include "rl/scenario.h"
 #include "tests/rl/paper_scenario.h"
+#include "wcs/common/check.h"
+#include "wcs/rl/scenario.h"
 
 namespace wcs::rl {
 

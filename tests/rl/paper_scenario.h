@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "plants/plant.h"
-#include "rl/scenario.h"
+#include "wcs/plants/plant.h"
+#include "wcs/rl/scenario.h"
 
 namespace wcs::rl::testing {
 

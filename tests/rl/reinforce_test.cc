@@ -2,17 +2,17 @@
 // and learning itself: on a small system the trained policy must beat the allocation it started
 // from by a margin set by the standard error of the paired test costs.
 
-#include "rl/reinforce.h"
+#include "wcs/rl/reinforce.h"
 
 #include <cmath>
 #include <cstring>
 
 #include <gtest/gtest.h>
 
-#include "policy/baselines.h"
-#include "rl/adam.h"
-#include "rl/simulate.h"
 #include "tests/rl/paper_scenario.h"
+#include "wcs/policy/baselines.h"
+#include "wcs/rl/adam.h"
+#include "wcs/rl/simulate.h"
 
 namespace wcs::rl {
 namespace {

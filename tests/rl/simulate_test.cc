@@ -3,7 +3,7 @@
 // and LQR, its own baseline allocations) and compares the mean test cost of the two Monte Carlo
 // estimates for the equal and control-aware baselines.
 
-#include "rl/simulate.h"
+#include "wcs/rl/simulate.h"
 
 #include <cmath>
 #include <cstdio>
@@ -17,12 +17,12 @@
 
 #include <gtest/gtest.h>
 
-#include "common/check.h"
-#include "plants/plant.h"
-#include "policy/baselines.h"
-#include "rl/environment.h"
 #include "tests/rl/paper_scenario.h"
 #include "tests/support/paper_monte_carlo.h"
+#include "wcs/common/check.h"
+#include "wcs/plants/plant.h"
+#include "wcs/policy/baselines.h"
+#include "wcs/rl/environment.h"
 
 namespace wcs::rl {
 namespace {

@@ -1,0 +1,106 @@
+#include "wcs/formats/output.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include "wcs/common/check.h"
+
+namespace wcs::formats {
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
+  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
+                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
+  }
+}
+
+void EnsureDirectory(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    WCS_REQUIRE(fs::is_directory(dir, ec), "--out: '" << dir << "' exists and is not a directory");
+    return;
+  }
+  fs::create_directories(dir, ec);
+  WCS_REQUIRE(!ec, "--out: cannot create directory '" << dir << "': " << ec.message());
+}
+
+void CheckOutputDirectory(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  WCS_REQUIRE(!dir.empty(), "--out: expected a directory name, got an empty string");
+  WCS_REQUIRE(!fs::exists(dir, ec) || fs::is_directory(dir, ec),
+              "--out: '" << dir << "' exists and is not a directory");
+}
+
+void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>& files, bool force) {
+  CheckOutputDirectory(dir);
+  if (force) return;
+  std::error_code ec;
+  for (const std::string& f : files)
+    WCS_REQUIRE(!std::filesystem::exists(dir + "/" + f, ec),
+                "--out: '" << dir << "' already holds " << f << " from an earlier run; pass --force to overwrite it");
+}
+
+std::string FormatDouble(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string JsonNumber(double v) { return std::isfinite(v) ? FormatDouble(v) : "null"; }
+
+std::string MatrixJson(const Eigen::MatrixXd& M) {
+  std::string s = "[";
+  for (Eigen::Index r = 0; r < M.rows(); ++r) {
+    s += r ? ", [" : "[";
+    for (Eigen::Index c = 0; c < M.cols(); ++c) {
+      if (c) s += ", ";
+      s += std::isfinite(M(r, c)) ? FormatDouble(M(r, c)) : "null";
+    }
+    s += "]";
+  }
+  return s + "]";
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace wcs::formats

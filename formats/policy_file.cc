@@ -1,0 +1,152 @@
+#include "wcs/formats/policy_file.h"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "wcs/common/check.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/version.h"
+
+namespace wcs::formats {
+
+using nlohmann::json;
+
+namespace {
+constexpr const char* kFormat = "wcs-policy";
+constexpr int kFormatVersion = 1;
+
+json VectorJson(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+}  // namespace
+
+std::string ScenarioHash(const rl::ScenarioSpec& spec) {
+  rl::ScenarioSpec s = spec;
+  const rl::ScenarioSpec defaults;
+  s.seed = 0;
+  s.name = "";
+  s.train_episodes = defaults.train_episodes;
+  s.train_horizon = defaults.train_horizon;
+  s.test_episodes = defaults.test_episodes;
+  s.test_horizon = defaults.test_horizon;
+  const std::string text = ResolvedScenarioYaml(s);
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& info) {
+  const auto& c = p.config();
+  json j;
+  j["format"] = kFormat;
+  j["format_version"] = kFormatVersion;
+  j["wcs_version"] = WCS_VERSION;
+  j["scenario"] = info.scenario_name;
+  j["scenario_hash"] = info.scenario_hash;
+  j["seed"] = info.seed;
+  j["iterations"] = info.iterations;
+  j["architecture"] = policy::ToString(c.architecture);
+  j["features"] = policy::ToString(c.features);
+  j["hidden"] = c.hidden;
+  j["embedding_dim"] = c.embedding_dim;
+  j["unused_power_logit"] = c.unused_power_logit;
+  j["precision"] = policy::ToString(c.precision);
+  j["plants"] = p.m();
+  j["state_dim"] = p.state_dim();
+  j["p_max"] = p.p_max();
+  j["layer_sizes"] = p.network().layer_sizes();
+  j["normalisation"] = {{"offset", VectorJson(p.normalisation_offset())}, {"scale", VectorJson(p.normalisation_scale())}};
+  j["params"] = VectorJson(p.params());
+  return j.dump(1) + "\n";
+}
+
+std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const rl::System& system,
+                                                  bool allow_other_scenario, PolicyFileInfo* info) {
+  std::ifstream in(path);
+  WCS_REQUIRE(in, path << ": cannot open the policy file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(ss.str());
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
+    throw InputError(path + ": not a valid policy file (truncated or not JSON): " + e.what());
+  }
+  std::string current;  // the key being read, for messages about its value
+  auto get = [&](const char* key) -> const json& {
+    current = key;
+    WCS_REQUIRE(j.is_object() && j.contains(key), path << ": " << key << ": missing (is this a wcs policy file?)");
+    return j.at(key);
+  };
+  try {
+    WCS_REQUIRE(get("format") == kFormat, path << ": format: expected \"" << kFormat << "\", got " << get("format").dump());
+    WCS_REQUIRE(get("format_version") == kFormatVersion,
+                path << ": format_version: expected " << kFormatVersion << ", got " << get("format_version").dump());
+    const std::string hash = get("scenario_hash").get<std::string>();
+    const std::string want = ScenarioHash(system.spec());
+    WCS_REQUIRE(allow_other_scenario || hash == want,
+                path << ": scenario_hash: the policy was trained on scenario '" << get("scenario").get<std::string>()
+                     << "' (" << hash << "), not on this one (" << want
+                     << "); pass --allow-other-scenario to evaluate it anyway");
+    policy::LearnedPolicyConfig c;
+    const std::string arch = get("architecture").get<std::string>();
+    WCS_REQUIRE(arch == "central" || arch == "per-plant", path << ": architecture: expected central or per-plant, got '" << arch << "'");
+    c.architecture = arch == "central" ? policy::Architecture::kCentral : policy::Architecture::kPerPlant;
+    const std::string feat = get("features").get<std::string>();
+    WCS_REQUIRE(feat == "raw" || feat == "scale-invariant", path << ": features: expected raw or scale-invariant, got '" << feat << "'");
+    c.features = feat == "raw" ? policy::InputFeatures::kRaw : policy::InputFeatures::kScaleInvariant;
+    c.hidden = get("hidden").get<std::vector<int>>();
+    c.embedding_dim = get("embedding_dim").get<int>();
+    c.unused_power_logit = get("unused_power_logit").get<bool>();
+    if (j.contains("precision")) {  // absent in files written before the option existed: float64
+      const std::string prec = get("precision").get<std::string>();
+      WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");
+      c.precision = prec == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
+    }
+    WCS_REQUIRE(get("plants").get<int>() == system.m(),
+                path << ": plants: the policy is for " << get("plants").get<int>() << " plants, the scenario has " << system.m());
+    WCS_REQUIRE(get("state_dim").get<int>() == system.state_dim(),
+                path << ": state_dim: the policy expects " << get("state_dim").get<int>() << " state entries, the scenario has "
+                     << system.state_dim());
+    auto pol = std::make_unique<policy::LearnedPolicy>(system.layout(), c);
+    WCS_REQUIRE(get("layer_sizes").get<std::vector<int>>() == pol->network().layer_sizes(),
+                path << ": layer_sizes: do not match the architecture and the scenario");
+    const auto params = get("params").get<std::vector<double>>();
+    WCS_REQUIRE(static_cast<Eigen::Index>(params.size()) == pol->num_params(),
+                path << ": params: expected " << pol->num_params() << " numbers, got " << params.size());
+    pol->set_params(Eigen::Map<const Eigen::VectorXd>(params.data(), params.size()));
+    const json& nrm = get("normalisation");
+    WCS_REQUIRE(nrm.is_object() && nrm.contains("offset") && nrm.contains("scale"),
+                path << ": normalisation: expected {offset, scale}");
+    const auto off = nrm.at("offset").get<std::vector<double>>();
+    const auto sc = nrm.at("scale").get<std::vector<double>>();
+    try {
+      pol->set_normalisation(Eigen::Map<const Eigen::VectorXd>(off.data(), off.size()),
+                             Eigen::Map<const Eigen::VectorXd>(sc.data(), sc.size()));
+    } catch (const InputError& e) {
+      throw InputError(path + ": " + e.what());
+    }
+    WCS_REQUIRE(pol->params().allFinite(), path << ": params: contains non-finite numbers");
+    if (info) {
+      info->scenario_name = get("scenario").get<std::string>();
+      info->scenario_hash = hash;
+      info->seed = get("seed").get<std::uint64_t>();
+      info->iterations = get("iterations").get<int>();
+    }
+    return pol;
+  } catch (const json::exception& e) {
+    throw InputError(path + ": " + current + ": malformed policy file: " + e.what());
+  }
+}
+
+}  // namespace wcs::formats

@@ -1,0 +1,39 @@
+#pragma once
+// Output files: written whole or not at all.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace wcs::formats {
+
+/// Writes `content` to `path` through a temporary file in the same directory, flushed and then
+/// renamed over `path`, so a reader never sees a half-written file. Throws std::runtime_error.
+void WriteFileAtomic(const std::string& path, const std::string& content);
+
+/// Creates directory `dir` (and parents) if missing. Throws wcs::InputError if it exists as a
+/// file or cannot be created.
+void EnsureDirectory(const std::string& dir);
+
+/// Checks, before any work, that `dir` can be used for output: it is a directory or does not
+/// exist yet. Creates nothing. Throws wcs::InputError.
+void CheckOutputDirectory(const std::string& dir);
+
+/// CheckOutputDirectory(dir), and unless `force`, refuses a directory that already holds one of
+/// `files` (results of an earlier run), naming it and --force. Throws wcs::InputError.
+void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>& files, bool force);
+
+/// Formats a double so that it reads back exactly (shortest round-trip form, "inf"/"nan" kept).
+std::string FormatDouble(double v);
+
+/// A double as a JSON value: FormatDouble for finite numbers, null otherwise (JSON has no inf/nan).
+std::string JsonNumber(double v);
+
+/// A matrix as a JSON array of rows.
+std::string MatrixJson(const Eigen::MatrixXd& M);
+
+/// A JSON string literal with escapes.
+std::string JsonString(const std::string& s);
+
+}  // namespace wcs::formats

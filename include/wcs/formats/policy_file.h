@@ -1,0 +1,35 @@
+#pragma once
+// policy.json: a learned policy with everything needed to use it again.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "wcs/policy/learned_policy.h"
+#include "wcs/rl/environment.h"
+
+namespace wcs::formats {
+
+/// 64-bit FNV-1a hash (hex) of the scenario's physics: the resolved scenario with the seed and the
+/// train/test sizes left out, so a policy can be evaluated with another seed or horizon but not on
+/// other plants.
+std::string ScenarioHash(const rl::ScenarioSpec& spec);
+
+/// Metadata written beside the weights.
+struct PolicyFileInfo {
+  std::string scenario_name;
+  std::string scenario_hash;
+  std::uint64_t seed = 0;
+  int iterations = 0;
+};
+
+/// The policy as JSON text (deterministic: the same policy gives the same bytes).
+std::string PolicyJson(const policy::LearnedPolicy& policy, const PolicyFileInfo& info);
+
+/// Reads a policy file for `system`. Throws wcs::InputError naming the file and the key for a
+/// truncated or malformed file, a different format or version, a policy whose shape does not fit
+/// the system, or (unless allow_other_scenario) a scenario hash that differs.
+std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const rl::System& system,
+                                                  bool allow_other_scenario, PolicyFileInfo* info = nullptr);
+
+}  // namespace wcs::formats

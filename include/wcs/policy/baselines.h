@@ -1,0 +1,36 @@
+#pragma once
+// Baseline allocations from the paper.
+
+#include "wcs/policy/policy.h"
+
+namespace wcs::policy {
+
+/// p_i = p_max / m for every plant, whatever is observed.
+class EqualPolicy : public AllocationPolicy {
+ public:
+  explicit EqualPolicy(const SystemLayout& layout);
+  std::string name() const override { return "equal"; }
+  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Eigen::Ref<Matrix> p) const override;
+
+ private:
+  double share_;
+};
+
+/// The control-aware heuristic: power proportional to each plant's observed distance from
+/// equilibrium, d_i = sqrt((x_obs_i - x*_i)' Q_i (x_obs_i - x*_i)) (|x_obs_i - x*_i| for scalar
+/// plants with Q = 1), p_i = p_max d_i / sum_j d_j, which sums to p_max. When every d_i is zero the
+/// power is split equally.
+class ControlAwarePolicy : public AllocationPolicy {
+ public:
+  explicit ControlAwarePolicy(const SystemLayout& layout);
+  std::string name() const override { return "control-aware"; }
+  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Eigen::Ref<Matrix> p) const override;
+
+ private:
+  SystemLayout layout_;
+  std::vector<Matrix> q_sqrt_;  // upper Cholesky-like factor L' with Q = L L', per plant
+};
+
+}  // namespace wcs::policy

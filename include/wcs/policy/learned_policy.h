@@ -1,0 +1,131 @@
+#pragma once
+// The model-free learned allocation: a neural network from observations to the logits of a
+// Gaussian-softmax policy. It knows only the shape of the system (how many plants, their state
+// dimensions, p_max) and fixed input scalings estimated from data: no plant parameter, gain or
+// channel law.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "wcs/policy/gaussian_softmax.h"
+#include "wcs/policy/mlp.h"
+#include "wcs/policy/policy.h"
+
+namespace wcs::policy {
+
+/// How observations become network inputs.
+enum class InputFeatures {
+  /// [x_obs; h_obs], then the fixed normalisation.
+  kRaw,
+  /// Scale-invariant: with s = ||x_obs||_2 over all plants, per state entry x_j / s (|x_j| / s
+  /// for scalar plants, whose sign carries no information for the allocation), then log s, then
+  /// h_obs as is; then the fixed normalisation.
+  kScaleInvariant,
+};
+
+/// Network layout.
+enum class Architecture {
+  /// One MLP from all plants' features to the m (or m + 1) logits.
+  kCentral,
+  /// One small MLP shared by all plants: plant i's logit from its own features (its scale-
+  /// invariant state entries, the global log-scale, its h_obs) and a learned embedding e_i.
+  /// Permutation-equivariant apart from the embeddings; needs all plants of one state dimension.
+  kPerPlant,
+};
+
+const char* ToString(InputFeatures f);
+const char* ToString(Architecture a);
+/// "float64" or "float32".
+const char* ToString(MlpPrecision p);
+
+struct LearnedPolicyConfig {
+  Architecture architecture = Architecture::kCentral;
+  InputFeatures features = InputFeatures::kScaleInvariant;
+  std::vector<int> hidden = {64, 64};
+  int embedding_dim = 4;            ///< per-plant architecture only
+  bool unused_power_logit = false;  ///< central architecture only
+  /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
+  MlpPrecision precision = MlpPrecision::kFloat64;
+
+  void Validate() const;
+};
+
+/// Per-thread buffers of a LearnedPolicy evaluation (sized on first use, reused after).
+struct LearnedPolicyWorkspace {
+  Matrix features;   ///< raw features before normalisation
+  Matrix net_in;     ///< network input
+  MlpWorkspace mlp;
+  Matrix logits;     ///< k x N
+  Matrix dnet;       ///< gradient w.r.t. the network output
+  Matrix dinput;     ///< gradient w.r.t. the network input (per-plant embeddings)
+};
+
+/// theta = [network parameters; embeddings (m x embedding_dim, column-major)], one vector for the
+/// optimiser. Allocation for evaluation is the mean action p = p_max softmax(mu).
+class LearnedPolicy : public AllocationPolicy {
+ public:
+  LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig config);
+
+  std::string name() const override { return "learned"; }
+  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Eigen::Ref<Matrix> p) const override;
+
+  const LearnedPolicyConfig& config() const { return config_; }
+  const GaussianSoftmaxHead& head() const { return head_; }
+  const Mlp& network() const { return mlp_; }
+  int m() const { return m_; }
+  int state_dim() const { return state_dim_; }
+  double p_max() const { return p_max_; }
+  /// Number of logits k (m, or m + 1 with the unused-power logit).
+  int k() const { return head_.k(); }
+  /// Number of normalised features (per plant for the per-plant architecture).
+  int feature_dim() const { return static_cast<int>(offset_.size()); }
+
+  Eigen::Index num_params() const { return theta_.size(); }
+  const Vector& params() const { return theta_; }
+  void set_params(const Eigen::Ref<const Vector>& theta);
+
+  /// Draws the network weights (He uniform, last layer scaled by 0.01 so the initial allocation
+  /// is nearly equal) and the embeddings from `seed`.
+  void Initialize(std::uint64_t seed);
+
+  /// Fixed input scaling: every feature f becomes (f - offset) / scale. Set from data with
+  /// FitNormalisation (mean and standard deviation of each feature over the samples, std floored
+  /// at 1e-6) or directly (e.g. read back from a policy file).
+  void FitNormalisation(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs);
+  void set_normalisation(Vector offset, Vector scale);
+  const Vector& normalisation_offset() const { return offset_; }
+  const Vector& normalisation_scale() const { return scale_; }
+
+  /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits. With
+  /// `sink`, the network's activations (its input included) are written there instead of to
+  /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
+  /// BackwardLogits from those views; the logits are the same to the bit.
+  const Matrix& Logits(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                       LearnedPolicyWorkspace* ws, Mlp::ActivationSink* sink = nullptr) const;
+  /// Adds dL/dtheta to grad for dL/dmu = dmu (k x N) at the last Logits on ws, or, when
+  /// `activations` is given, at the network activations it views (a Logits call's
+  /// ws->mlp.activations stored elsewhere; network columns = N, or N x m per plant).
+  void BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedPolicyWorkspace* ws, Eigen::Ref<Vector> grad,
+                      const Mlp::ActivationViews* activations = nullptr,
+                      const Mlp::ActivationViewsF* activations_f = nullptr) const;
+
+ private:
+  void Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Matrix* features) const;
+  void SyncNetwork();
+
+  SystemLayout layout_;
+  LearnedPolicyConfig config_;
+  GaussianSoftmaxHead head_;
+  int m_ = 0;
+  int state_dim_ = 0;
+  int plant_dim_ = 0;  // per-plant architecture: the common state dimension
+  double p_max_ = 0.0;
+  Mlp mlp_;
+  Vector theta_;
+  Vector offset_, scale_;
+};
+
+}  // namespace wcs::policy

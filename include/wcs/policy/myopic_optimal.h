@@ -1,0 +1,52 @@
+#pragma once
+// The model-based myopic-optimal allocation: a baseline beyond the paper that knows the plants.
+
+#include <vector>
+
+#include "wcs/policy/policy.h"
+
+namespace wcs::policy {
+
+/// What the myopic allocation knows of plant i: its discretised dynamics and controller, through
+/// the one matrix it needs,
+///   M_i = A' Q A - (A - B K)' Q (A - B K)   (n_i x n_i),
+/// so that D_i(x) = d' M_i d, d = x_obs - x*, is the expected next stage cost with the loop open
+/// minus with the loop closed (the process-noise terms cancel).
+struct MyopicPlant {
+  Matrix M;
+};
+
+/// Builds M from (A, B, K, Q) of the discretised plant.
+MyopicPlant MakeMyopicPlant(const Matrix& A, const Matrix& B, const Matrix& K, const Matrix& Q);
+
+/// Maximises the one-step expected cost reduction sum_i q(h_i, p_i) D_i subject to sum p = p_max,
+/// p >= 0, with q(h, p) = 1 - exp(-h p) and h the observed fading clamped at 0. The objective is
+/// concave; its KKT conditions give water-filling,
+///   p_i = max(0, ln(h_i D_i / nu) / h_i),
+/// with the level nu > 0 such that the powers sum to p_max. With L_i = ln(h_i D_i) sorted in
+/// decreasing order, the first k plants are active and ln nu = (sum_{j<=k} L_j / h_j - p_max) /
+/// sum_{j<=k} 1 / h_j for the largest k whose L_k exceeds that level: a sort and one pass
+/// (O(m log m)). Plants with h_i D_i <= 0 get nothing; when no plant gains anything the power
+/// is split equally.
+class MyopicOptimalPolicy : public AllocationPolicy {
+ public:
+  MyopicOptimalPolicy(const SystemLayout& layout, std::vector<MyopicPlant> plants);
+  std::string name() const override { return "myopic-optimal"; }
+  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Eigen::Ref<Matrix> p) const override;
+
+  /// The water-filling solution for one instant: gains g_i = D_i (>= 0 used), fading h_i.
+  /// Writes p (m entries). Exposed for tests.
+  static void WaterFill(const double* h, const double* D, int m, double p_max, double* p);
+
+  /// The same solution with the level found by bisection on log nu to 1e-15 (the previous
+  /// method): kept as an independent reference for tests and as the fallback when the closed
+  /// form meets a non-finite intermediate (fading so small that 1 / h overflows).
+  static void WaterFillBisection(const double* h, const double* D, int m, double p_max, double* p);
+
+ private:
+  SystemLayout layout_;
+  std::vector<MyopicPlant> plants_;
+};
+
+}  // namespace wcs::policy

@@ -1,0 +1,147 @@
+#pragma once
+// The wireless control system as an environment: m plants with their local controllers, the
+// shared fading channel, observation noise, batched over N episodes (one column per episode).
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "wcs/common/random.h"
+
+#include "wcs/plants/cvode_integrator.h"
+#include "wcs/plants/discretisation.h"
+#include "wcs/plants/linearisation.h"
+#include "wcs/policy/policy.h"
+#include "wcs/rl/scenario.h"
+
+namespace wcs::rl {
+
+/// Everything constant about one plant once the scenario is resolved: its linearisation,
+/// discretisation, controller gain and noise factors.
+struct PlantModel {
+  std::string name;
+  std::shared_ptr<const plants::Plant> plant;
+  int n = 0, q = 0;             ///< state and input dimensions
+  int offset = 0;               ///< first row in the stacked state
+  int input_offset = 0;         ///< first row in the stacked input
+  Vector x_op, u_op;            ///< operating point (x*, u*)
+  plants::Linearisation linearisation;   ///< (Ac, Bc) at (x*, u*); exact for linear plants
+  plants::Discretisation discretisation; ///< x+ - x* = A (x - x*) + B (u - u*)
+  Matrix K;                     ///< u = u* - K (x - x*), q x n
+  Matrix W_factor;              ///< L with L L' = W (process noise)
+  Matrix S0_factor;             ///< L with L L' = S0 (initial state)
+  Matrix cost_Q;                ///< stage cost weight
+  double fading_rate = 1.0;
+};
+
+/// The constant model of a scenario (Pinocchio's "Model"): built once, shared by all threads.
+class System {
+ public:
+  /// Validates the spec, then linearises, discretises (CVODE) and computes the LQR gains.
+  /// Throws wcs::InputError for an invalid spec or an unstabilisable plant.
+  explicit System(ScenarioSpec spec);
+
+  const ScenarioSpec& spec() const { return spec_; }
+  const std::vector<PlantModel>& plants() const { return plants_; }
+  const policy::SystemLayout& layout() const { return layout_; }
+  int m() const { return static_cast<int>(plants_.size()); }
+  int state_dim() const { return state_dim_; }
+  int input_dim() const { return input_dim_; }
+
+ private:
+  ScenarioSpec spec_;
+  std::vector<PlantModel> plants_;
+  policy::SystemLayout layout_;
+  int state_dim_ = 0;
+  int input_dim_ = 0;
+};
+
+/// A batch of episodes in progress (the mutable "Data"): states and every buffer a step needs,
+/// allocated once. One per thread. Episode e of the batch is global episode first_episode + e,
+/// whose random draws depend only on (seed, purpose, global episode, step).
+///
+/// A step is Observe() then Step(p):
+///   Observe: draws h_t ~ Exp(lambda), x_obs = x_t + v_x, h_obs = h_t + v_h.
+///   Step:    packets succeed w.p. 1 - exp(-h p); controllers act; plants advance over Ts;
+///            process noise is added; stage_cost() is r_{t+1} = sum_i (x_i - x*_i)' Q_i (...).
+class Environment {
+ public:
+  /// A read-only view of the first size() columns of a batch buffer.
+  using Columns = Eigen::Block<const Matrix, Eigen::Dynamic, Eigen::Dynamic, true>;
+
+  Environment(const System& system, int capacity);
+
+  /// Starts `n` episodes (n <= capacity) at global index `first_episode`, drawing x_0 ~ N(x*, S0).
+  /// If `initial_scale` is given (n entries), episode e starts at x* + s_e (x_0 - x*).
+  void Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
+             const Vector* initial_scale = nullptr);
+  /// Draws this step's fading and observation noise.
+  void Observe();
+  /// Applies the allocation p (m x n, columns = episodes) and advances one sample period.
+  void Step(const Eigen::Ref<const Matrix>& p);
+
+  int step() const { return t_; }
+  int size() const { return n_; }
+  /// Current true states, state_dim x n (a view into the batch's storage).
+  Columns x() const { return x_.leftCols(n_); }
+  Columns x_obs() const { return x_obs_.leftCols(n_); }
+  Columns h() const { return h_.leftCols(n_); }
+  Columns h_obs() const { return h_obs_.leftCols(n_); }
+  /// 1 where plant i's packet arrived in the last Step, else 0 (m x n).
+  Columns success() const { return success_.leftCols(n_); }
+  /// Inputs the plants applied in the last Step (input_dim x n).
+  Columns u_applied() const { return u_applied_.leftCols(n_); }
+  /// r_{t} of the last Step per episode; +inf for diverged episodes.
+  Eigen::VectorBlock<const Vector> stage_cost() const { return cost_.head(n_); }
+  /// True for episodes whose state became non-finite or exceeded the divergence bound; they are
+  /// no longer stepped.
+  bool diverged(int e) const { return diverged_[e] != 0; }
+  /// Integrator statistics summed over all plants (nonlinear mode).
+  plants::IntegratorStats integrator_stats() const;
+
+  /// Takes this step's random draws from `leader` (another Environment of the same System and
+  /// capacity, Reset with the same seed and episodes) instead of drawing them: common random
+  /// numbers without drawing them again, for several policies run side by side. The leader must
+  /// Observe (and Step) before its followers at every step. nullptr: draw again.
+  void FollowDraws(const Environment* leader) { leader_ = leader; }
+
+  /// States whose magnitude exceeds this are treated as diverged.
+  static constexpr double kDivergenceBound = 1e100;
+
+ private:
+  const System& sys_;
+  int capacity_;
+  int n_ = 0;
+  int t_ = 0;
+  std::uint64_t seed_ = 0;
+  std::uint64_t first_ = 0;
+  Matrix x_, x_obs_, h_, h_obs_, success_, u_cmd_, u_applied_, u_last_, dx_, next_;
+  Matrix packet_draw_;   // this step's Exp(1) packet draws, m x n
+  Matrix obs_noise_x_;   // this step's standard normal observation noise of the states, nx x n
+  Matrix process_noise_; // this step's standard normal process noise, nx x n
+  const Environment* leader_ = nullptr;  // FollowDraws
+  int observed_ = -1;  // the step of the last Observe
+  void CheckLeader(bool stepped) const;
+  // Draws this step's packets and process noise (or finds the leader's); returns the packet draws.
+  const Matrix& PacketAndNoiseDraws();
+  // Every plant scalar and discrete-time dynamics: Step takes StepScalarDiscrete with these
+  // per-plant coefficients (-K, x*, u*, A, B, W's factor, Q).
+  bool scalar_discrete_ = false;
+  struct {
+    std::vector<double> kneg, x0, u0, a, b, w, q;
+  } scalar_;
+  void StepScalarDiscrete(const Eigen::Ref<const Matrix>& p);
+  Vector fading_rate_;   // lambda_i per plant
+  // Step-independent parts of the per-episode stream keys, set by Reset (hoisted out of the
+  // step loop; the streams are the same as RandomStream(seed, purpose, episode, step)).
+  std::vector<random::EpisodeKey> key_fading_, key_obs_x_, key_obs_h_, key_packet_, key_noise_;
+  Vector cost_;
+  std::vector<unsigned char> diverged_;
+  std::vector<plants::CvodeIntegrator> integrators_;  // one per plant, nonlinear mode only
+  // Nonlinear mode: all plants of all columns as one ODE system (the fast path); on failure the
+  // step is redone plant by plant with integrators_, which names the culprit.
+  std::unique_ptr<plants::CvodeBatchIntegrator> batch_;
+  std::vector<unsigned char> skip_;
+};
+
+}  // namespace wcs::rl

@@ -1,0 +1,36 @@
+#pragma once
+// Evaluation of several allocation policies on common random numbers: every policy runs the same
+// episodes with the same draws (initial states, fading, observation noise, packets, process
+// noise), so per-episode differences measure the policies alone.
+
+#include <string>
+#include <vector>
+
+#include "wcs/policy/policy.h"
+#include "wcs/rl/simulate.h"
+
+namespace wcs::rl {
+
+struct PolicyEvaluation {
+  std::string name;
+  SimulationResult result;
+  CostSummary summary;
+};
+
+struct Evaluation {
+  SimulationOptions options;
+  std::vector<PolicyEvaluation> policies;  ///< the first is the one the others are compared with
+  /// wins[j]: fraction of episodes (both finite) where policies[0] costs strictly less than
+  /// policies[j], ties counting one half; wins[0] = 0.5.
+  std::vector<double> wins;
+
+  /// The evaluation of the policy named `name`, or nullptr.
+  const PolicyEvaluation* Find(const std::string& name) const;
+};
+
+/// Simulates every policy with the same options (so on the same random draws, drawn once:
+/// SimulateAll), summarises each and computes the win rates of the first against every other.
+Evaluation EvaluatePolicies(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
+                            const SimulationOptions& options);
+
+}  // namespace wcs::rl

@@ -1,0 +1,137 @@
+#pragma once
+// Model-free REINFORCE (the paper's Algorithm 1) for the learned allocation policy, with the
+// variance-reduction choices that make it work on the paper's experiments, each an option.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "wcs/policy/learned_policy.h"
+#include "wcs/rl/adam.h"
+#include "wcs/rl/environment.h"
+
+namespace wcs::rl {
+
+/// What the learner optimises per step.
+enum class ReturnKind {
+  kCost,     ///< the stage cost r_t (the paper)
+  kLogCost,  ///< log r_t: every episode, small or large, counts alike
+};
+
+const char* ToString(ReturnKind r);
+
+/// Every option of the learner. Defaults are the tuned configuration; `PaperSettings()` gives the
+/// paper's literal ones. None of them carries plant, gain or channel knowledge.
+struct TrainOptions {
+  int iterations = 300;
+  int episodes = 0;  ///< per iteration; 0: the scenario's train.episodes
+  int horizon = 0;   ///< training horizon; 0: the scenario's train.horizon
+  std::uint64_t seed = 1;
+  int threads = 1;   ///< results do not depend on it
+
+  // Exploration: one shared std of the Gaussian logits, scheduled geometrically over iterations.
+  double std_initial = 0.5;
+  double std_final = 0.1;
+
+  // Returns and baselines.
+  ReturnKind returns = ReturnKind::kLogCost;
+  /// Subtract sum_{j>=t} gamma^{j-t} log ||x_obs,j||^2 (the state scale along the episode) from
+  /// the return before the per-step batch mean (log returns only).
+  bool state_scale_baseline = true;
+  bool normalise_advantages = true;  ///< per step over the batch
+  bool discount_weighting = false;   ///< weight step t by gamma^t (Algorithm 1 literally)
+
+  // Optimiser: Adam with cosine decay from learning_rate to final_learning_rate.
+  double learning_rate = 3e-4;
+  double final_learning_rate = 3e-5;
+  double grad_clip = 1.0;  ///< global gradient-norm clip; 0 disables
+
+  // Training-state distribution: x_0 = x* + s (x_0' - x*), s log-uniform in [min, max].
+  double initial_scale_min = 1.0;
+  double initial_scale_max = 1.0;
+
+  // Supervised pre-training on the control-aware heuristic.
+  int pretrain_iterations = 0;
+  double pretrain_learning_rate = 1e-3;
+
+  /// Throws wcs::InputError naming the option.
+  void Validate() const;
+};
+
+/// One row of train.csv.
+struct IterationStats {
+  int iteration = 0;
+  double mean_cost = 0.0;   ///< mean discounted training cost (raw stage costs) over the batch
+  double std_cost = 0.0;
+  double grad_norm = 0.0;   ///< before clipping
+  double exploration_std = 0.0;
+  double learning_rate = 0.0;
+  int diverged = 0;         ///< episodes of the batch that diverged (excluded from the update)
+  int skipped = 0;          ///< 1 if no update was taken: non-finite or zero gradient (e.g. every episode diverged)
+  double seconds = 0.0;     ///< wall time of the iteration (not written when reproducibility matters)
+};
+
+struct PretrainStats {
+  int iterations = 0;
+  double initial_loss = 0.0;  ///< cross-entropy to the heuristic's allocation, before
+  double final_loss = 0.0;    ///< and after
+};
+
+/// Trains `policy` in place. Fits the input normalisation from rollouts of the control-aware
+/// heuristic, pre-trains if asked, then runs `options.iterations` REINFORCE iterations. Calls
+/// `progress` after every iteration (if given). Deterministic for a seed, for any thread count.
+class Trainer {
+ public:
+  Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptions options);
+
+  /// Normalisation and pre-training; called by Run, public for tests.
+  PretrainStats Prepare();
+  /// One REINFORCE iteration (0-based index k).
+  IterationStats Iterate(int k);
+  /// Prepare, then every iteration.
+  std::vector<IterationStats> Run(const std::function<void(const IterationStats&)>& progress = {});
+
+  const TrainOptions& options() const { return o_; }
+  /// The optimiser's state, for checkpoints.
+  const Adam& adam() const { return adam_; }
+  /// Continues from a checkpoint instead of calling Prepare(): the policy (parameters and
+  /// normalisation) must already be restored; this restores the optimiser and the pre-training
+  /// statistics. The next Iterate(k) then computes exactly what an uninterrupted run does, since
+  /// every random draw of iteration k is a function of (seed, k) alone.
+  void Restore(const Adam& adam, const PretrainStats& pretrain) {
+    adam_ = adam;
+    pretrain_ = pretrain;
+  }
+  const PretrainStats& pretrain_stats() const { return pretrain_; }
+  int episodes() const { return N_; }
+  int horizon() const { return T_; }
+
+  /// The seed of the training streams (distinct from any evaluation seed).
+  static std::uint64_t TrainingSeed(std::uint64_t seed);
+
+ private:
+  const System& sys_;
+  policy::LearnedPolicy& policy_;
+  TrainOptions o_;
+  int N_ = 0, T_ = 0;
+  std::uint64_t train_seed_ = 0;
+  PretrainStats pretrain_;
+  Adam adam_;
+  // Workspaces kept across iterations (allocated on the first one): one environment and two
+  // policy workspaces (rollout, gradient) per chunk, and the batch's stored history.
+  std::vector<Environment> envs_;
+  std::vector<policy::LearnedPolicyWorkspace> rollout_ws_, gradient_ws_;
+  std::vector<Eigen::VectorXd> parts_;
+  Matrix Z_, R_, L_, A_;
+  Vector W_;  // per-sample gradient weights
+  // The network's activations at every rollout step (layer l of the MLP: act_[l], network columns
+  // of the stored batch in the same chunk-major order), so the gradient phase does not run the
+  // forward pass again.
+  // With a single-precision network: act_f_ holds every layer in float and act_ only the
+  // output (double, for the Gaussian head).
+  std::vector<Matrix> act_;
+  std::vector<Eigen::MatrixXf> act_f_;
+};
+
+}  // namespace wcs::rl

@@ -1,0 +1,74 @@
+#pragma once
+// The typed description of a wireless control system experiment. The core libraries take this
+// struct, never a file: only the app layer reads YAML.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wcs/plants/cvode_integrator.h"
+#include "wcs/plants/plant.h"
+
+namespace wcs::rl {
+
+using Matrix = Eigen::MatrixXd;
+using Vector = Eigen::VectorXd;
+
+/// How plants are stepped between sample instants (DESIGN.md, "three dynamics modes").
+enum class Dynamics {
+  kLinear,      ///< the plant is linear; stepped with its exact (A, B)
+  kNonlinear,   ///< CVODE integrates f(x, u) over every sample interval
+  kLinearised,  ///< the discretised linearisation at (x*, u*), stepped exactly
+};
+
+/// What a plant applies when its control packet is lost.
+enum class LossAction {
+  kOperatingPoint,  ///< u = u*: "the controller does not act" (the paper)
+  kHold,            ///< the last input that arrived (u* before the first)
+};
+
+const char* ToString(Dynamics d);
+const char* ToString(LossAction a);
+
+/// One plant of the system with its controller, noise, cost and channel.
+struct PlantSpec {
+  std::string name;
+  std::shared_ptr<const plants::Plant> plant;  ///< shared, immutable model
+  Matrix controller_Q;       ///< LQR state weight Qc (n x n)
+  Matrix controller_R;       ///< LQR input weight Rc (q x q)
+  std::optional<Matrix> K;   ///< given gain (q x n); when absent, the LQR gain of (A, B, Qc, Rc)
+  Matrix process_noise;      ///< W (n x n), covariance of w_k added at each sample instant
+  Matrix initial_covariance; ///< x_0 ~ N(x*, S0), S0 n x n
+  Matrix cost_Q;             ///< Q (n x n) of the stage cost (x - x*)' Q (x - x*)
+  double fading_rate = 1.0;  ///< lambda: h ~ Exp(lambda)
+
+  /// Throws wcs::InputError naming the plant and the field.
+  void Validate() const;
+};
+
+/// A whole scenario. Defaults are the paper's where it has one.
+struct ScenarioSpec {
+  std::string name = "scenario";
+  double sample_period = 0.1;  ///< Ts, s
+  Dynamics dynamics = Dynamics::kLinear;
+  double p_max = 1.0;          ///< power budget per sample instant
+  std::vector<PlantSpec> plants;
+  double observation_state_variance = 0.0;
+  double observation_fading_variance = 0.0;
+  bool controller_uses_observation = false;  ///< default: controller sees the true state
+  LossAction loss_action = LossAction::kOperatingPoint;
+  double discount = 0.95;      ///< gamma of the training cost
+  int train_episodes = 300;
+  int train_horizon = 10;
+  int test_episodes = 2000;
+  int test_horizon = 40;
+  std::uint64_t seed = 1;
+  plants::IntegratorOptions integrator;
+
+  /// Throws wcs::InputError naming the field and the broken constraint.
+  void Validate() const;
+};
+
+}  // namespace wcs::rl

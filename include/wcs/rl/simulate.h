@@ -1,0 +1,65 @@
+#pragma once
+// Closed-loop simulation of a scenario under a fixed allocation policy, batched and threaded.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "wcs/policy/policy.h"
+#include "wcs/rl/environment.h"
+
+namespace wcs::rl {
+
+struct SimulationOptions {
+  int episodes = 1000;
+  int horizon = 40;               ///< T: stage costs r_1..r_T are summed
+  std::uint64_t seed = 1;
+  std::uint64_t first_episode = 0;
+  int threads = 1;                ///< results are identical for any value
+  bool record_trajectory = false; ///< keep the first episode's trajectory
+};
+
+/// One episode's full trajectory, step k = 0..T-1 (states also at k = T).
+struct Trajectory {
+  Matrix x;        ///< state_dim x (T + 1): x_0 .. x_T
+  Matrix x_obs;    ///< state_dim x T
+  Matrix h;        ///< m x T
+  Matrix h_obs;    ///< m x T
+  Matrix p;        ///< m x T
+  Matrix success;  ///< m x T, 1 = packet arrived
+  Matrix u;        ///< input_dim x T, inputs applied
+  Vector stage_cost;  ///< T: r_1 .. r_T
+};
+
+struct SimulationResult {
+  Vector cost;             ///< per episode: sum_{t=1}^T r_t (undiscounted, the test cost)
+  Vector discounted_cost;  ///< per episode: sum_{t=1}^T gamma^{t-1} r_t (the training cost)
+  std::vector<unsigned char> diverged;  ///< per episode
+  std::optional<Trajectory> trajectory; ///< episode first_episode, if recorded
+  plants::IntegratorStats integrator;   ///< summed over threads (nonlinear mode)
+};
+
+/// Runs `options.episodes` episodes of `options.horizon` steps under `policy`. Episodes are cut
+/// into fixed chunks that threads take in any order; each episode's numbers depend only on
+/// (seed, episode), so the result is the same for any thread count.
+SimulationResult Simulate(const System& system, const policy::AllocationPolicy& policy,
+                          const SimulationOptions& options);
+
+/// Simulate for several policies on the same episodes at once: result k is exactly
+/// Simulate(system, *policies[k], options), but each step's random draws are made once and shared
+/// (the policies see common random numbers either way).
+std::vector<SimulationResult> SimulateAll(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
+                                          const SimulationOptions& options);
+
+/// Mean, standard error and median of per-episode costs, over the episodes that did not diverge.
+struct CostSummary {
+  int episodes = 0;   ///< all episodes
+  int diverged = 0;   ///< excluded from the statistics below
+  double mean = 0.0;
+  double std_dev = 0.0;
+  double std_error = 0.0;
+  double median = 0.0;
+};
+CostSummary Summarise(const Vector& cost, const std::vector<unsigned char>& diverged);
+
+}  // namespace wcs::rl

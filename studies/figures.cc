@@ -1,0 +1,102 @@
+#include "wcs/studies/figures.h"
+
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
+#include "wcs/formats/output.h"
+
+namespace wcs::studies {
+
+namespace {
+const char* kHeader =
+    "set terminal pngcairo size 1000,640 enhanced font 'Sans,11'\n"
+    "set datafile separator ','\n"
+    "set key outside right top\n"
+    "set grid\n";
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+}  // namespace
+
+bool GnuplotAvailable() {
+  return std::system("gnuplot -e \"set terminal pngcairo\" >/dev/null 2>&1") == 0;
+}
+
+void RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
+  formats::WriteFileAtomic(dir + "/" + name + ".gp", script);
+  const std::string cmd = "cd '" + dir + "' && gnuplot '" + name + ".gp' 2>'" + name + ".gp.log' && rm -f '" + name + ".gp.log'";
+  if (std::system(cmd.c_str()) != 0)
+    throw std::runtime_error("gnuplot failed on " + dir + "/" + name + ".gp (see " + name + ".gp.log)");
+}
+
+std::string TrainingCurveScript(const std::string& title, int window) {
+  std::ostringstream os;
+  os << kHeader << "set output 'fig-training.png'\n"
+     << "set title " << Quote(title) << "\nset xlabel 'iteration'\nset ylabel 'discounted training cost (batch mean)'\n"
+     << "set logscale y\n"
+     << "plot 'training-curve.csv' every ::1 using 1:2 with lines lc rgb '#a0c4e8' title 'batch mean', \\\n"
+     << "     '' every ::1 using 1:3 with lines lw 2 lc rgb '#1f4e99' title 'moving average (" << window << ")'\n";
+  return os.str();
+}
+
+std::string EpisodeScript(const std::string& csv, const std::vector<std::string>& plants, int dim, const std::string& title) {
+  std::ostringstream os;
+  os << "set terminal pngcairo size 1000,900 enhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
+     << "set output 'fig-episode.png'\nset multiplot layout 3,1 title " << Quote(title) << "\n"
+     << "set key outside right top\nset xlabel 'time (s)'\n";
+  auto panel = [&](const std::string& ylabel, const std::string& suffix, bool steps) {
+    os << "set ylabel " << Quote(ylabel) << "\nplot ";
+    for (std::size_t i = 0; i < plants.size(); ++i)
+      os << (i ? ", \\\n     " : "") << Quote(csv) << " using 'time':'" << plants[i] << suffix << "' with "
+         << (steps ? "steps" : "lines") << " title " << Quote(plants[i]);
+    os << "\n";
+  };
+  panel(dim == 1 ? "state x" : "state x_0", dim == 1 ? ".x0" : ".x0", false);
+  panel("fading h", ".h", true);
+  panel("power p", ".p", true);
+  os << "unset multiplot\n";
+  return os.str();
+}
+
+std::string StatesByPolicyScript(const std::vector<std::string>& csvs, const std::vector<std::string>& titles,
+                                 const std::vector<std::string>& plants) {
+  std::ostringstream os;
+  os << "set terminal pngcairo size 1000," << 260 * csvs.size() + 60 << " enhanced font 'Sans,10'\n"
+     << "set datafile separator ','\nset grid\nset output 'fig-states-by-policy.png'\n"
+     << "set multiplot layout " << csvs.size() << ",1 title 'states of one test episode under each policy (same random draws)'\n"
+     << "unset key\nset xlabel 'time (s)'\nset ylabel 'x'\n";
+  for (std::size_t k = 0; k < csvs.size(); ++k) {
+    os << "set title " << Quote(titles[k]) << "\nplot ";
+    for (std::size_t i = 0; i < plants.size(); ++i)
+      os << (i ? ", " : "") << Quote(csvs[k]) << " using 'time':'" << plants[i] << ".x0' with lines";
+    os << "\n";
+  }
+  os << "unset multiplot\n";
+  return os.str();
+}
+
+std::string PolicySliceScript(const std::string& title) {
+  std::ostringstream os;
+  os << kHeader << "set output 'fig-policy-slice.png'\nset title " << Quote(title) << "\n"
+     << "set xlabel 'state x_1'\nset ylabel 'fading h_1'\nset cblabel 'power p_1'\n"
+     << "set palette rgbformulae 33,13,10\nunset key\n"
+     << "plot 'slice.csv' skip 1 using 1:2:3 with image\n";
+  return os.str();
+}
+
+std::string TestComparisonScript(const std::vector<std::string>& policies, int shown, const std::string& title) {
+  std::ostringstream os;
+  os << kHeader << "set output 'fig-test-comparison.png'\nset title " << Quote(title) << "\n"
+     << "set xlabel 'test episode'\nset ylabel 'test cost'\nset logscale y\nplot ";
+  for (std::size_t j = 0; j < policies.size(); ++j)
+    os << (j ? ", \\\n     " : "") << "'eval-wide.csv' every ::1::" << shown << " using 1:" << j + 2
+       << " with linespoints pt 7 ps 0.5 title " << Quote(policies[j]);
+  os << "\n";
+  return os.str();
+}
+
+}  // namespace wcs::studies

@@ -1,0 +1,877 @@
+#include "wcs/studies/sweep.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/results.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/evaluate.h"
+#include "wcs/studies/figures.h"
+#include "wcs/studies/training.h"
+#include "wcs/version.h"
+
+namespace wcs::studies {
+
+namespace {
+
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------------------
+// Small helpers
+
+std::string ReadWhole(const std::string& path, bool* ok = nullptr) {
+  std::ifstream in(path, std::ios::binary);
+  if (ok) *ok = static_cast<bool>(in);
+  if (!in) return "";
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+bool Exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+// FNV-1a, 64 bits, as 16 hex digits: a fingerprint of a run's inputs (not a security hash).
+std::string Fnv1a(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cur += '"', ++i;
+      else if (c == '"') quoted = false;
+      else cur += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::string Joined(const std::vector<std::string>& v, const std::string& sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+// A value for a --set: flow-style YAML of the node.
+std::string FlowYaml(const YAML::Node& n) {
+  if (n.IsNull()) return "";
+  if (n.IsScalar()) return n.Tag() == "!" ? "'" + n.Scalar() + "'" : n.Scalar();
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+// For folder names: letters, digits, '.', '+' and '-'; anything else becomes one '_'.
+std::string Sanitise(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '[' || c == ']') continue;  // plants[0].alpha -> plants0.alpha
+    const bool keep = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-';
+    if (keep) out += c;
+    else if (!out.empty() && out.back() != '_') out += '_';
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out;
+}
+
+bool ParseNumber(const std::string& s, double* v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size() && std::isfinite(*v);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The sweep file
+
+const std::vector<std::string> kSweepKeys = {"base", "name", "run", "preset", "policies", "grid", "zip", "seeds",
+                                             "set", "learner"};
+
+class SweepReader {
+ public:
+  explicit SweepReader(std::string path) : path_(std::move(path)) {}
+
+  [[noreturn]] void Fail(const YAML::Node& n, const std::string& key, const std::string& what) const {
+    const YAML::Mark m = n.Mark();
+    Fail(m.line >= 0 ? m.line + 1 : 0, key, what);
+  }
+  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const {
+    std::string msg = path_;
+    if (line > 0) msg += ":" + std::to_string(line);
+    msg += ": ";
+    if (!key.empty()) msg += key + ": ";
+    throw InputError(msg + what);
+  }
+  std::string Where(const YAML::Node& n, const std::string& key) const {
+    const YAML::Mark m = n.Mark();
+    return path_ + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : "") + ": " + key;
+  }
+
+  // The entries of a map, keys checked to be scalars and unique.
+  std::vector<std::pair<YAML::Node, YAML::Node>> Entries(const YAML::Node& map, const std::string& key) const {
+    if (!map.IsMap()) Fail(map, key, "expected a map, got " + Kind(map));
+    std::vector<std::pair<YAML::Node, YAML::Node>> out;
+    std::map<std::string, int> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      if (!it->first.IsScalar()) Fail(it->first, key, "expected keys that are plain names");
+      const std::string k = it->first.Scalar();
+      const int line = it->first.Mark().line + 1;
+      if (seen.count(k))
+        Fail(it->first, Join(key, k), "expected each key once, got '" + k + "' again (first at line " +
+                                          std::to_string(seen[k]) + ")");
+      seen[k] = line;
+      out.emplace_back(it->first, it->second);
+    }
+    return out;
+  }
+
+  static std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+  static std::string Kind(const YAML::Node& n) {
+    switch (n.Type()) {
+      case YAML::NodeType::Null: return "nothing";
+      case YAML::NodeType::Scalar: return "'" + n.Scalar() + "'";
+      case YAML::NodeType::Sequence: return "a list of " + std::to_string(n.size());
+      case YAML::NodeType::Map: return "a map";
+      default: return "nothing";
+    }
+  }
+
+  // A set:/learner: map as overrides, nested maps flattened into key paths.
+  void Flatten(const YAML::Node& n, const std::string& key_path, const std::string& where_path,
+               std::vector<SweepOverride>* out) const {
+    if (n.IsMap() && n.size() > 0) {
+      for (const auto& [k, v] : Entries(n, where_path)) Flatten(v, Join(key_path, k.Scalar()), Join(where_path, k.Scalar()), out);
+      return;
+    }
+    const std::string text = key_path + "=" + FlowYaml(n);
+    try {
+      formats::CheckOverrideSyntax(text);
+    } catch (const InputError& e) {
+      Fail(n, where_path, std::string("expected a scenario key path and a value: ") + e.what());
+    }
+    out->push_back({text, Where(n, where_path)});
+  }
+
+  SweepSpec Read(const std::vector<std::string>& extra) const {
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(path_);
+    } catch (const YAML::BadFile&) {
+      throw InputError(path_ + ": cannot open the sweep file");
+    } catch (const YAML::ParserException& e) {
+      Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "invalid YAML: " + e.msg);
+    }
+    if (!root.IsMap()) Fail(1, "", "expected a map with base, grid and/or zip, seeds and run, got " + Kind(root));
+    SweepSpec s;
+    s.path = path_;
+    std::map<std::string, YAML::Node> top;
+    for (const auto& [k, v] : Entries(root, "")) {
+      if (std::find(kSweepKeys.begin(), kSweepKeys.end(), k.Scalar()) == kSweepKeys.end())
+        Fail(k, k.Scalar(), "unknown key '" + k.Scalar() + "', expected one of " + Joined(kSweepKeys, ", "));
+      top[k.Scalar()] = v;
+      key_nodes_[k.Scalar()] = k;
+    }
+    auto has = [&](const std::string& k) { return top.count(k) > 0; };
+
+    if (!has("base")) Fail(1, "base", "missing required key 'base' (the scenario file the sweep varies)");
+    const YAML::Node& b = top["base"];
+    if (!b.IsScalar() || b.Scalar().empty())
+      Fail(key_nodes_["base"], "base", "expected the path of a scenario file, got " + Kind(b));
+    std::filesystem::path bp(b.Scalar());
+    if (bp.is_relative()) bp = std::filesystem::path(path_).parent_path() / bp;
+    s.base = bp.lexically_normal().string();
+    if (!Exists(s.base)) Fail(b, "base", "cannot open '" + b.Scalar() + "' (" + s.base + ")");
+
+    s.name = std::filesystem::path(path_).stem().string();
+    if (has("name")) {
+      if (!top["name"].IsScalar() || top["name"].Scalar().empty()) Fail(top["name"], "name", "expected a non-empty name");
+      s.name = top["name"].Scalar();
+    }
+    if (has("run")) {
+      const YAML::Node& r = top["run"];
+      if (!r.IsScalar() || (r.Scalar() != "baselines" && r.Scalar() != "train"))
+        Fail(r.IsNull() ? key_nodes_["run"] : r, "run", "expected baselines or train, got " + Kind(r));
+      s.kind = r.Scalar() == "train" ? SweepKind::kTrain : SweepKind::kBaselines;
+    }
+    if (has("preset")) {
+      const YAML::Node& p = top["preset"];
+      if (!p.IsScalar() || (p.Scalar() != "tuned" && p.Scalar() != "paper"))
+        Fail(p, "preset", "expected tuned or paper, got " + Kind(p));
+      s.preset = p.Scalar();
+    }
+    s.policies = rl::BaselinePolicyNames();
+    if (has("policies")) {
+      const YAML::Node& p = top["policies"];
+      if (!p.IsSequence() || p.size() == 0)
+        Fail(p.IsNull() ? key_nodes_["policies"] : p, "policies", "expected a non-empty list of baseline policies (" +
+                                                                      Joined(rl::BaselinePolicyNames(), ", ") + "), got " + Kind(p));
+      s.policies.clear();
+      const auto all = rl::BaselinePolicyNames();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const std::string key = "policies[" + std::to_string(i) + "]";
+        if (!p[i].IsScalar() || std::find(all.begin(), all.end(), p[i].Scalar()) == all.end())
+          Fail(p[i], key, "expected one of " + Joined(all, ", ") + ", got " + Kind(p[i]));
+        if (std::find(s.policies.begin(), s.policies.end(), p[i].Scalar()) != s.policies.end())
+          Fail(p[i], key, "expected each policy once, got '" + p[i].Scalar() + "' again");
+        s.policies.push_back(p[i].Scalar());
+      }
+    }
+    if (has("seeds")) {
+      const YAML::Node& n = top["seeds"];
+      auto integer = [&](const YAML::Node& v, const std::string& key, long long lo) -> long long {
+        std::size_t used = 0;
+        long long x = 0;
+        bool ok = v.IsScalar() && !v.Scalar().empty() && v.Tag() != "!";
+        if (ok) {
+          try {
+            x = std::stoll(v.Scalar(), &used);
+          } catch (const std::exception&) {
+            ok = false;
+          }
+        }
+        if (!ok || used != v.Scalar().size() || x < lo)
+          Fail(v, key, "expected an integer >= " + std::to_string(lo) + ", got " + Kind(v));
+        return x;
+      };
+      if (n.IsSequence()) {
+        if (n.size() == 0) Fail(n, "seeds", "expected a count or a non-empty list of seeds, got an empty list");
+        for (std::size_t i = 0; i < n.size(); ++i) {
+          const auto v = static_cast<std::uint64_t>(integer(n[i], "seeds[" + std::to_string(i) + "]", 0));
+          if (std::find(s.seeds.begin(), s.seeds.end(), v) != s.seeds.end())
+            Fail(n[i], "seeds[" + std::to_string(i) + "]", "expected distinct seeds, got " + n[i].Scalar() + " again");
+          s.seeds.push_back(v);
+        }
+        s.seed_count = static_cast<int>(s.seeds.size());
+      } else {
+        const long long c = integer(n.IsNull() ? key_nodes_["seeds"] : n, "seeds", 1);
+        if (c > 100000) Fail(n, "seeds", "expected a count of at most 100000, got " + n.Scalar());
+        s.seed_count = static_cast<int>(c);
+      }
+    }
+
+    // Swept keys: grid (each an axis) and zip (one axis, lists of one length).
+    std::vector<std::vector<SweepValue>> axis_values;  // per axis, per value index: the values of all its keys
+    std::vector<std::size_t> axis_size;
+    std::set<std::string> swept;
+    auto read_lists = [&](const std::string& section, std::vector<std::pair<std::string, std::vector<SweepValue>>>* out) {
+      const YAML::Node& g = top[section];
+      if (g.IsNull()) Fail(key_nodes_[section], section, "expected a map of key path -> list of values, got nothing");
+      for (const auto& [k, v] : Entries(g, section)) {
+        const std::string key = k.Scalar();
+        const std::string where = section + "." + key;
+        try {
+          formats::CheckOverrideSyntax(key + "=0");
+        } catch (const InputError& e) {
+          const std::string m = e.what();  // "--set KEY=0: why"
+          Fail(k, where, "expected a scenario key path such as power_budget or plants[2].alpha: " +
+                             m.substr(std::min(m.size(), m.find(": ") + 2)));
+        }
+        if (swept.count(key)) Fail(k, where, "expected each key to be swept once, got '" + key + "' again");
+        swept.insert(key);
+        if (!v.IsSequence() || v.size() == 0)
+          Fail(v.IsNull() ? k : v, where, "expected a non-empty list of values, got " + Kind(v));
+        std::vector<SweepValue> values;
+        for (std::size_t i = 0; i < v.size(); ++i) {
+          const std::string text = FlowYaml(v[i]);
+          for (std::size_t j = 0; j < i; ++j)
+            if (values[j].value == text)
+              Fail(v[i], where + "[" + std::to_string(i) + "]", "expected distinct values, got " + text + " again");
+          values.push_back({key, text, Where(v[i], where + "[" + std::to_string(i) + "]")});
+        }
+        out->emplace_back(key, std::move(values));
+      }
+    };
+    std::vector<std::pair<std::string, std::vector<SweepValue>>> grid, zip;
+    if (has("grid")) read_lists("grid", &grid);
+    if (has("zip")) read_lists("zip", &zip);
+    for (const auto& [key, values] : grid) {
+      s.keys.push_back(key);
+      s.axes.push_back({key});
+    }
+    if (!zip.empty()) {
+      std::vector<std::string> zkeys;
+      for (const auto& [key, values] : zip) {
+        if (values.size() != zip.front().second.size()) {
+          const YAML::Node& z = top["zip"];
+          Fail(z[key], "zip." + key,
+               "expected " + std::to_string(zip.front().second.size()) + " values (as many as zip." + zip.front().first +
+                   "), got " + std::to_string(values.size()));
+        }
+        s.keys.push_back(key);
+        zkeys.push_back(key);
+      }
+      s.axes.push_back(zkeys);
+    }
+
+    // Fixed overrides: set:, then learner: (as learner.KEY), then the command line.
+    if (has("set")) {
+      if (top["set"].IsNull()) Fail(key_nodes_["set"], "set", "expected a map of key path -> value, got nothing");
+      if (!top["set"].IsMap()) Fail(top["set"], "set", "expected a map of key path -> value, got " + Kind(top["set"]));
+      Flatten(top["set"], "", "set", &s.fixed);
+    }
+    if (has("learner")) {
+      if (!top["learner"].IsMap() || top["learner"].size() == 0)
+        Fail(top["learner"].IsNull() ? key_nodes_["learner"] : top["learner"], "learner",
+             "expected a map of learner options (as in a scenario's learner: section)");
+      Flatten(top["learner"], "learner", "learner", &s.fixed);
+    }
+    for (const std::string& e : extra) {
+      formats::CheckOverrideSyntax(e);
+      s.fixed.push_back({e, ""});
+    }
+
+    // Points: the cartesian product of the axes, the last axis varying fastest.
+    std::vector<std::size_t> sizes;
+    for (const auto& [key, values] : grid) sizes.push_back(values.size());
+    if (!zip.empty()) sizes.push_back(zip.front().second.size());
+    std::size_t total = 1;
+    for (std::size_t n : sizes) {
+      total *= n;
+      if (total > 1000000) Fail(1, "grid", "expected at most 1e6 points, got more");
+    }
+    const int width = std::max<int>(3, static_cast<int>(std::to_string(total > 0 ? total - 1 : 0).size()));
+    std::vector<std::size_t> idx(sizes.size(), 0);
+    for (std::size_t p = 0; p < total; ++p) {
+      SweepPoint pt;
+      pt.index = static_cast<int>(p);
+      for (std::size_t a = 0; a < grid.size(); ++a) pt.values.push_back(grid[a].second[idx[a]]);
+      if (!zip.empty())
+        for (const auto& [key, values] : zip) pt.values.push_back(values[idx.back()]);
+      std::string digits = std::to_string(p);
+      std::string name = "p" + std::string(static_cast<std::size_t>(width) - std::min(digits.size(), static_cast<std::size_t>(width)), '0') + digits;
+      for (const SweepValue& v : pt.values) name += "_" + Sanitise(v.key) + "-" + Sanitise(v.value);
+      if (name.size() > 120) name.resize(120);
+      pt.name = name;
+      s.points.push_back(pt);
+      for (std::size_t a = sizes.size(); a-- > 0;) {
+        if (++idx[a] < sizes[a]) break;
+        idx[a] = 0;
+      }
+    }
+    return s;
+  }
+
+ private:
+  std::string path_;
+  mutable std::map<std::string, YAML::Node> key_nodes_;
+};
+
+// The overrides of one point, in the order they apply.
+std::vector<std::string> PointOverrides(const SweepSpec& s, const SweepPoint& p) {
+  std::vector<std::string> o;
+  for (const SweepOverride& f : s.fixed)
+    if (!f.where.empty()) o.push_back(f.text);
+  for (const SweepValue& v : p.values) o.push_back(v.key + "=" + v.value);
+  for (const SweepOverride& f : s.fixed)
+    if (f.where.empty()) o.push_back(f.text);
+  return o;
+}
+
+// Rewrites "--set KEY=VALUE: rest" into "SWEEP.yaml:LINE: grid.KEY[i]: rest (point ...)".
+std::string Relocate(const SweepSpec& s, const SweepPoint& p, const std::string& msg) {
+  std::string located;
+  auto try_one = [&](const std::string& text, const std::string& where) {
+    const std::string head = "--set " + text + ": ";
+    if (located.empty() && !where.empty() && msg.compare(0, head.size(), head) == 0)
+      located = where + ": " + msg.substr(head.size());
+  };
+  for (const SweepValue& v : p.values) try_one(v.key + "=" + v.value, v.where);
+  for (const SweepOverride& f : s.fixed) try_one(f.text, f.where);
+  if (located.empty()) located = msg;
+  if (!p.values.empty()) {
+    std::vector<std::string> kv;
+    for (const SweepValue& v : p.values) kv.push_back(v.key + "=" + v.value);
+    located += " (point " + std::to_string(p.index) + ": " + Joined(kv, ", ") + ")";
+  }
+  return located;
+}
+
+formats::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& sc) {
+  const bool paper = s.preset == "paper";
+  return formats::ParseLearner(sc, paper ? formats::PaperLearner(false) : formats::TunedLearner(), !paper);
+}
+
+std::vector<std::string> StatColumns() { return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware"}; }
+
+const char* kCrashHook = "WCS_SWEEP_TEST_KILL_BEFORE_DONE";
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+SweepSpec LoadSweep(const std::string& path, const std::vector<std::string>& extra) {
+  return SweepReader(path).Read(extra);
+}
+
+SweepPlan PlanSweep(const SweepSpec& spec) {
+  SweepPlan plan;
+  plan.spec = spec;
+  if (spec.kind == SweepKind::kTrain) plan.policy_columns.push_back("learned");
+  for (const auto& p : spec.policies) plan.policy_columns.push_back(p);
+  plan.columns = {"run", "point", "seed"};
+  for (const auto& k : spec.keys) plan.columns.push_back(k);
+  for (const auto& p : plan.policy_columns)
+    for (const auto& c : StatColumns()) plan.columns.push_back(p + "." + c);
+  plan.columns.push_back("train_seconds");
+  plan.columns.push_back("seconds");
+
+  std::string all = "columns: " + Joined(plan.columns, ",") + "\n";
+  for (const SweepPoint& p : spec.points) {
+    formats::LoadedScenario sc;
+    formats::LearnerSpec learner;
+    try {
+      sc = formats::LoadScenario(spec.base, PointOverrides(spec, p));
+      formats::BuildSystem(sc);
+      if (spec.kind == SweepKind::kTrain) learner = PointLearner(spec, sc);
+    } catch (const InputError& e) {
+      throw InputError(Relocate(spec, p, e.what()));
+    } catch (const NumericalError& e) {
+      throw NumericalError(Relocate(spec, p, e.what()));
+    }
+    for (int k = 0; k < spec.seed_count; ++k) {
+      SweepRun r;
+      r.point = p.index;
+      r.index = p.index * spec.seed_count + k;
+      r.seed = spec.seeds.empty() ? sc.spec.seed + static_cast<std::uint64_t>(k) : spec.seeds[static_cast<std::size_t>(k)];
+      r.dir = "runs/" + p.name + "/seed-" + std::to_string(r.seed);
+      rl::ScenarioSpec s = sc.spec;
+      s.seed = r.seed;
+      std::string inputs = std::string("run: ") + (spec.kind == SweepKind::kTrain ? "train" : "baselines") + "\n";
+      inputs += "policies: " + Joined(spec.policies, ",") + "\n" + formats::ResolvedScenarioYaml(s);
+      if (spec.kind == SweepKind::kTrain) {
+        formats::LearnerSpec l = learner;
+        l.train.seed = r.seed;
+        inputs += "preset: " + spec.preset + "\n" + formats::LearnerYaml(l);
+      }
+      r.hash = Fnv1a(inputs);
+      all += r.dir + " " + r.hash + "\n";
+      plan.runs.push_back(r);
+    }
+  }
+  plan.hash = Fnv1a(all);
+  return plan;
+}
+
+bool InShard(const SweepRun& run, int shard, int shards) { return shards <= 1 || run.index % shards == shard; }
+
+void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool force) {
+  const std::string plan_path = dir + "/plan.json";
+  bool ok = false;
+  const std::string old = ReadWhole(plan_path, &ok);
+  if (ok) {
+    std::string old_hash;
+    try {
+      old_hash = json::parse(old).at("hash").get<std::string>();
+    } catch (const std::exception&) {
+      throw InputError(plan_path + ": not a sweep plan (cannot read its hash); use another --out");
+    }
+    if (old_hash == plan.hash) return;
+    if (!force)
+      throw InputError(plan_path + ": this folder holds a different sweep (plan hash " + old_hash + ", this sweep " +
+                       plan.hash + "); use a new --out, or --force to rerun every run whose inputs changed");
+  }
+  formats::EnsureDirectory(dir);
+  const SweepSpec& s = plan.spec;
+  json j;
+  j["wcs_version"] = WCS_VERSION;
+  j["sweep_file"] = s.path;
+  j["name"] = s.name;
+  j["base"] = s.base;
+  j["run"] = s.kind == SweepKind::kTrain ? "train" : "baselines";
+  j["hash"] = plan.hash;
+  j["columns"] = plan.columns;
+  j["policies"] = plan.policy_columns;
+  j["keys"] = s.keys;
+  j["axes"] = s.axes;
+  j["seeds_per_point"] = s.seed_count;
+  std::vector<std::string> fixed;
+  for (const auto& f : s.fixed) fixed.push_back(f.text);
+  j["overrides"] = fixed;
+  json points = json::array();
+  for (const SweepPoint& p : s.points) {
+    json values = json::array();
+    for (const SweepValue& v : p.values) values.push_back({{"key", v.key}, {"value", v.value}});
+    points.push_back({{"index", p.index}, {"name", p.name}, {"values", values}});
+  }
+  j["points"] = points;
+  json runs = json::array();
+  for (const SweepRun& r : plan.runs)
+    runs.push_back({{"index", r.index}, {"point", r.point}, {"seed", r.seed}, {"dir", r.dir}, {"hash", r.hash}});
+  j["runs"] = runs;
+  formats::WriteFileAtomic(dir + "/sweep.yaml", ReadWhole(s.path));
+  formats::WriteFileAtomic(plan_path, j.dump(1) + "\n");
+}
+
+bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
+  bool ok = false;
+  const std::string marker = ReadWhole(dir + "/" + run_dir + "/done", &ok);
+  return ok && marker == hash + "\n";
+}
+
+double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads) {
+  const auto start = std::chrono::steady_clock::now();
+  const SweepSpec& s = plan.spec;
+  const SweepPoint& p = s.points[static_cast<std::size_t>(run.point)];
+  const std::string out = dir + "/" + run.dir;
+  formats::EnsureDirectory(out);
+  std::remove((out + "/done").c_str());  // a marker of other inputs (after --force) is stale
+  std::remove((out + "/error.txt").c_str());
+
+  formats::LoadedScenario sc = formats::LoadScenario(s.base, PointOverrides(s, p));
+  sc.spec.seed = run.seed;
+  rl::SimulationOptions so;
+  so.episodes = sc.spec.test_episodes;
+  so.horizon = sc.spec.test_horizon;
+  so.seed = run.seed;
+  so.threads = threads;
+
+  rl::Evaluation ev;
+  double train_seconds = 0.0;
+  std::vector<std::unique_ptr<policy::AllocationPolicy>> baselines;
+  if (s.kind == SweepKind::kTrain) {
+    TrainJob job;
+    job.scenario = sc;
+    job.learner = PointLearner(s, sc);
+    job.learner.train.seed = run.seed;
+    job.learner.train.threads = threads;
+    const TrainResult trained = RunTrainJob(job);
+    train_seconds = trained.seconds;
+    WriteTrainOutputs(out, job, trained);
+    std::vector<const policy::AllocationPolicy*> all = {trained.policy.get()};
+    for (const auto& name : s.policies) {
+      baselines.push_back(rl::MakeBaselinePolicy(name, *trained.system));
+      all.push_back(baselines.back().get());
+    }
+    ev = rl::EvaluatePolicies(*trained.system, all, so);
+  } else {
+    const rl::System system = formats::BuildSystem(sc);
+    std::vector<const policy::AllocationPolicy*> all;
+    for (const auto& name : s.policies) {
+      baselines.push_back(rl::MakeBaselinePolicy(name, system));
+      all.push_back(baselines.back().get());
+    }
+    ev = rl::EvaluatePolicies(system, all, so);
+    formats::WriteFileAtomic(out + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
+  }
+  formats::WriteFileAtomic(out + "/eval.csv", formats::EvaluationCsv(ev));
+  formats::WriteFileAtomic(out + "/evaluation.json", formats::EvaluationJson(ev, "control-aware") + "\n");
+
+  const rl::CostSummary* ca = nullptr;
+  for (const auto& pe : ev.policies)
+    if (pe.name == "control-aware") ca = &pe.summary;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::vector<std::string> row = {std::to_string(run.index), std::to_string(run.point), std::to_string(run.seed)};
+  for (const SweepValue& v : p.values) row.push_back(CsvField(v.value));
+  for (const std::string& name : plan.policy_columns) {
+    const rl::PolicyEvaluation* pe = nullptr;
+    for (const auto& e : ev.policies)
+      if (e.name == name) pe = &e;
+    WCS_CHECK(pe != nullptr, "policy " << name << " missing from the evaluation");
+    const rl::CostSummary& c = pe->summary;
+    row.push_back(formats::FormatDouble(c.mean));
+    row.push_back(formats::FormatDouble(c.std_error));
+    row.push_back(formats::FormatDouble(c.median));
+    row.push_back(std::to_string(c.diverged));
+    row.push_back(ca ? formats::FormatDouble(c.mean / ca->mean) : "");
+  }
+  row.push_back(s.kind == SweepKind::kTrain ? formats::FormatDouble(train_seconds) : "");
+  row.push_back(formats::FormatDouble(seconds));
+  std::vector<std::string> header;
+  for (const auto& c : plan.columns) header.push_back(CsvField(c));
+  formats::WriteFileAtomic(out + "/row.csv", Joined(header, ",") + "\n" + Joined(row, ",") + "\n");
+
+  // Fault injection for the resume test (docs/sweeps.md): die between the results and the marker.
+  if (const char* k = std::getenv(kCrashHook); k && std::to_string(run.index) == k) std::raise(SIGKILL);
+  formats::WriteFileAtomic(out + "/done", run.hash + "\n");
+  return seconds;
+}
+
+namespace {
+
+struct PlanFile {
+  json j;
+  std::vector<SweepRun> runs;
+};
+
+PlanFile ReadPlan(const std::string& dir) {
+  bool ok = false;
+  const std::string text = ReadWhole(dir + "/plan.json", &ok);
+  if (!ok) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
+  PlanFile pf;
+  try {
+    pf.j = json::parse(text);
+    for (const auto& r : pf.j.at("runs")) {
+      SweepRun run;
+      run.index = r.at("index").get<int>();
+      run.point = r.at("point").get<int>();
+      run.seed = r.at("seed").get<std::uint64_t>();
+      run.dir = r.at("dir").get<std::string>();
+      run.hash = r.at("hash").get<std::string>();
+      pf.runs.push_back(run);
+    }
+  } catch (const std::exception& e) {
+    throw InputError(dir + "/plan.json: cannot read the sweep plan: " + e.what());
+  }
+  return pf;
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// gnuplot: one panel per policy when there is a second axis (one line per value of it), else one
+// panel with one line per policy. Columns of summary.csv: point, x, series, then per policy
+// mean, err, ratio, ratio_err (from column 4).
+std::string SweepFigureScript(const std::string& output, const std::string& title, const std::string& xlabel,
+                              const std::string& series_label, const std::vector<std::string>& policies,
+                              const std::vector<std::string>& series, bool ratio, bool logx,
+                              const std::vector<int>& policy_index) {
+  std::ostringstream os;
+  const bool panels = !series.empty();
+  const int n = static_cast<int>(policy_index.size());
+  os << "set terminal pngcairo size " << (panels ? std::max(1000, 420 * n) : 1000) << ",600 noenhanced font 'Sans,11'\n"
+     << "set datafile separator ','\nset grid\nset key below noenhanced\nset autoscale xfix\n"
+     << "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\nset output " << Quote(output) << "\n"
+     << "set xlabel " << Quote(xlabel) << "\n"
+     << "set ylabel " << Quote(ratio ? "mean test cost / control-aware" : "mean test cost") << "\n";
+  if (logx) os << "set logscale x\n";
+  if (panels) os << "set multiplot layout 1," << n << " title " << Quote(title) << "\n";
+  else os << "set title " << Quote(title) << "\n";
+  for (int k = 0; k < n; ++k) {
+    const int pi = policy_index[static_cast<std::size_t>(k)];
+    const int col = 4 + 4 * pi + (ratio ? 2 : 0);
+    if (panels) {
+      os << "set title " << Quote(policies[static_cast<std::size_t>(pi)]) << "\nplot ";
+      for (std::size_t s = 0; s < series.size(); ++s)
+        os << (s ? ", \\\n     " : "") << "'figure-data.csv' index " << s << " using 2:" << col << ":" << col + 1
+           << " with yerrorlines title " << Quote(series_label + " = " + series[s]);
+      os << "\n";
+    } else {
+      os << (k ? ", \\\n     " : "plot ") << "'figure-data.csv' index 0 using 2:" << col << ":" << col + 1
+         << " with yerrorlines title " << Quote(policies[static_cast<std::size_t>(pi)]);
+    }
+  }
+  if (!panels) os << "\n";
+  if (panels) os << "unset multiplot\n";
+  return os.str();
+}
+
+}  // namespace
+
+int MergeSweep(const std::string& dir, bool figures) {
+  const PlanFile pf = ReadPlan(dir);
+  const std::vector<std::string> columns = pf.j.at("columns").get<std::vector<std::string>>();
+  std::vector<std::string> header;
+  for (const auto& c : columns) header.push_back(CsvField(c));
+  const std::string head = Joined(header, ",");
+  std::string csv = head + "\n";
+  int done = 0;
+  // Per point: the rows of its done runs.
+  std::map<int, std::vector<std::vector<std::string>>> by_point;
+  for (const SweepRun& r : pf.runs) {
+    if (!RunIsDone(dir, r.dir, r.hash)) continue;
+    std::istringstream in(ReadWhole(dir + "/" + r.dir + "/row.csv"));
+    std::string h, row;
+    std::getline(in, h);
+    std::getline(in, row);
+    if (h != head || row.empty()) continue;  // written by another version of the plan
+    csv += row + "\n";
+    by_point[r.point].push_back(SplitCsvLine(row));
+    ++done;
+  }
+  formats::WriteFileAtomic(dir + "/sweep.csv", csv);
+
+  // summary.csv: per point, the mean over its seeds of each policy's mean cost and ratio, with
+  // error bars: the standard error across seeds with two or more, else the run's own.
+  const auto policies = pf.j.at("policies").get<std::vector<std::string>>();
+  const auto axes = pf.j.at("axes").get<std::vector<std::vector<std::string>>>();
+  const auto keys = pf.j.at("keys").get<std::vector<std::string>>();
+  const std::size_t nstat = StatColumns().size();
+  const std::size_t first_stat = 3 + keys.size();
+  auto column_of = [&](const std::string& key) {
+    return static_cast<std::size_t>(std::find(keys.begin(), keys.end(), key) - keys.begin()) + 3;
+  };
+  std::ostringstream summary;
+  summary << "point,x,series";
+  for (const auto& p : policies) summary << "," << p << ".mean," << p << ".err," << p << ".ratio," << p << ".ratio_err";
+  summary << "\n";
+  bool numeric = !axes.empty() && axes.size() <= 2;
+  std::vector<std::string> series;
+  bool logx = true;
+  struct Line {
+    double x;
+    std::string series, text;
+  };
+  std::vector<Line> lines;  // for figure-data.csv: one block per series, sorted by x
+  for (const auto& [point, rows] : by_point) {
+    const std::string x = axes.empty() ? std::to_string(point) : rows[0][column_of(axes[0][0])];
+    const std::string y = axes.size() >= 2 ? rows[0][column_of(axes[1][0])] : "";
+    double xv = 0;
+    if (!ParseNumber(x, &xv)) numeric = false;
+    if (!(xv > 0)) logx = false;
+    if (axes.size() >= 2 && std::find(series.begin(), series.end(), y) == series.end()) series.push_back(y);
+    std::ostringstream line;
+    line << point << "," << CsvField(x) << "," << CsvField(y);
+    for (std::size_t pi = 0; pi < policies.size(); ++pi) {
+      for (int which = 0; which < 2; ++which) {  // 0: cost, 1: ratio
+        const std::size_t col = first_stat + pi * nstat + (which == 0 ? 0 : 4);
+        std::vector<double> v;
+        for (const auto& r : rows) {
+          double d;
+          if (col < r.size() && ParseNumber(r[col], &d)) v.push_back(d);
+        }
+        double mean = 0, err = 0;
+        for (double d : v) mean += d;
+        if (!v.empty()) mean /= static_cast<double>(v.size());
+        if (v.size() >= 2) {
+          double ss = 0;
+          for (double d : v) ss += (d - mean) * (d - mean);
+          err = std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+        } else if (which == 0 && v.size() == 1) {
+          ParseNumber(rows[0][col + 1], &err);
+        }
+        line << "," << (v.empty() ? "" : formats::FormatDouble(mean)) << "," << (v.empty() ? "" : formats::FormatDouble(err));
+      }
+    }
+    summary << line.str() << "\n";
+    lines.push_back({xv, y, line.str()});
+  }
+  formats::WriteFileAtomic(dir + "/summary.csv", summary.str());
+  if (figures && numeric && !by_point.empty() && GnuplotAvailable()) {
+    const std::string name = pf.j.at("name").get<std::string>();
+    // A zip axis is labelled by its first key.
+    auto label = [](const std::vector<std::string>& axis) { return axis[0] + (axis.size() > 1 ? " (and zipped keys)" : ""); };
+    const std::string xlabel = label(axes[0]);
+    const std::string slabel = axes.size() >= 2 ? axes[1][0] : "";
+    std::vector<int> all, not_ca;
+    for (std::size_t i = 0; i < policies.size(); ++i) {
+      all.push_back(static_cast<int>(i));
+      if (policies[i] != "control-aware") not_ca.push_back(static_cast<int>(i));
+    }
+    std::sort(series.begin(), series.end(), [](const std::string& a, const std::string& b) {
+      double x, y;
+      return ParseNumber(a, &x) && ParseNumber(b, &y) ? x < y : a < b;
+    });
+    std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.x < b.x; });
+    std::ostringstream data;  // gnuplot blocks (two blank lines apart), one per series
+    const std::vector<std::string> blocks = series.empty() ? std::vector<std::string>{""} : series;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      if (b) data << "\n\n";
+      for (const Line& l : lines)
+        if (l.series == blocks[b]) data << l.text << "\n";
+    }
+    formats::WriteFileAtomic(dir + "/figure-data.csv", data.str());
+    RunGnuplot(dir, "sweep-cost",
+               SweepFigureScript("sweep-cost.png", name + ": mean test cost (" + std::to_string(done) + " runs)", xlabel,
+                                 slabel, policies, series, false, logx, all));
+    if (!not_ca.empty())
+      RunGnuplot(dir, "sweep-ratio",
+                 SweepFigureScript("sweep-ratio.png", name + ": cost relative to control-aware", xlabel, slabel, policies,
+                                   series, true, logx, not_ca));
+  }
+  return done;
+}
+
+std::string SweepStatus(const std::string& dir, int shards) {
+  const PlanFile pf = ReadPlan(dir);
+  const int n = static_cast<int>(pf.runs.size());
+  const int per_point = pf.j.at("seeds_per_point").get<int>();
+  std::vector<int> state(pf.runs.size(), 0);  // 0 pending, 1 done, 2 failed
+  std::map<int, int> point_done;
+  int done = 0, failed = 0;
+  for (std::size_t i = 0; i < pf.runs.size(); ++i) {
+    const SweepRun& r = pf.runs[i];
+    if (RunIsDone(dir, r.dir, r.hash)) {
+      state[i] = 1;
+      ++done;
+      ++point_done[r.point];
+    } else if (Exists(dir + "/" + r.dir + "/error.txt")) {
+      state[i] = 2;
+      ++failed;
+    }
+  }
+  int points_complete = 0;
+  for (const auto& [p, c] : point_done)
+    if (c == per_point) ++points_complete;
+  const int points = static_cast<int>(pf.j.at("points").size());
+  std::ostringstream os;
+  os << "sweep " << pf.j.at("name").get<std::string>() << " in " << dir << ": " << n << " runs (" << points << " points x "
+     << per_point << " seeds), plan " << pf.j.at("hash").get<std::string>() << "\n"
+     << "  done " << done << ", failed " << failed << ", pending " << n - done - failed << "; points complete "
+     << points_complete << "/" << points << "\n";
+  if (shards > 1)
+    for (int s = 0; s < shards; ++s) {
+      int t = 0, d = 0, f = 0;
+      for (std::size_t i = 0; i < pf.runs.size(); ++i)
+        if (InShard(pf.runs[i], s, shards)) ++t, d += state[i] == 1, f += state[i] == 2;
+      os << "  shard " << s << "/" << shards << ": done " << d << "/" << t << ", failed " << f << ", pending " << t - d - f
+         << "\n";
+    }
+  int listed = 0;
+  for (std::size_t i = 0; i < pf.runs.size() && listed < 10; ++i)
+    if (state[i] != 1) {
+      os << "  " << (state[i] == 2 ? "failed  " : "pending ") << pf.runs[i].dir;
+      if (state[i] == 2) {
+        std::string e = ReadWhole(dir + "/" + pf.runs[i].dir + "/error.txt");
+        if (!e.empty() && e.back() == '\n') e.pop_back();
+        os << ": " << e;
+      }
+      os << "\n";
+      ++listed;
+    }
+  if (n - done > listed) os << "  ... and " << n - done - listed << " more not done\n";
+  return os.str();
+}
+
+}  // namespace wcs::studies

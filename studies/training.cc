@@ -1,0 +1,154 @@
+#include "wcs/studies/training.h"
+
+#include <chrono>
+#include <sstream>
+
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/policy_file.h"
+#include "wcs/version.h"
+
+namespace wcs::studies {
+
+namespace {
+
+std::string TrainCsv(const std::vector<rl::IterationStats>& history) {
+  std::ostringstream csv;
+  csv << "iteration,mean_cost,std_cost,grad_norm,exploration_std,learning_rate,diverged,skipped\n";
+  for (const auto& s : history)
+    csv << s.iteration << "," << formats::FormatDouble(s.mean_cost) << "," << formats::FormatDouble(s.std_cost) << ","
+        << formats::FormatDouble(s.grad_norm) << "," << formats::FormatDouble(s.exploration_std) << "," << formats::FormatDouble(s.learning_rate)
+        << "," << s.diverged << "," << s.skipped << "\n";
+  return csv.str();
+}
+
+// Consecutive skipped updates at the end of the history.
+int TrailingSkipped(const std::vector<rl::IterationStats>& history) {
+  int n = 0;
+  for (auto it = history.rbegin(); it != history.rend() && it->skipped; ++it) ++n;
+  return n;
+}
+
+}  // namespace
+
+std::string TrainConfiguration(const TrainJob& job) {
+  return formats::ResolvedScenarioYaml(job.scenario.spec) + formats::LearnerYaml(job.learner);
+}
+
+void CheckResumable(const TrainJob& job, const formats::TrainCheckpoint& c, const std::string& dir) {
+  const std::string diff = formats::FirstDifference(c.configuration, TrainConfiguration(job));
+  WCS_REQUIRE(diff.empty(), "--resume: " << formats::CheckpointPath(dir) << " was made with another scenario or other learner flags (first difference: "
+                                         << diff << "); resume with the original scenario and flags, or start over with --force");
+  WCS_REQUIRE(c.next_iteration >= 0 && c.next_iteration <= job.learner.train.iterations,
+              formats::CheckpointPath(dir) << ": next_iteration: expected 0.." << job.learner.train.iterations << ", got " << c.next_iteration);
+}
+
+TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::IterationStats&)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  TrainResult r;
+  r.system = std::make_unique<rl::System>(formats::BuildSystem(job.scenario));
+  r.policy = std::make_unique<policy::LearnedPolicy>(r.system->layout(), job.learner.policy);
+  r.policy->Initialize(job.learner.train.seed);
+  rl::TrainOptions o = job.learner.train;
+  if (o.horizon <= 0 && job.learner.horizon_is_test) o.horizon = r.system->spec().test_horizon;
+  rl::Trainer trainer(*r.system, *r.policy, o);
+  int first = 0;
+  if (job.resume) {
+    const formats::TrainCheckpoint& c = *job.resume;
+    WCS_REQUIRE(c.params.size() == r.policy->num_params() && c.norm_offset.size() == r.policy->normalisation_offset().size() &&
+                    c.norm_scale.size() == r.policy->normalisation_scale().size(),
+                "checkpoint: policy: expected " << r.policy->num_params() << " parameters, got " << c.params.size());
+    r.policy->set_normalisation(c.norm_offset, c.norm_scale);
+    r.policy->set_params(c.params);
+    rl::Adam adam(r.policy->num_params());
+    adam.Restore(c.adam_m, c.adam_v, c.adam_steps);
+    trainer.Restore(adam, c.pretrain);
+    r.history = c.history;
+    first = c.next_iteration;
+  } else {
+    trainer.Prepare();
+  }
+  const std::string csv_path = job.checkpoint_dir + "/train.csv";
+  auto checkpoint = [&](int next) {
+    if (job.checkpoint_dir.empty()) return;
+    formats::TrainCheckpoint c;
+    c.configuration = TrainConfiguration(job);
+    c.scenario_name = r.system->spec().name;
+    c.scenario_hash = formats::ScenarioHash(r.system->spec());
+    c.seed = job.learner.train.seed;
+    c.next_iteration = next;
+    c.params = r.policy->params();
+    c.norm_offset = r.policy->normalisation_offset();
+    c.norm_scale = r.policy->normalisation_scale();
+    c.adam_m = trainer.adam().first_moment();
+    c.adam_v = trainer.adam().second_moment();
+    c.adam_steps = trainer.adam().steps();
+    c.pretrain = trainer.pretrain_stats();
+    c.history = r.history;
+    // The checkpoint first: train.csv-so-far is for the reader, the checkpoint is what resumes.
+    formats::WriteCheckpoint(job.checkpoint_dir, c);
+    formats::WriteFileAtomic(csv_path, TrainCsv(r.history));
+  };
+  const int total = o.iterations;
+  if (!job.resume && job.stop_requested && job.stop_requested()) {
+    checkpoint(0);
+    throw TrainingStopped{0};
+  }
+  for (int k = first; k < total; ++k) {
+    r.history.push_back(trainer.Iterate(k));
+    if (progress) progress(r.history.back());
+    const bool stop = job.stop_requested && job.stop_requested();
+    const bool hopeless = job.max_bad_steps > 0 && TrailingSkipped(r.history) >= job.max_bad_steps;
+    const bool periodic = job.checkpoint_every > 0 && (k + 1) % job.checkpoint_every == 0 && k + 1 < total;
+    if (stop || hopeless || periodic) checkpoint(k + 1);
+    if (hopeless) {
+      const rl::IterationStats& s = r.history.back();
+      std::ostringstream os;
+      os << "training stopped after iteration " << k + 1 << " of " << total << ": the last " << job.max_bad_steps
+         << " updates were skipped (non-finite or zero gradient; " << s.diverged << " of " << trainer.episodes()
+         << " episodes of the last batch diverged; --max-bad-steps " << job.max_bad_steps << ")";
+      if (!job.checkpoint_dir.empty()) os << "; " << csv_path << " holds the iterations so far";
+      throw NumericalError(os.str());
+    }
+    if (stop) throw TrainingStopped{k + 1};
+  }
+  r.pretrain = trainer.pretrain_stats();
+  r.episodes = trainer.episodes();
+  r.horizon = trainer.horizon();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainResult& r) {
+  formats::EnsureDirectory(dir);
+  const rl::ScenarioSpec& spec = r.system->spec();
+  std::ostringstream timing;
+  timing << "iteration,seconds\n";
+  for (const auto& s : r.history) timing << s.iteration << "," << formats::FormatDouble(s.seconds) << "\n";
+  formats::PolicyFileInfo info;
+  info.scenario_name = spec.name;
+  info.scenario_hash = formats::ScenarioHash(spec);
+  info.seed = job.learner.train.seed;
+  info.iterations = job.learner.train.iterations;
+  long long diverged = 0, skipped = 0;
+  for (const auto& s : r.history) {
+    diverged += s.diverged;
+    skipped += s.skipped;
+  }
+  std::ostringstream summary;
+  summary << "{\"wcs_version\": \"" << WCS_VERSION << "\", \"command\": \"train\", \"scenario\": \"" << spec.name
+          << "\", \"scenario_hash\": \"" << info.scenario_hash << "\", \"seed\": " << info.seed
+          << ", \"iterations\": " << info.iterations << ", \"episodes\": " << r.episodes << ", \"horizon\": " << r.horizon
+          << ", \"pretrain\": {\"iterations\": " << r.pretrain.iterations
+          << ", \"initial_loss\": " << formats::JsonNumber(r.pretrain.initial_loss)
+          << ", \"final_loss\": " << formats::JsonNumber(r.pretrain.final_loss) << "}"
+          << ", \"diverged_episodes\": " << diverged << ", \"skipped_updates\": " << skipped
+          << ", \"final_mean_cost\": " << formats::JsonNumber(r.history.empty() ? 0.0 : r.history.back().mean_cost) << "}\n";
+  formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(spec) + formats::LearnerYaml(job.learner));
+  formats::WriteFileAtomic(dir + "/train.csv", TrainCsv(r.history));
+  formats::WriteFileAtomic(dir + "/timing.csv", timing.str());
+  formats::WriteFileAtomic(dir + "/policy.json", formats::PolicyJson(*r.policy, info));
+  formats::WriteFileAtomic(dir + "/train-summary.json", summary.str());
+}
+
+}  // namespace wcs::studies

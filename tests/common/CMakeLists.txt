@@ -1,0 +1,1 @@
+wcs_add_test(random_test wcs::common)

@@ -1,0 +1,3 @@
+wcs_add_test(scenario_file_test wcs::formats)
+wcs_add_test(scenario_compose_test wcs::formats)
+wcs_add_test(fuzz_regression_test wcs::formats)

@@ -1,0 +1,5 @@
+wcs_add_test(linearisation_study_test wcs::studies)
+wcs_add_test(sweep_test wcs::studies)
+if(WCS_MPI)
+  target_compile_definitions(sweep_test PRIVATE WCS_TEST_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
