@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "wcs/common/check.h"
+#include "wcs/rl/policy_registry.h"
 
 namespace wcs::app {
 
@@ -54,5 +55,11 @@ std::vector<int> ParseSizes(const std::string& flag, const std::string& text) {
   return out;
 }
 
+
+std::string PolicyNamesHelp() {
+  std::string s;
+  for (const std::string& name : rl::PolicyRegistry::Global().Names()) s += (s.empty() ? "" : ", ") + name;
+  return s;
+}
 
 }  // namespace wcs::app

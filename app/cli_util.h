@@ -27,4 +27,7 @@ void AddSetOption(po::options_description& options, std::vector<std::string>* ov
 std::vector<int> ParseSizes(const std::string& flag, const std::string& text);
 
 
+/// The registered policies, "equal, control-aware, myopic-optimal, ...", for help texts.
+std::string PolicyNamesHelp();
+
 }  // namespace wcs::app

@@ -17,7 +17,7 @@
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/scenario_file.h"
-#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/linearisation_study.h"
 #include "wcs/studies/training.h"
@@ -104,7 +104,7 @@ int RunLinearisationStudy(const Args& args) {
        "initial-state amplitudes a1,a2,...: x0 = x* + (a / sigma_ref) L z, so the largest initial standard deviation is a")
       ("noise-scale", po::value(&noise_arg)->default_value(noise_arg),
        "process-noise scales s1,s2,...: w ~ N(0, s^2 W) (0: no process noise)")
-      ("policy", po::value(&policy_name), "allocation policy of both loops: equal, control-aware (default), myopic-optimal")
+      ("policy", po::value(&policy_name), ("allocation policy of both loops [default: control-aware]: " + PolicyNamesHelp()).c_str())
       ("policy-file", po::value(&policy_file), "or a learned policy (policy.json of wcs train)")
       ("allow-other-scenario", "accept a policy file trained on another scenario of the same shape")
       ("allocation", po::value(&allocation)->default_value(allocation),
@@ -196,7 +196,7 @@ int RunLinearisationStudy(const Args& args) {
     policy_label = policy_file;
   } else {
     policy_label = vm.count("policy") ? policy_name : "control-aware";
-    study_policy = rl::MakeBaselinePolicy(policy_label, system);
+    study_policy = rl::MakePolicy(policy_label, system);
   }
   studies::ValidityRegion region;
   if (!vm.count("validity")) region = studies::DefaultValidityRegion(system);
@@ -257,7 +257,7 @@ int RunLinearisationStudy(const Args& args) {
     const int iterations = job_lin.learner.train.iterations;
     trained_lin = studies::RunTrainJob(job_lin, progress("linearised", iterations));
     trained_nl = studies::RunTrainJob(job_nl, progress("nonlinear", iterations));
-    const auto heuristic = rl::MakeBaselinePolicy("control-aware", system);
+    const auto heuristic = rl::MakePolicy("control-aware", system);
     const std::vector<std::pair<std::string, const policy::AllocationPolicy*>> policies = {
         {"trained-linearised", trained_lin.policy.get()},
         {"trained-nonlinear", trained_nl.policy.get()},

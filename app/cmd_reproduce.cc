@@ -16,7 +16,7 @@
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
-#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/evaluate.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/training.h"
@@ -98,8 +98,8 @@ int RunReproduce(const Args& args) {
   // Evaluation on the scenario's seed (independent of the training streams).
   std::vector<std::unique_ptr<policy::AllocationPolicy>> baselines;
   std::vector<const policy::AllocationPolicy*> all = {trained.policy.get()};
-  for (const auto& name : rl::BaselinePolicyNames()) {
-    baselines.push_back(rl::MakeBaselinePolicy(name, system));
+  for (const auto& name : rl::BuiltinPolicyNames()) {
+    baselines.push_back(rl::MakePolicy(name, system));
     all.push_back(baselines.back().get());
   }
   rl::SimulationOptions so;

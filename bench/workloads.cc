@@ -7,7 +7,7 @@
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
 #include "wcs/plants/plant.h"
-#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/simulate.h"
 
 namespace wcs::bench {
@@ -177,7 +177,7 @@ EvaluateWorkload::EvaluateWorkload(int m, int episodes, int horizon, int threads
   auto learned = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig(precision));
   learned->Initialize(1);
   policies_.push_back(std::move(learned));
-  for (const auto& name : rl::BaselinePolicyNames()) policies_.push_back(rl::MakeBaselinePolicy(name, *system_));
+  for (const auto& name : rl::BuiltinPolicyNames()) policies_.push_back(rl::MakePolicy(name, *system_));
   for (const auto& p : policies_) names_.push_back(p->name());
 }
 

@@ -53,4 +53,98 @@ std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_t
   return os.str();
 }
 
+
+namespace {
+
+std::string SummaryJson(const std::string& policy, const rl::SimulationOptions& o, const rl::CostSummary& s) {
+  std::ostringstream os;
+  os << "{\"policy\": " << JsonString(policy) << ", \"episodes\": " << o.episodes
+     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << JsonNumber(s.mean)
+     << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
+     << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
+  return os.str();
+}
+
+}  // namespace
+
+std::string SimulationJson(const rl::Evaluation& ev) {
+  std::ostringstream json;
+  const bool many = ev.policies.size() > 1;
+  if (many) json << "[";
+  for (std::size_t k = 0; k < ev.policies.size(); ++k)
+    json << (k ? ", " : "") << SummaryJson(ev.policies[k].name, ev.options, ev.policies[k].summary);
+  if (many) json << "]";
+  return json.str();
+}
+
+std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev) {
+  const rl::SimulationOptions& so = ev.options;
+  char line[512];
+  std::ostringstream os;
+  std::snprintf(line, sizeof line, "scenario %s: %d plants, %s dynamics, p_max = %g; %d episodes x %d steps, seed %llu\n",
+                system.spec().name.c_str(), system.m(), rl::ToString(system.spec().dynamics), system.spec().p_max,
+                so.episodes, so.horizon, static_cast<unsigned long long>(so.seed));
+  os << line;
+  std::snprintf(line, sizeof line, "%-16s %14s %12s %14s %9s\n", "policy", "mean cost", "std error", "median", "diverged");
+  os << line;
+  for (const rl::PolicyEvaluation& pe : ev.policies) {
+    const rl::CostSummary& s = pe.summary;
+    std::snprintf(line, sizeof line, "%-16s %14.2f %12.2f %14.2f %9d\n", pe.name.c_str(), s.mean, s.std_error, s.median,
+                  s.diverged);
+    os << line;
+  }
+  return os.str();
+}
+
+std::string CostsCsv(const rl::Evaluation& ev) {
+  std::ostringstream costs;
+  costs << "episode";
+  for (const auto& pe : ev.policies) costs << "," << pe.name << ".cost," << pe.name << ".discounted_cost," << pe.name << ".diverged";
+  costs << "\n";
+  for (int e = 0; e < ev.options.episodes; ++e) {
+    costs << ev.options.first_episode + e;
+    for (const auto& pe : ev.policies)
+      costs << "," << FormatDouble(pe.result.cost[e]) << "," << FormatDouble(pe.result.discounted_cost[e]) << ","
+            << static_cast<int>(pe.result.diverged[e]);
+    costs << "\n";
+  }
+  return costs.str();
+}
+
+// Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
+// state) components, fading, observed fading, power, packet outcome and applied input. The row of
+// k = T holds the final state only.
+std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
+  std::ostringstream os;
+  os << "step,time";
+  for (const rl::PlantModel& pm : system.plants()) {
+    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << ".x" << j;
+    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << ".x_obs" << j;
+    os << "," << pm.name << ".h," << pm.name << ".h_obs," << pm.name << ".p," << pm.name << ".success";
+    for (int j = 0; j < pm.q; ++j) os << "," << pm.name << ".u" << j;
+  }
+  os << ",stage_cost\n";
+  const int T = static_cast<int>(tr.p.cols());
+  for (int k = 0; k <= T; ++k) {
+    os << k << "," << FormatDouble(k * system.spec().sample_period);
+    const bool full = k < T;
+    for (int i = 0; i < system.m(); ++i) {
+      const rl::PlantModel& pm = system.plants()[i];
+      for (int j = 0; j < pm.n; ++j) os << "," << FormatDouble(tr.x(pm.offset + j, k));
+      for (int j = 0; j < pm.n; ++j) os << "," << (full ? FormatDouble(tr.x_obs(pm.offset + j, k)) : "");
+      if (full) {
+        os << "," << FormatDouble(tr.h(i, k)) << "," << FormatDouble(tr.h_obs(i, k)) << ","
+           << FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
+      } else {
+        os << ",,,,";
+      }
+      for (int j = 0; j < pm.q; ++j) os << "," << (full ? FormatDouble(tr.u(pm.input_offset + j, k)) : "");
+    }
+    // stage_cost on row k is r_k (cost of the state x_k reached after step k-1); empty at k = 0.
+    os << "," << (k > 0 ? FormatDouble(tr.stage_cost[k - 1]) : "") << "\n";
+  }
+  return os.str();
+}
+
+
 }  // namespace wcs::formats

@@ -12,8 +12,8 @@ EqualPolicy::EqualPolicy(const SystemLayout& layout) : share_(layout.p_max / lay
   WCS_CHECK(layout.m() > 0, "a policy needs at least one plant");
 }
 
-void EqualPolicy::Allocate(const Eigen::Ref<const Matrix>&, const Eigen::Ref<const Matrix>& h_obs,
-                           Eigen::Ref<Matrix> p) const {
+void EqualPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
+  const Eigen::Ref<const Matrix>& h_obs = obs.h;
   WCS_CHECK(p.rows() == h_obs.rows() && p.cols() == h_obs.cols(), "allocation has the wrong shape");
   p.setConstant(share_);
 }
@@ -27,8 +27,9 @@ ControlAwarePolicy::ControlAwarePolicy(const SystemLayout& layout) : layout_(lay
   }
 }
 
-void ControlAwarePolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs,
-                                  const Eigen::Ref<const Matrix>& h_obs, Eigen::Ref<Matrix> p) const {
+void ControlAwarePolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
+  const Eigen::Ref<const Matrix>& x_obs = obs.x;
+  const Eigen::Ref<const Matrix>& h_obs = obs.h;
   const int m = layout_.m();
   const Eigen::Index N = x_obs.cols();
   WCS_CHECK(x_obs.rows() == layout_.state_dim, "expected " << layout_.state_dim << " state rows, got " << x_obs.rows());

@@ -224,8 +224,9 @@ void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedP
   }
 }
 
-void LearnedPolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                             Eigen::Ref<Matrix> p) const {
+void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
+  const Eigen::Ref<const Matrix>& x_obs = obs.x;
+  const Eigen::Ref<const Matrix>& h_obs = obs.h;
   // One workspace per thread, kept across calls: a fresh one per call cost a page-faulting
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;

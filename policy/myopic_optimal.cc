@@ -17,14 +17,41 @@ MyopicPlant MakeMyopicPlant(const Matrix& A, const Matrix& B, const Matrix& K, c
   return mp;
 }
 
-MyopicOptimalPolicy::MyopicOptimalPolicy(const SystemLayout& layout, std::vector<MyopicPlant> plants)
+MyopicGain::MyopicGain(const SystemLayout& layout, std::vector<MyopicPlant> plants)
     : layout_(layout), plants_(std::move(plants)) {
   WCS_CHECK(static_cast<int>(plants_.size()) == layout_.m(),
-            "myopic-optimal: expected " << layout_.m() << " plants, got " << plants_.size());
+            "myopic gain: expected " << layout_.m() << " plants, got " << plants_.size());
   for (int i = 0; i < layout_.m(); ++i)
     WCS_CHECK(plants_[i].M.rows() == layout_.plants[i].dim && plants_[i].M.cols() == layout_.plants[i].dim,
-              "myopic-optimal: M of plant " << i << " has the wrong size");
+              "myopic gain: M of plant " << i << " has the wrong size");
 }
+
+void MyopicGain::Column(const Eigen::Ref<const Matrix>& x_obs, Eigen::Index e, double* d) const {
+  for (int i = 0; i < layout_.m(); ++i) {
+    const PlantSlot& s = layout_.plants[i];
+    if (s.dim == 1) {
+      const double x = x_obs(s.offset, e) - s.x_op[0];
+      d[i] = plants_[i].M(0, 0) * x * x;
+    } else {
+      const auto x = x_obs.col(e).segment(s.offset, s.dim) - s.x_op;
+      d[i] = x.dot(plants_[i].M * x);
+    }
+  }
+}
+
+void MyopicGain::Compute(const Eigen::Ref<const Matrix>& x_obs, Eigen::Ref<Matrix> D) const {
+  WCS_CHECK(x_obs.rows() == layout_.state_dim && D.rows() == layout_.m() && D.cols() == x_obs.cols(),
+            "myopic gain: expected x_obs " << layout_.state_dim << " x N and D " << layout_.m() << " x N, got "
+                                           << x_obs.rows() << " x " << x_obs.cols() << " and " << D.rows() << " x "
+                                           << D.cols());
+  std::vector<double> d(layout_.m());
+  for (Eigen::Index e = 0; e < x_obs.cols(); ++e) {
+    Column(x_obs, e, d.data());
+    for (int i = 0; i < layout_.m(); ++i) D(i, e) = d[i];
+  }
+}
+
+MyopicOptimalPolicy::MyopicOptimalPolicy(MyopicGain gain) : gain_(std::move(gain)) {}
 
 void MyopicOptimalPolicy::WaterFillBisection(const double* h, const double* D, int m, double p_max, double* p) {
   // Active plants have w_i = h_i D_i > 0; for level nu the power is ln(w_i / nu) / h_i where
@@ -147,11 +174,12 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   for (int j = 0; j < active; ++j) p[idx[j]] *= scale;
 }
 
-void MyopicOptimalPolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                                   Eigen::Ref<Matrix> p) const {
-  const int m = layout_.m();
+void MyopicOptimalPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
+  const Eigen::Ref<const Matrix>& x_obs = obs.x;
+  const Eigen::Ref<const Matrix>& h_obs = obs.h;
+  const int m = gain_.m();
   const Eigen::Index N = x_obs.cols();
-  WCS_CHECK(x_obs.rows() == layout_.state_dim && h_obs.rows() == m && p.rows() == m && p.cols() == N,
+  WCS_CHECK(x_obs.rows() == gain_.layout().state_dim && h_obs.rows() == m && p.rows() == m && p.cols() == N,
             "myopic-optimal: wrong shapes");
   constexpr int kStackPlants = 64;
   double hbuf[kStackPlants], dbuf[kStackPlants], pbuf[kStackPlants];
@@ -168,18 +196,9 @@ void MyopicOptimalPolicy::Allocate(const Eigen::Ref<const Matrix>& x_obs, const 
     pp = pv.data();
   }
   for (Eigen::Index e = 0; e < N; ++e) {
-    for (int i = 0; i < m; ++i) {
-      const PlantSlot& s = layout_.plants[i];
-      hh[i] = std::max(0.0, h_obs(i, e));
-      if (s.dim == 1) {
-        const double d = x_obs(s.offset, e) - s.x_op[0];
-        dd[i] = plants_[i].M(0, 0) * d * d;
-      } else {
-        const auto d = x_obs.col(e).segment(s.offset, s.dim) - s.x_op;
-        dd[i] = d.dot(plants_[i].M * d);
-      }
-    }
-    WaterFill(hh, dd, m, layout_.p_max, pp);
+    for (int i = 0; i < m; ++i) hh[i] = std::max(0.0, h_obs(i, e));
+    gain_.Column(x_obs, e, dd);
+    WaterFill(hh, dd, m, gain_.layout().p_max, pp);
     for (int i = 0; i < m; ++i) p(i, e) = pp[i];
   }
 }

@@ -37,4 +37,17 @@ Evaluation EvaluatePolicies(const System& system, const std::vector<const policy
   return ev;
 }
 
+Evaluation EvaluateNamedPolicies(const System& system, const policy::AllocationPolicy* first,
+                                 const std::vector<std::string>& names, const SimulationOptions& options,
+                                 const PolicyRegistry& registry) {
+  std::vector<std::unique_ptr<policy::AllocationPolicy>> made;
+  std::vector<const policy::AllocationPolicy*> all;
+  if (first) all.push_back(first);
+  for (const std::string& name : names) {
+    made.push_back(registry.Make(name, system));
+    all.push_back(made.back().get());
+  }
+  return EvaluatePolicies(system, all, options);
+}
+
 }  // namespace wcs::rl

@@ -108,7 +108,7 @@ PretrainStats Trainer::Prepare() {
     Matrix p(m, n);
     for (int t = 0; t < T; ++t) {
       env.Observe();
-      heuristic.Allocate(env.x_obs(), env.h_obs(), p);
+      heuristic.Allocate(env.observation(), p);
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       X.middleCols(col, n) = env.x_obs();
       H.middleCols(col, n) = env.h_obs();

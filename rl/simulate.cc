@@ -76,7 +76,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
             SimulationResult& result = results[k];
             env.Observe();
             auto pb = p.leftCols(n);
-            policies[k]->Allocate(env.x_obs(), env.h_obs(), pb);
+            policies[k]->Allocate(env.observation(), pb);
             env.Step(pb);
             result.cost.segment(first, n) += env.stage_cost();
             result.discounted_cost.segment(first, n) += discount * env.stage_cost();

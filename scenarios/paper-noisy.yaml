@@ -1,6 +1,6 @@
 # The paper's experiment 2 (Lima, Eisen, Gatsis and Ribeiro, Sec. IV): 10 unstable scalar plants
 # share a power budget of 3 over Exp(1) fading; the access point sees states and fading through
-# Gaussian noise of variance 0.4. Constants as pinned down in DESIGN.md. Units: SI.
+# Gaussian noise of variance 0.4. Constants as pinned down in docs/model.md. Units: SI.
 name: paper-noisy
 sample_period: 0.1          # Ts, s
 dynamics: linear            # linear | nonlinear | linearised

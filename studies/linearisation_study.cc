@@ -74,12 +74,12 @@ EpisodeRecords RunLoops(const rl::System& a, const rl::System* b, const policy::
         for (int t = 0; t < T; ++t) {
           env_a.Observe();
           auto pa_n = pa.leftCols(n);
-          policy.Allocate(env_a.x_obs(), env_a.h_obs(), pa_n);
+          policy.Allocate(env_a.observation(), pa_n);
           if (env_b) {
             env_b->Observe();
             auto pb_n = pb.leftCols(n);
             if (o.allocation == AllocationCoupling::kShared) pb_n = pa_n;
-            else policy.Allocate(env_b->x_obs(), env_b->h_obs(), pb_n);
+            else policy.Allocate(env_b->observation(), pb_n);
           }
           env_a.Step(pa_n);
           r.cost_a.segment(first, n) += env_a.stage_cost();

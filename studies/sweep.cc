@@ -23,7 +23,7 @@
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
-#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/evaluate.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/training.h"
@@ -248,14 +248,14 @@ class SweepReader {
         Fail(p, "preset", "expected tuned or paper, got " + Kind(p));
       s.preset = p.Scalar();
     }
-    s.policies = rl::BaselinePolicyNames();
+    s.policies = rl::BuiltinPolicyNames();
     if (has("policies")) {
       const YAML::Node& p = top["policies"];
       if (!p.IsSequence() || p.size() == 0)
-        Fail(p.IsNull() ? key_nodes_["policies"] : p, "policies", "expected a non-empty list of baseline policies (" +
-                                                                      Joined(rl::BaselinePolicyNames(), ", ") + "), got " + Kind(p));
+        Fail(p.IsNull() ? key_nodes_["policies"] : p, "policies", "expected a non-empty list of policies (" +
+                                                                      Joined(rl::PolicyRegistry::Global().Names(), ", ") + "), got " + Kind(p));
       s.policies.clear();
-      const auto all = rl::BaselinePolicyNames();
+      const auto all = rl::PolicyRegistry::Global().Names();
       for (std::size_t i = 0; i < p.size(); ++i) {
         const std::string key = "policies[" + std::to_string(i) + "]";
         if (!p[i].IsScalar() || std::find(all.begin(), all.end(), p[i].Scalar()) == all.end())
@@ -588,7 +588,7 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
     WriteTrainOutputs(out, job, trained);
     std::vector<const policy::AllocationPolicy*> all = {trained.policy.get()};
     for (const auto& name : s.policies) {
-      baselines.push_back(rl::MakeBaselinePolicy(name, *trained.system));
+      baselines.push_back(rl::MakePolicy(name, *trained.system));
       all.push_back(baselines.back().get());
     }
     ev = rl::EvaluatePolicies(*trained.system, all, so);
@@ -596,7 +596,7 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
     const rl::System system = formats::BuildSystem(sc);
     std::vector<const policy::AllocationPolicy*> all;
     for (const auto& name : s.policies) {
-      baselines.push_back(rl::MakeBaselinePolicy(name, system));
+      baselines.push_back(rl::MakePolicy(name, system));
       all.push_back(baselines.back().get());
     }
     ev = rl::EvaluatePolicies(system, all, so);

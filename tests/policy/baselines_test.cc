@@ -123,13 +123,5 @@ TEST(ControlAwarePolicy, SumsToPmaxOverARandomBatch) {
   }
 }
 
-TEST(Baselines, AreMadeByNameAndUnknownNamesAreRejected) {
-  const SystemLayout layout = ScalarLayout(2, 1.0);
-  EXPECT_EQ(MakeBaseline("equal", layout)->name(), "equal");
-  EXPECT_EQ(MakeBaseline("control-aware", layout)->name(), "control-aware");
-  EXPECT_THROW(MakeBaseline("greedy", layout), InputError);
-  EXPECT_EQ(BaselineNames(), (std::vector<std::string>{"equal", "control-aware"}));
-}
-
 }  // namespace
 }  // namespace wcs::policy

@@ -19,7 +19,7 @@
 #include "tests/support/test_support.h"
 #include "wcs/common/check.h"
 #include "wcs/plants/plant.h"
-#include "wcs/rl/baseline_policies.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/simulate.h"
 
 namespace wcs::studies {
@@ -115,7 +115,7 @@ TEST_P(StudyErrorOrder, TrajectoryErrorShrinksWithThePredictedPowerOfTheAmplitud
   const OrderCase& c = GetParam();
   const rl::ScenarioSpec spec = PendulumScenario(c.theta0);
   const rl::System system(spec);
-  const auto equal = rl::MakeBaselinePolicy("equal", system);
+  const auto equal = rl::MakePolicy("equal", system);
   StudyOptions o = SmallOptions();
   o.amplitudes = {0.2, 0.1, 0.05, 0.025};
   o.noise_scales = {0.0};
@@ -153,7 +153,7 @@ TEST(LinearisationStudy, LoopsAgreeWithSimulateAtTheScenariosOwnInitialState) {
   spec.integrator = plants::IntegratorOptions{};
   const rl::System nl(StudyVariant(spec, rl::Dynamics::kNonlinear, 1.0));
   const rl::System lin(StudyVariant(spec, rl::Dynamics::kLinearised, 1.0));
-  const auto heuristic = rl::MakeBaselinePolicy("control-aware", nl);
+  const auto heuristic = rl::MakePolicy("control-aware", nl);
   StudyOptions o = SmallOptions();
   o.episodes = 40;
   o.amplitudes = {InitialScaleReference(nl)};
@@ -195,7 +195,7 @@ TEST(LinearisationStudy, LinearPlantGivesTheSameTrajectoriesInBothModes) {
   spec.integrator.rtol = 1e-10;
   spec.integrator.atol = 1e-12;
   const rl::System system(StudyVariant(spec, rl::Dynamics::kNonlinear, 1.0));
-  const auto heuristic = rl::MakeBaselinePolicy("control-aware", system);
+  const auto heuristic = rl::MakePolicy("control-aware", system);
   StudyOptions o = SmallOptions();
   o.amplitudes = {0.1, 10.0};
   o.noise_scales = {0.0, 1.0};
@@ -215,7 +215,7 @@ TEST(LinearisationStudy, ValidityFractionIsZeroInsideAndPositiveBeyondTheRegion)
   rl::ScenarioSpec spec = PendulumScenario(0.0);
   spec.integrator = plants::IntegratorOptions{};
   const rl::System nl(StudyVariant(spec, rl::Dynamics::kNonlinear, 1.0));
-  const auto heuristic = rl::MakeBaselinePolicy("control-aware", nl);
+  const auto heuristic = rl::MakePolicy("control-aware", nl);
   const ValidityRegion region = ParseValidityRegion("--validity", "x0:1.5707963267948966", nl);
   ASSERT_EQ(region.bounds.size(), 2u);
   StudyOptions o = SmallOptions();
@@ -247,7 +247,7 @@ TEST(LinearisationStudy, ResultsDoNotDependOnTheThreadCount) {
   rl::ScenarioSpec spec = PendulumScenario(0.0);
   spec.integrator = plants::IntegratorOptions{};
   const rl::System nl(spec);
-  const auto heuristic = rl::MakeBaselinePolicy("control-aware", nl);
+  const auto heuristic = rl::MakePolicy("control-aware", nl);
   StudyOptions o = SmallOptions();
   o.episodes = 300;  // three chunks
   o.horizon = 5;
@@ -262,7 +262,7 @@ TEST(LinearisationStudy, SharedAllocationRemovesPacketDisagreements) {
   rl::ScenarioSpec spec = PendulumScenario(0.0);
   spec.integrator = plants::IntegratorOptions{};
   const rl::System nl(spec);
-  const auto heuristic = rl::MakeBaselinePolicy("control-aware", nl);
+  const auto heuristic = rl::MakePolicy("control-aware", nl);
   StudyOptions o = SmallOptions();
   o.episodes = 64;
   o.amplitudes = {0.8};

@@ -17,4 +17,17 @@ std::string EvaluationJson(const rl::Evaluation& ev, const std::string& ratio_to
 /// A small table for the terminal.
 std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_to);
 
+/// wcs simulate's statistics as JSON: one object per policy (policy, episodes, horizon, seed,
+/// mean, std_error, median, std_dev, diverged); an array of them for several policies.
+std::string SimulationJson(const rl::Evaluation& ev);
+/// wcs simulate's table for the terminal: a line on the scenario, one row per policy.
+std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev);
+/// costs.csv: one row per episode, for every policy its cost, discounted cost and diverged flag.
+std::string CostsCsv(const rl::Evaluation& ev);
+
+/// Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
+/// state) components, fading, observed fading, power, packet outcome and applied input, and the
+/// stage cost r_k. The row of k = T holds the final state only.
+std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr);
+
 }  // namespace wcs::formats

@@ -10,8 +10,8 @@ class EqualPolicy : public AllocationPolicy {
  public:
   explicit EqualPolicy(const SystemLayout& layout);
   std::string name() const override { return "equal"; }
-  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                Eigen::Ref<Matrix> p) const override;
+  using AllocationPolicy::Allocate;
+  void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override;
 
  private:
   double share_;
@@ -25,8 +25,8 @@ class ControlAwarePolicy : public AllocationPolicy {
  public:
   explicit ControlAwarePolicy(const SystemLayout& layout);
   std::string name() const override { return "control-aware"; }
-  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                Eigen::Ref<Matrix> p) const override;
+  using AllocationPolicy::Allocate;
+  void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override;
 
  private:
   SystemLayout layout_;

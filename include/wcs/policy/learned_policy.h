@@ -68,8 +68,8 @@ class LearnedPolicy : public AllocationPolicy {
   LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig config);
 
   std::string name() const override { return "learned"; }
-  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                Eigen::Ref<Matrix> p) const override;
+  using AllocationPolicy::Allocate;
+  void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override;
 
   const LearnedPolicyConfig& config() const { return config_; }
   const GaussianSoftmaxHead& head() const { return head_; }

@@ -19,6 +19,25 @@ struct MyopicPlant {
 /// Builds M from (A, B, K, Q) of the discretised plant.
 MyopicPlant MakeMyopicPlant(const Matrix& A, const Matrix& B, const Matrix& K, const Matrix& Q);
 
+/// The myopic gain of every plant, D_i(x_obs) = d' M_i d with d = x_obs,i - x*_i: what closing
+/// loop i now saves in expected next stage cost. A building block for allocation rules of one's
+/// own (a max-weight rule gives all power to the plant with the largest h_i D_i);
+/// rl::MakeMyopicGain builds it from a System.
+class MyopicGain {
+ public:
+  MyopicGain(const SystemLayout& layout, std::vector<MyopicPlant> plants);
+  /// D (m x N) for the observed states x_obs (state_dim x N): D(i, e) = D_i(column e).
+  void Compute(const Eigen::Ref<const Matrix>& x_obs, Eigen::Ref<Matrix> D) const;
+  /// D_i(column e of x_obs) into d[0..m).
+  void Column(const Eigen::Ref<const Matrix>& x_obs, Eigen::Index e, double* d) const;
+  const SystemLayout& layout() const { return layout_; }
+  int m() const { return layout_.m(); }
+
+ private:
+  SystemLayout layout_;
+  std::vector<MyopicPlant> plants_;
+};
+
 /// Maximises the one-step expected cost reduction sum_i q(h_i, p_i) D_i subject to sum p = p_max,
 /// p >= 0, with q(h, p) = 1 - exp(-h p) and h the observed fading clamped at 0. The objective is
 /// concave; its KKT conditions give water-filling,
@@ -30,10 +49,12 @@ MyopicPlant MakeMyopicPlant(const Matrix& A, const Matrix& B, const Matrix& K, c
 /// is split equally.
 class MyopicOptimalPolicy : public AllocationPolicy {
  public:
-  MyopicOptimalPolicy(const SystemLayout& layout, std::vector<MyopicPlant> plants);
+  explicit MyopicOptimalPolicy(MyopicGain gain);
   std::string name() const override { return "myopic-optimal"; }
-  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                Eigen::Ref<Matrix> p) const override;
+  using AllocationPolicy::Allocate;
+  void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override;
+
+  const MyopicGain& gain() const { return gain_; }
 
   /// The water-filling solution for one instant: gains g_i = D_i (>= 0 used), fading h_i.
   /// Writes p (m entries). Exposed for tests.
@@ -45,8 +66,7 @@ class MyopicOptimalPolicy : public AllocationPolicy {
   static void WaterFillBisection(const double* h, const double* D, int m, double p_max, double* p);
 
  private:
-  SystemLayout layout_;
-  std::vector<MyopicPlant> plants_;
+  MyopicGain gain_;
 };
 
 }  // namespace wcs::policy

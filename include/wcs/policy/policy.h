@@ -2,6 +2,7 @@
 // Allocation policies: maps from the access point's observations to a power allocation, evaluated
 // on a whole batch of episodes at once.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,21 +31,42 @@ struct SystemLayout {
   int m() const { return static_cast<int>(plants.size()); }
 };
 
-/// A batched allocation policy. Columns are episodes: x_obs is state_dim x N, h_obs is m x N and
-/// p (output) is m x N with p >= 0 and every column summing to at most p_max. Implementations are
-/// constant (thread-safe) and must not allocate per column.
+/// What the access point knows at one sample instant of a batch of N episodes (one column per
+/// episode): the observed states and fading, and where the batch is, for policies that depend on
+/// time (round-robin by turns) or draw random numbers reproducibly (from
+/// random::RandomStream(seed, random::Purpose::kPolicy, first_episode + e, step)).
+struct Observation {
+  Observation(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs, int step_ = 0,
+              std::uint64_t first_episode_ = 0, std::uint64_t seed_ = 0)
+      : x(x_obs), h(h_obs), step(step_), first_episode(first_episode_), seed(seed_) {}
+
+  Eigen::Ref<const Matrix> x;      ///< x_obs, state_dim x N (plants stacked in scenario order)
+  Eigen::Ref<const Matrix> h;      ///< h_obs, m x N (may be negative: observation noise)
+  int step = 0;                    ///< t of every episode of the batch, 0-based
+  std::uint64_t first_episode = 0; ///< global index of the episode in column 0
+  std::uint64_t seed = 0;          ///< the run's seed
+  Eigen::Index episodes() const { return x.cols(); }
+};
+
+/// A batched allocation policy, the extension point for allocation rules of one's own
+/// (docs/library.md): implement name() and Allocate(const Observation&, p), register a factory
+/// with rl::PolicyRegistry, and the policy runs wherever a built-in one does.
+///
+/// p (output) is m x N with p >= 0 and every column summing to at most p_max. Implementations
+/// are constant (one instance is shared by every thread) and should not allocate per column.
 class AllocationPolicy {
  public:
   virtual ~AllocationPolicy() = default;
+  /// The name results are reported under.
   virtual std::string name() const = 0;
-  virtual void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
-                        Eigen::Ref<Matrix> p) const = 0;
+  virtual void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const = 0;
+
+  /// Allocate(Observation(x_obs, h_obs), p): the allocation at step 0 of episodes from 0. A class
+  /// that overrides Allocate and calls this form on itself adds `using AllocationPolicy::Allocate;`.
+  void Allocate(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+                Eigen::Ref<Matrix> p) const {
+    Allocate(Observation(x_obs, h_obs), p);
+  }
 };
-
-/// Names of the built-in baselines, for help texts and validation.
-std::vector<std::string> BaselineNames();
-
-/// Makes a baseline by name ("equal", "control-aware"); throws wcs::InputError for other names.
-std::unique_ptr<AllocationPolicy> MakeBaseline(const std::string& name, const SystemLayout& layout);
 
 }  // namespace wcs::policy

@@ -82,6 +82,10 @@ class Environment {
 
   int step() const { return t_; }
   int size() const { return n_; }
+  std::uint64_t seed() const { return seed_; }
+  std::uint64_t first_episode() const { return first_; }
+  /// What a policy sees at this step (after Observe): x_obs, h_obs, the step and the episodes.
+  policy::Observation observation() const { return policy::Observation(x_obs(), h_obs(), t_, first_, seed_); }
   /// Current true states, state_dim x n (a view into the batch's storage).
   Columns x() const { return x_.leftCols(n_); }
   Columns x_obs() const { return x_obs_.leftCols(n_); }

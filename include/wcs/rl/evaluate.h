@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "wcs/policy/policy.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/simulate.h"
 
 namespace wcs::rl {
@@ -32,5 +33,11 @@ struct Evaluation {
 /// SimulateAll), summarises each and computes the win rates of the first against every other.
 Evaluation EvaluatePolicies(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
                             const SimulationOptions& options);
+
+/// EvaluatePolicies of `first` (when given, e.g. a trained policy: it is then the one compared)
+/// followed by the policies named in `names`, made by `registry`.
+Evaluation EvaluateNamedPolicies(const System& system, const policy::AllocationPolicy* first,
+                                 const std::vector<std::string>& names, const SimulationOptions& options,
+                                 const PolicyRegistry& registry = PolicyRegistry::Global());
 
 }  // namespace wcs::rl
