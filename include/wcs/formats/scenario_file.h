@@ -16,7 +16,7 @@ namespace wcs::formats {
 
 /// A scenario as loaded from a file: the typed spec plus where things came from, so that errors
 /// found later (e.g. an unstabilisable plant while building the System) can name the line.
-class ScenarioSources;
+class YamlSources;
 
 struct LoadedScenario {
   rl::ScenarioSpec spec;
@@ -29,7 +29,7 @@ struct LoadedScenario {
   /// The composed YAML tree (base files merged, overrides applied) the spec was read from; other
   /// sections (learner:) are read from it with LocateNode for their messages.
   YAML::Node tree;
-  std::shared_ptr<const ScenarioSources> sources;  ///< where each node of `tree` was written
+  std::shared_ptr<const YamlSources> sources;  ///< where each node of `tree` was written
 };
 
 /// Reads and validates a scenario file. Throws wcs::InputError with a one-line message of the

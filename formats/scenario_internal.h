@@ -1,0 +1,27 @@
+#pragma once
+// The parts of the scenario-file reader (internal to wcs::formats): composition of base files
+// and --set overrides into one tree (scenario_compose.cc), and the typed parse of that tree into
+// an rl::ScenarioSpec (scenario_parse.cc).
+
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "formats/yaml_reader.h"
+#include "wcs/formats/scenario_file.h"
+
+namespace wcs::formats {
+
+/// The tree of the file `path` (text `text`) with its base files merged under it and then the
+/// overrides applied, every node registered in `sources`. Throws wcs::InputError.
+YAML::Node ComposeScenario(YamlSources& sources, const std::string& path, const std::string& text,
+                           const std::vector<std::string>& overrides);
+
+/// Parses a composed scenario tree (`reader` knows its sources). Throws wcs::InputError.
+LoadedScenario ParseScenarioTree(const YAML::Node& root, const YamlReader& reader);
+
+/// Reads a whole file; false with errno set when it cannot be opened or read.
+bool ReadText(const std::string& path, std::string* text);
+
+}  // namespace wcs::formats
