@@ -46,47 +46,33 @@ std::string LocateNode(const LoadedScenario& scenario, const YAML::Node& node) {
   return line > 0 ? scenario.sources->Where(line) : scenario.path;
 }
 
-namespace {
-
-// "FILE:LINE: plants[k]: " for the plant a message of rl::System names, "FILE: " otherwise.
-std::string LocatePlantMessage(const LoadedScenario& sc, const std::string& msg) {
-  const rl::ScenarioSpec& spec = sc.spec;
-  std::size_t best = spec.plants.size();
-  for (std::size_t j = 0; j < spec.plants.size(); ++j) {
-    const std::string& name = spec.plants[j].name;
-    if (msg.find("plant '" + name + "'") != std::string::npos &&
-        (best == spec.plants.size() || name.size() > spec.plants[best].name.size()))
-      best = j;
+std::string LocateError(const std::map<std::string, SourceLocation>& locations, const std::string& file,
+                        const InputError& error) {
+  const std::string& key = error.key_path();
+  const SourceLocation* best = nullptr;
+  std::size_t best_len = 0;
+  for (const auto& [path, loc] : locations) {
+    const bool prefix = key.compare(0, path.size(), path) == 0 &&
+                        (key.size() == path.size() || key[path.size()] == '.' || key[path.size()] == '[');
+    if (prefix && (best == nullptr || path.size() > best_len)) {
+      best = &loc;
+      best_len = path.size();
+    }
   }
-  if (best == spec.plants.size()) return sc.path + ": " + msg;
-  // Where each plant's entry was written: "FILE:LINE" (also of a base file) or "--set ...".
-  const auto where_of = [&](std::size_t j) -> std::string {
-    const std::string& name = spec.plants[j].name;
-    if (const auto it = sc.plant_where.find(name); it != sc.plant_where.end()) return it->second;
-    const auto it = sc.plant_line.find(name);
-    return it == sc.plant_line.end() || it->second <= 0 ? "" : sc.path + ":" + std::to_string(it->second);
-  };
-  const std::string where = where_of(best);
-  if (where.empty()) return sc.path + ": plant '" + spec.plants[best].name + "': " + msg;
-  // The entry index: plants of one generate entry share its line, entries follow file order.
-  int entry = 0;
-  for (std::size_t j = 1; j <= best; ++j)
-    if (where_of(j) != where_of(j - 1)) ++entry;
-  return where + ": plants[" + std::to_string(entry) + "]: " + msg;
+  if (best == nullptr) return OneLine(file + ": " + (key.empty() ? "" : key + ": ") + error.detail(), 400);
+  const std::string written = best->path + key.substr(best_len);
+  return OneLine(best->where + ": " + (written.empty() ? "" : written + ": ") + error.detail(), 400);
 }
 
-}  // namespace
+std::string LocateError(const LoadedScenario& scenario, const InputError& error) {
+  return LocateError(scenario.locations, scenario.path, error);
+}
 
 rl::System BuildSystem(const LoadedScenario& scenario) {
   try {
     return rl::System(scenario.spec);
   } catch (const InputError& e) {
-    throw InputError(OneLine(LocatePlantMessage(scenario, e.what())));
-  } catch (const NumericalError& e) {
-    // Building the System only reads the scenario's constants (no random draw, no policy), so a
-    // model CVODE cannot even discretise (e.g. g = 1e130) is bad input: exit status 2.
-    throw InputError(OneLine(LocatePlantMessage(scenario, std::string(e.what()) +
-                                                              " (the plant's constants cannot be discretised)")));
+    throw InputError(LocateError(scenario, e));
   }
 }
 

@@ -3,6 +3,7 @@
 // and --set overrides into one tree (scenario_compose.cc), and the typed parse of that tree into
 // an rl::ScenarioSpec (scenario_parse.cc).
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,10 @@ YAML::Node ComposeScenario(YamlSources& sources, const std::string& path, const 
 
 /// Parses a composed scenario tree (`reader` knows its sources). Throws wcs::InputError.
 LoadedScenario ParseScenarioTree(const YAML::Node& root, const YamlReader& reader);
+
+/// LocateError over a locations map; `file` names the scenario when nothing was recorded.
+std::string LocateError(const std::map<std::string, SourceLocation>& locations, const std::string& file,
+                        const InputError& error);
 
 /// Reads a whole file; false with errno set when it cannot be opened or read.
 bool ReadText(const std::string& path, std::string* text);

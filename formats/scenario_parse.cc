@@ -68,51 +68,47 @@ class ScenarioParser {
       L_.Fail(rs.line, "", "expected a map of scenario keys (sample_period, power_budget, plants, ...), got " +
                                 Describe(root));
     const MapView top = L_.ReadMap(rs, &kTopKeys);
-    root_line_ = top.line;
 
     if (auto s = L_.Get(top, "name")) {
       spec.name = L_.String(*s);
       if (spec.name.empty()) L_.Fail(*s, "expected a non-empty name, got an empty string");
     }
-    spec.sample_period = L_.Positive(L_.Require(top, "sample_period", "the sample period Ts in s"), " (s)");
+    spec.sample_period = L_.Number(Rec("sample_period", L_.Require(top, "sample_period", "the sample period Ts in s")));
     if (auto s = L_.Get(top, "dynamics")) {
       const std::string d = L_.OneOf(*s, {"linear", "nonlinear", "linearised"});
       spec.dynamics = d == "linear"      ? rl::Dynamics::kLinear
                       : d == "nonlinear" ? rl::Dynamics::kNonlinear
                                          : rl::Dynamics::kLinearised;
-      dynamics_line_ = s->line;
     }
-    spec.p_max = L_.Positive(L_.Require(top, "power_budget", "p_max, the power budget per sample instant"));
+    spec.p_max = L_.Number(Rec("power_budget", L_.Require(top, "power_budget", "p_max, the power budget per sample instant")));
     if (auto s = L_.Get(top, "seed")) spec.seed = L_.Seed(*s);
 
     if (auto s = L_.Get(top, "observation")) {
       static const std::vector<std::string> keys = {"state_variance", "fading_variance",
                                                     "controller_uses_observation"};
       const MapView m = L_.ReadMap(*s, &keys);
-      if (auto v = L_.Get(m, "state_variance")) spec.observation_state_variance = L_.NonNegative(*v);
-      if (auto v = L_.Get(m, "fading_variance")) spec.observation_fading_variance = L_.NonNegative(*v);
+      if (auto v = L_.Get(m, "state_variance")) spec.observation_state_variance = L_.Number(Rec("observation.state_variance", *v));
+      if (auto v = L_.Get(m, "fading_variance")) spec.observation_fading_variance = L_.Number(Rec("observation.fading_variance", *v));
       if (auto v = L_.Get(m, "controller_uses_observation")) spec.controller_uses_observation = L_.Bool(*v);
     }
     if (auto s = L_.Get(top, "loss_action")) {
       spec.loss_action = L_.OneOf(*s, {"operating-point", "hold"}) == "hold" ? rl::LossAction::kHold
                                                                             : rl::LossAction::kOperatingPoint;
     }
-    if (auto s = L_.Get(top, "discount")) {
-      spec.discount = L_.Number(*s);
-      if (!(spec.discount > 0 && spec.discount <= 1))
-        L_.Fail(*s, "expected a number in (0, 1], got " + FormatNumber(spec.discount));
-    }
+    if (auto s = L_.Get(top, "discount")) spec.discount = L_.Number(Rec("discount", *s));
     static const std::vector<std::string> run_keys = {"episodes", "horizon"};
-    constexpr long long kIntMax = std::numeric_limits<int>::max();
+    // Integers of the int range (their lower bounds are ScenarioSpec::Validate's).
+    constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
+    auto integer = [&](const char* key, const Src& v) { return static_cast<int>(L_.Integer(Rec(key, v), kIntMin, kIntMax)); };
     if (auto s = L_.Get(top, "train")) {
       const MapView m = L_.ReadMap(*s, &run_keys);
-      if (auto v = L_.Get(m, "episodes")) spec.train_episodes = static_cast<int>(L_.Integer(*v, 1, kIntMax));
-      if (auto v = L_.Get(m, "horizon")) spec.train_horizon = static_cast<int>(L_.Integer(*v, 1, kIntMax));
+      if (auto v = L_.Get(m, "episodes")) spec.train_episodes = integer("train.episodes", *v);
+      if (auto v = L_.Get(m, "horizon")) spec.train_horizon = integer("train.horizon", *v);
     }
     if (auto s = L_.Get(top, "test")) {
       const MapView m = L_.ReadMap(*s, &run_keys);
-      if (auto v = L_.Get(m, "episodes")) spec.test_episodes = static_cast<int>(L_.Integer(*v, 1, kIntMax));
-      if (auto v = L_.Get(m, "horizon")) spec.test_horizon = static_cast<int>(L_.Integer(*v, 1, kIntMax));
+      if (auto v = L_.Get(m, "episodes")) spec.test_episodes = integer("test.episodes", *v);
+      if (auto v = L_.Get(m, "horizon")) spec.test_horizon = integer("test.horizon", *v);
     }
     if (auto s = L_.Get(top, "integrator")) {
       static const std::vector<std::string> keys = {"method", "rtol", "atol", "max_steps"};
@@ -121,13 +117,11 @@ class ScenarioParser {
       if (auto v = L_.Get(m, "method"))
         io.method = L_.OneOf(*v, {"bdf", "adams"}) == "adams" ? plants::IntegratorOptions::Method::kAdams
                                                               : plants::IntegratorOptions::Method::kBdf;
-      if (auto v = L_.Get(m, "rtol")) {
-        io.rtol = L_.Number(*v);
-        if (!(io.rtol > 0 && io.rtol < 1)) L_.Fail(*v, "expected a number in (0, 1), got " + FormatNumber(io.rtol));
-      }
-      if (auto v = L_.Get(m, "atol")) io.atol = L_.Positive(*v);
+      if (auto v = L_.Get(m, "rtol")) io.rtol = L_.Number(Rec("integrator.rtol", *v));
+      if (auto v = L_.Get(m, "atol")) io.atol = L_.Number(Rec("integrator.atol", *v));
       if (auto v = L_.Get(m, "max_steps"))
-        io.max_steps = static_cast<long>(L_.Integer(*v, 1, std::numeric_limits<long>::max()));
+        io.max_steps = static_cast<long>(L_.Integer(Rec("integrator.max_steps", *v), std::numeric_limits<long>::min(),
+                                                    std::numeric_limits<long>::max()));
     }
 
     if (auto s = L_.Get(top, "plant_defaults")) {
@@ -145,33 +139,16 @@ class ScenarioParser {
       ParsePlantItem(item, spec, out);
     }
 
-    // Backstop: everything rl::ScenarioSpec::Validate checks has been checked above with its
-    // line; should it still object, say where as well as we can.
+    Rec("plants", plants);
+    // The range rules are ScenarioSpec::Validate's alone; its error names the key path of the
+    // spec, which the locations recorded while reading turn into the file, line and written key.
+    out.locations = loc_;
     try {
       spec.Validate();
     } catch (const InputError& e) {
-      L_.Fail(LineForMessage(top, out, e.what()), PathForMessage(out, e.what()), e.what());
+      throw InputError(LocateError(loc_, L_.file(), e));
     }
     return out;
-  }
-
-  std::string PlantNameIn(const LoadedScenario& out, const std::string& msg) const {
-    std::string best;
-    for (const auto& [name, line] : out.plant_line)
-      if (msg.find("plant '" + name + "'") != std::string::npos && name.size() > best.size()) best = name;
-    return best;
-  }
-  int LineForMessage(const MapView& top, const LoadedScenario& out, const std::string& msg) const {
-    const std::string name = PlantNameIn(out, msg);
-    if (!name.empty()) return out.plant_line.at(name);
-    for (const Entry& e : top.entries)
-      if (msg.compare(0, e.key.size(), e.key) == 0) return e.key_line;
-    return root_line_;
-  }
-  std::string PathForMessage(const LoadedScenario& out, const std::string& msg) const {
-    const std::string name = PlantNameIn(out, msg);
-    if (!name.empty()) return plant_path_.at(name);
-    return "";
   }
 
   // One entry of the plants list: a plant, or {generate: {...}}.
@@ -229,8 +206,13 @@ class ScenarioParser {
       L_.Fail(picked, "expected a unique plant name, got '" + OneLine(name, 40) + "' again (first used by " +
                             it->second + " at " + L_.LineRef(out.plant_line.at(name)) + ")");
 
+    // The key path of this plant in the spec, and where its entry (and each value) was written.
+    const std::string at = "plants[" + std::to_string(spec.plants.size()) + "]";
+    Rec(at, item);
+    Rec(at + ".name", picked);
+
     // Model and its parameters.
-    const Src model_src = L_.Require(entry, "model", "one of " + JoinList(kModels));
+    const Src model_src = Rec(at + ".model", L_.Require(entry, "model", "one of " + JoinList(kModels)));
     const std::string model = L_.OneOf(model_src, kModels);
     std::vector<std::string> allowed = {"name", "model"};
     if (g.active) allowed.insert(allowed.begin(), "count");
@@ -252,7 +234,7 @@ class ScenarioParser {
 
     auto param = [&](const std::string& key) -> std::optional<Src> {
       auto s = L_.Get(entry, key);
-      if (s) return L_.Pick(*s, g);
+      if (s) return Rec(at + "." + key, L_.Pick(*s, g));
       return std::nullopt;
     };
     std::shared_ptr<const plants::Plant> plant;
@@ -278,35 +260,27 @@ class ScenarioParser {
       } else if (model == "pendulum") {
         plants::PendulumParams p;
         if (auto s = param("g")) p.g = L_.Number(*s);
-        if (auto s = param("length")) p.length = L_.Positive(*s, " (m)");
-        if (auto s = param("mass")) p.mass = L_.Positive(*s, " (kg)");
-        if (auto s = param("damping")) p.damping = L_.NonNegative(*s, " (N m s/rad)");
+        if (auto s = param("length")) p.length = L_.Number(*s);
+        if (auto s = param("mass")) p.mass = L_.Number(*s);
+        if (auto s = param("damping")) p.damping = L_.Number(*s);
         plant = std::make_shared<plants::PendulumPlant>(p);
       } else if (model == "expression") {
         plant = ExpressionPlantOf(entry, g, name);
       } else {
         plants::CartPoleParams p;
         if (auto s = param("g")) p.g = L_.Number(*s);
-        if (auto s = param("cart_mass")) p.cart_mass = L_.Positive(*s, " (kg)");
-        if (auto s = param("pole_mass")) p.pole_mass = L_.Positive(*s, " (kg)");
-        if (auto s = param("half_length")) p.half_length = L_.Positive(*s, " (m)");
+        if (auto s = param("cart_mass")) p.cart_mass = L_.Number(*s);
+        if (auto s = param("pole_mass")) p.pole_mass = L_.Number(*s);
+        if (auto s = param("half_length")) p.half_length = L_.Number(*s);
         plant = std::make_shared<plants::CartPolePlant>(p);
       }
     } catch (const InputError& e) {
       const std::string msg = e.what();
       if (L_.Located(msg)) throw;  // ours, already located
+      if (!e.key_path().empty()) throw InputError(LocateError(loc_, L_.file(), e.Under(at)));  // a plant's own rule
       L_.Fail(model_src.line, entry.path, msg);
     }
 
-    if (spec.dynamics == rl::Dynamics::kLinear && !plant->is_linear() && model == "expression")
-      L_.Fail(model_src, "expected a linear model because dynamics is linear" +
-                             (dynamics_line_ ? " (" + L_.LineRef(dynamics_line_) + ")" : std::string(" (the default)")) +
-                             ", got expressions f that are not affine in the states and inputs; use dynamics: "
-                             "nonlinear or linearised");
-    if (spec.dynamics == rl::Dynamics::kLinear && !plant->is_linear())
-      L_.Fail(model_src, "expected a linear model (scalar or linear) because dynamics is linear" +
-                             (dynamics_line_ ? " (" + L_.LineRef(dynamics_line_) + ")" : std::string(" (the default)")) +
-                             ", got '" + model + "'; use dynamics: nonlinear or linearised");
 
     // Per-plant keys.
     rl::PlantSpec ps;
@@ -324,17 +298,15 @@ class ScenarioParser {
       if (has_defaults_) return L_.Get(defaults_, key);
       return std::nullopt;
     };
-    auto square = [&](const std::string& key, const std::string& noun, bool definite) -> Matrix {
+    auto square = [&](const std::string& key) -> Matrix {
       const auto s = lookup(key);
       if (!s) return Matrix::Identity(n, n);
-      const Matrix M = L_.ReadMatrix(*s, n, n, ctx_n);
-      L_.RequireWeight(*s, M, definite, noun);
-      return M;
+      return L_.ReadMatrix(Rec(at + "." + key, *s), n, n, ctx_n);
     };
-    ps.process_noise = square("process_noise", "a covariance", false);
-    ps.initial_covariance = square("initial_state", "a covariance", false);
-    ps.cost_Q = square("cost", "a weight", false);
-    if (const auto s = lookup("fading_rate")) ps.fading_rate = L_.Positive(*s, " (the rate lambda of h ~ Exp(lambda))");
+    ps.process_noise = square("process_noise");
+    ps.initial_covariance = square("initial_state");
+    ps.cost_Q = square("cost");
+    if (const auto s = lookup("fading_rate")) ps.fading_rate = L_.Number(Rec(at + ".fading_rate", *s));
 
     // Controller: {Q, R} (LQR weights) or {K} (a given gain). Q and R are looked up one by one:
     // the plant's own, else plant_defaults', else I. A K on the plant wins; a K in plant_defaults
@@ -363,7 +335,7 @@ class ScenarioParser {
     const bool own_lqr = own && (own->Find("Q") || own->Find("R"));
     if (!k_src && !own_lqr) k_src = ctrl_get(def, "K", Gen{});
     if (k_src) {
-      ps.K = L_.ReadMatrix(*k_src, q, n, ctx_k);
+      ps.K = L_.ReadMatrix(Rec(at + ".controller.K", *k_src), q, n, ctx_k);
       ps.controller_Q = Matrix::Identity(n, n);  // unused with a given K
       ps.controller_R = Matrix::Identity(q, q);
     } else {
@@ -372,21 +344,10 @@ class ScenarioParser {
       if (!rs) rs = ctrl_get(def, "R", Gen{});
       ps.controller_Q = Matrix::Identity(n, n);
       ps.controller_R = Matrix::Identity(q, q);
-      if (qs) {
-        ps.controller_Q = L_.ReadMatrix(*qs, n, n, ctx_n);
-        L_.RequireWeight(*qs, ps.controller_Q, false, "the LQR state weight");
-      }
-      if (rs) {
-        ps.controller_R = L_.ReadMatrix(*rs, q, q, ctx_q);
-        L_.RequireWeight(*rs, ps.controller_R, true, "the LQR input weight");
-      }
+      if (qs) ps.controller_Q = L_.ReadMatrix(Rec(at + ".controller.Q", *qs), n, n, ctx_n);
+      if (rs) ps.controller_R = L_.ReadMatrix(Rec(at + ".controller.R", *rs), q, q, ctx_q);
     }
 
-    try {
-      ps.Validate();
-    } catch (const InputError& e) {
-      L_.Fail(item.line, entry.path, e.what());
-    }
     plant_path_[name] = item.path;
     out.plant_line[name] = item.line;
     spec.plants.push_back(std::move(ps));
@@ -526,8 +487,13 @@ class ScenarioParser {
   const YamlReader& L_;
   MapView defaults_;
   bool has_defaults_ = false;
-  int root_line_ = 1;
-  int dynamics_line_ = 0;
+  std::map<std::string, SourceLocation> loc_;  // spec key path -> where its value was written
+
+  // Records where the spec's value `key` was written (for LocateError) and returns `s`.
+  const Src& Rec(const std::string& key, const Src& s) {
+    loc_[key] = {L_.WhereLine(s.line), s.path};
+    return s;
+  }
   std::map<std::string, std::string> plant_path_;  // plant name -> "plants[k]"
 };
 

@@ -507,6 +507,11 @@ class YamlReader {
   }
 
   const std::string& file() const { return file_; }
+  /// "FILE:LINE" (or "--set KEY=VALUE", or "FILE" without a line) of a global line.
+  std::string WhereLine(int line) const {
+    if (sources_) return sources_->Where(line);
+    return line > 0 ? file_ + ":" + std::to_string(line) : file_;
+  }
   const YamlSources* sources() const { return sources_; }
 
   // The (global) 1-based line of a node, else `fallback`.

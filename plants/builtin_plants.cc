@@ -32,10 +32,10 @@ ScalarPlant::ScalarPlant(double alpha, double beta)
       beta_(beta) {}
 
 PendulumPlant::PendulumPlant(PendulumParams params) : p_(params) {
-  WCS_REQUIRE(p_.length > 0, "pendulum length must be > 0 m, got " << p_.length);
-  WCS_REQUIRE(p_.mass > 0, "pendulum mass must be > 0 kg, got " << p_.mass);
-  WCS_REQUIRE(p_.damping >= 0, "pendulum damping must be >= 0, got " << p_.damping);
-  WCS_REQUIRE(std::isfinite(p_.g), "pendulum g must be finite");
+  WCS_REQUIRE_AT("length", p_.length > 0, "expected a number > 0 (m), got " << ShortestNumber(p_.length));
+  WCS_REQUIRE_AT("mass", p_.mass > 0, "expected a number > 0 (kg), got " << ShortestNumber(p_.mass));
+  WCS_REQUIRE_AT("damping", p_.damping >= 0, "expected a number >= 0 (N m s/rad), got " << ShortestNumber(p_.damping));
+  WCS_REQUIRE_AT("g", std::isfinite(p_.g), "expected a finite number, got " << ShortestNumber(p_.g));
   SetOperatingPoint(Vector::Zero(2), Vector::Zero(1));
 }
 
@@ -54,9 +54,9 @@ void PendulumPlant::Jacobian(const double* x, const double*, Matrix& dfdx, Matri
 }
 
 CartPolePlant::CartPolePlant(CartPoleParams params) : p_(params) {
-  WCS_REQUIRE(p_.cart_mass > 0, "cartpole cart_mass must be > 0 kg, got " << p_.cart_mass);
-  WCS_REQUIRE(p_.pole_mass > 0, "cartpole pole_mass must be > 0 kg, got " << p_.pole_mass);
-  WCS_REQUIRE(p_.half_length > 0, "cartpole half_length must be > 0 m, got " << p_.half_length);
+  WCS_REQUIRE_AT("cart_mass", p_.cart_mass > 0, "expected a number > 0 (kg), got " << ShortestNumber(p_.cart_mass));
+  WCS_REQUIRE_AT("pole_mass", p_.pole_mass > 0, "expected a number > 0 (kg), got " << ShortestNumber(p_.pole_mass));
+  WCS_REQUIRE_AT("half_length", p_.half_length > 0, "expected a number > 0 (m), got " << ShortestNumber(p_.half_length));
   SetOperatingPoint(Vector::Zero(4), Vector::Zero(1));
 }
 

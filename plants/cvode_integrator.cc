@@ -34,9 +34,9 @@ extern "C" __m512d _ZGVeN8v_sin(__m512d);
 namespace wcs::plants {
 
 void IntegratorOptions::Validate() const {
-  WCS_REQUIRE(rtol > 0 && rtol < 1, "integrator.rtol must be in (0, 1), got " << rtol);
-  WCS_REQUIRE(atol > 0, "integrator.atol must be > 0, got " << atol);
-  WCS_REQUIRE(max_steps > 0, "integrator.max_steps must be > 0, got " << max_steps);
+  WCS_REQUIRE_AT("rtol", rtol > 0 && rtol < 1, "expected a number in (0, 1), got " << ShortestNumber(rtol));
+  WCS_REQUIRE_AT("atol", atol > 0, "expected a number > 0, got " << ShortestNumber(atol));
+  WCS_REQUIRE_AT("max_steps", max_steps > 0, "expected an integer >= 1, got " << max_steps);
 }
 
 namespace {

@@ -31,7 +31,8 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)) {
   spec_.Validate();
   const double Ts = spec_.sample_period;
   layout_.p_max = spec_.p_max;
-  for (const PlantSpec& ps : spec_.plants) {
+  for (std::size_t i = 0; i < spec_.plants.size(); ++i) {
+    const PlantSpec& ps = spec_.plants[i];
     PlantModel pm;
     pm.name = ps.name;
     pm.plant = ps.plant;
@@ -41,14 +42,24 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)) {
     pm.input_offset = input_dim_;
     pm.x_op = ps.plant->x_op();
     pm.u_op = ps.plant->u_op();
-    pm.linearisation = plants::Linearise(*ps.plant);
-    pm.discretisation = plants::DiscretiseZoh(pm.linearisation.Ac, pm.linearisation.Bc, Ts, ps.name);
-    if (ps.K) {
-      pm.K = *ps.K;
-    } else {
-      pm.K = plants::SolveDiscreteLqr(pm.discretisation.A, pm.discretisation.B, ps.controller_Q,
-                                      ps.controller_R, ps.name)
-                 .K;
+    // Errors name the plant by its key path ("plants[i]") for the scenario reader to locate. A
+    // model CVODE cannot discretise (e.g. g = 1e130) depends only on the scenario's constants:
+    // bad input, not a numerical failure of a run.
+    try {
+      pm.linearisation = plants::Linearise(*ps.plant);
+      pm.discretisation = plants::DiscretiseZoh(pm.linearisation.Ac, pm.linearisation.Bc, Ts, ps.name);
+      if (ps.K) {
+        pm.K = *ps.K;
+      } else {
+        pm.K = plants::SolveDiscreteLqr(pm.discretisation.A, pm.discretisation.B, ps.controller_Q,
+                                        ps.controller_R, ps.name)
+                   .K;
+      }
+    } catch (const InputError& e) {
+      throw e.Under("plants[" + std::to_string(i) + "]");
+    } catch (const NumericalError& e) {
+      throw InputError("plants[" + std::to_string(i) + "]",
+                       std::string(e.what()) + " (the plant's constants cannot be discretised)");
     }
     pm.W_factor = PsdFactor(ps.process_noise);
     pm.S0_factor = PsdFactor(ps.initial_covariance);

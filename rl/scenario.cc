@@ -1,6 +1,8 @@
 #include "wcs/rl/scenario.h"
 
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include <Eigen/Eigenvalues>
 
@@ -27,75 +29,105 @@ const char* ToString(LossAction a) {
 
 namespace {
 
-void RequireShape(const std::string& plant, const char* field, const Matrix& M, Eigen::Index rows,
-                  Eigen::Index cols) {
-  WCS_REQUIRE(M.rows() == rows && M.cols() == cols,
-              "plant '" << plant << "': " << field << " must be " << rows << "x" << cols << ", got "
-                        << M.rows() << "x" << M.cols());
-  WCS_REQUIRE(M.allFinite(), "plant '" << plant << "': " << field << " must be finite");
+std::string Num(double v) { return ShortestNumber(v); }
+
+void RequireShape(const std::string& key, const Matrix& M, Eigen::Index rows, Eigen::Index cols,
+                  const std::string& context) {
+  WCS_REQUIRE_AT(key, M.rows() == rows && M.cols() == cols,
+                 "expected a " << rows << "x" << cols << " matrix (" << context << "), got " << M.rows() << "x" << M.cols());
+  WCS_REQUIRE_AT(key, M.allFinite(), "expected finite entries");
 }
 
-void RequirePsd(const std::string& plant, const char* field, const Matrix& M, bool definite) {
+// Symmetric, and positive semidefinite (or definite); `noun` says what the matrix is.
+void RequireWeight(const std::string& key, const Matrix& M, bool definite, const std::string& noun) {
   const double scale = std::max(1.0, M.norm());
-  WCS_REQUIRE((M - M.transpose()).norm() <= 1e-12 * scale,
-              "plant '" << plant << "': " << field << " must be symmetric");
+  for (Eigen::Index r = 0; r < M.rows(); ++r)
+    for (Eigen::Index c = r + 1; c < M.cols(); ++c)
+      WCS_REQUIRE_AT(key, !(std::abs(M(r, c) - M(c, r)) > 1e-12 * scale),
+                     "expected a symmetric matrix (" << noun << "), got entry [" << r << "][" << c << "] = " << Num(M(r, c))
+                                                     << " but [" << c << "][" << r << "] = " << Num(M(c, r)));
   const double lo = Eigen::SelfAdjointEigenSolver<Matrix>(M).eigenvalues().minCoeff();
-  if (definite) {
-    WCS_REQUIRE(lo > 0, "plant '" << plant << "': " << field << " must be positive definite (smallest eigenvalue " << lo << ")");
-  } else {
-    WCS_REQUIRE(lo >= -1e-12 * scale, "plant '" << plant << "': " << field
-                                                << " must be positive semidefinite (a covariance or weight; smallest eigenvalue " << lo << ")");
-  }
+  std::ostringstream got;
+  if (M.size() == 1) got << Num(M(0, 0));
+  else got << "smallest eigenvalue " << std::setprecision(6) << lo;
+  if (definite)
+    WCS_REQUIRE_AT(key, lo > 0, (M.size() == 1 ? "expected a number > 0" : "expected a positive definite matrix")
+                                    << " (" << noun << "), got " << got.str());
+  else
+    WCS_REQUIRE_AT(key, lo >= -1e-12 * scale,
+                   (M.size() == 1 ? "expected a number >= 0" : "expected a positive semidefinite matrix")
+                       << " (" << noun << "), got " << got.str());
+}
+
+std::string States(const std::string& name, int n, const char* what) {
+  return "plant '" + name + "' has " + std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
 }  // namespace
 
+// The rules below are the only place each is written: the scenario reader checks syntax and
+// types and maps the key path of an error thrown here to the file and line of the value.
 void PlantSpec::Validate() const {
-  WCS_REQUIRE(!name.empty(), "every plant needs a name");
-  WCS_REQUIRE(plant != nullptr, "plant '" << name << "' has no model");
+  WCS_REQUIRE_AT("name", !name.empty(), "expected a non-empty name");
+  WCS_REQUIRE_AT("model", plant != nullptr, "plant '" << name << "' has no model");
   const int n = plant->state_dim(), q = plant->input_dim();
-  RequireShape(name, "controller.Q", controller_Q, n, n);
-  RequireShape(name, "controller.R", controller_R, q, q);
-  RequirePsd(name, "controller.Q", controller_Q, false);
-  RequirePsd(name, "controller.R", controller_R, true);
-  if (K) RequireShape(name, "controller.K", *K, q, n);
-  RequireShape(name, "process_noise", process_noise, n, n);
-  RequirePsd(name, "process_noise", process_noise, false);
-  RequireShape(name, "initial_state", initial_covariance, n, n);
-  RequirePsd(name, "initial_state", initial_covariance, false);
-  RequireShape(name, "cost", cost_Q, n, n);
-  RequirePsd(name, "cost", cost_Q, false);
-  WCS_REQUIRE(std::isfinite(fading_rate) && fading_rate > 0,
-              "plant '" << name << "': fading_rate must be > 0, got " << fading_rate);
+  const std::string ctx_n = States(name, n, "state"), ctx_q = States(name, q, "input");
+  RequireShape("controller.Q", controller_Q, n, n, ctx_n);
+  RequireShape("controller.R", controller_R, q, q, ctx_q);
+  RequireWeight("controller.Q", controller_Q, false, "the LQR state weight");
+  RequireWeight("controller.R", controller_R, true, "the LQR input weight");
+  if (K) RequireShape("controller.K", *K, q, n, "q x n: " + ctx_q + " and " + std::to_string(n) + (n == 1 ? " state" : " states"));
+  RequireShape("process_noise", process_noise, n, n, ctx_n);
+  RequireWeight("process_noise", process_noise, false, "a covariance");
+  RequireShape("initial_state", initial_covariance, n, n, ctx_n);
+  RequireWeight("initial_state", initial_covariance, false, "a covariance");
+  RequireShape("cost", cost_Q, n, n, ctx_n);
+  RequireWeight("cost", cost_Q, false, "a weight");
+  WCS_REQUIRE_AT("fading_rate", std::isfinite(fading_rate) && fading_rate > 0,
+                 "expected a number > 0 (the rate lambda of h ~ Exp(lambda)), got " << Num(fading_rate));
   const Vector f0 = plant->Evaluate(plant->x_op(), plant->u_op());
-  WCS_REQUIRE(f0.allFinite() && f0.norm() <= 1e-9 * std::max(1.0, plant->x_op().norm()),
-              "plant '" << name << "': the operating point is not an equilibrium, |f(x*, u*)| = " << f0.norm());
+  WCS_REQUIRE_AT("", f0.allFinite() && f0.norm() <= 1e-9 * std::max(1.0, plant->x_op().norm()),
+                 "plant '" << name << "': the operating point is not an equilibrium, |f(x*, u*)| = " << f0.norm());
 }
 
 void ScenarioSpec::Validate() const {
-  WCS_REQUIRE(std::isfinite(sample_period) && sample_period > 0,
-              "sample_period must be > 0 s, got " << sample_period);
-  WCS_REQUIRE(std::isfinite(p_max) && p_max > 0, "power_budget must be > 0, got " << p_max);
-  WCS_REQUIRE(!plants.empty(), "plants: at least one plant is needed");
+  WCS_REQUIRE_AT("sample_period", std::isfinite(sample_period) && sample_period > 0,
+                 "expected a number > 0 (s), got " << Num(sample_period));
+  WCS_REQUIRE_AT("power_budget", std::isfinite(p_max) && p_max > 0, "expected a number > 0, got " << Num(p_max));
+  WCS_REQUIRE_AT("plants", !plants.empty(), "expected at least one plant, got none");
   for (std::size_t i = 0; i < plants.size(); ++i) {
-    plants[i].Validate();
+    const std::string at = "plants[" + std::to_string(i) + "]";
+    try {
+      plants[i].Validate();
+    } catch (const InputError& e) {
+      throw e.Under(at);
+    }
     for (std::size_t j = 0; j < i; ++j)
-      WCS_REQUIRE(plants[i].name != plants[j].name, "plant name '" << plants[i].name << "' is used twice");
+      WCS_REQUIRE_AT(at + ".name", plants[i].name != plants[j].name,
+                     "expected a unique plant name, got '" << plants[i].name << "' again (first used by plants[" << j << "])");
     if (dynamics == Dynamics::kLinear)
-      WCS_REQUIRE(plants[i].plant->is_linear(),
-                  "plant '" << plants[i].name << "' (model " << plants[i].plant->model()
-                            << ") is nonlinear: use dynamics nonlinear or linearised, not linear");
+      WCS_REQUIRE_AT(at + ".model", plants[i].plant->is_linear(),
+                     (plants[i].plant->model() == "expression"
+                          ? "expected a linear model because dynamics is linear, got expressions f that are not affine "
+                            "in the states and inputs"
+                          : "expected a linear model (scalar or linear) because dynamics is linear, got '" +
+                                plants[i].plant->model() + "'")
+                         << "; use dynamics: nonlinear or linearised");
   }
-  WCS_REQUIRE(std::isfinite(observation_state_variance) && observation_state_variance >= 0,
-              "observation.state_variance must be >= 0, got " << observation_state_variance);
-  WCS_REQUIRE(std::isfinite(observation_fading_variance) && observation_fading_variance >= 0,
-              "observation.fading_variance must be >= 0, got " << observation_fading_variance);
-  WCS_REQUIRE(discount > 0 && discount <= 1, "discount must be in (0, 1], got " << discount);
-  WCS_REQUIRE(train_episodes > 0, "train.episodes must be > 0, got " << train_episodes);
-  WCS_REQUIRE(train_horizon > 0, "train.horizon must be > 0, got " << train_horizon);
-  WCS_REQUIRE(test_episodes > 0, "test.episodes must be > 0, got " << test_episodes);
-  WCS_REQUIRE(test_horizon > 0, "test.horizon must be > 0, got " << test_horizon);
-  integrator.Validate();
+  WCS_REQUIRE_AT("observation.state_variance", std::isfinite(observation_state_variance) && observation_state_variance >= 0,
+                 "expected a number >= 0, got " << Num(observation_state_variance));
+  WCS_REQUIRE_AT("observation.fading_variance", std::isfinite(observation_fading_variance) && observation_fading_variance >= 0,
+                 "expected a number >= 0, got " << Num(observation_fading_variance));
+  WCS_REQUIRE_AT("discount", discount > 0 && discount <= 1, "expected a number in (0, 1], got " << Num(discount));
+  WCS_REQUIRE_AT("train.episodes", train_episodes > 0, "expected an integer >= 1, got " << train_episodes);
+  WCS_REQUIRE_AT("train.horizon", train_horizon > 0, "expected an integer >= 1, got " << train_horizon);
+  WCS_REQUIRE_AT("test.episodes", test_episodes > 0, "expected an integer >= 1, got " << test_episodes);
+  WCS_REQUIRE_AT("test.horizon", test_horizon > 0, "expected an integer >= 1, got " << test_horizon);
+  try {
+    integrator.Validate();
+  } catch (const InputError& e) {
+    throw e.Under("integrator");
+  }
 }
 
 }  // namespace wcs::rl

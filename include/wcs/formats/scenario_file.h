@@ -9,6 +9,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "wcs/common/check.h"
 #include "wcs/rl/environment.h"
 #include "wcs/rl/scenario.h"
 
@@ -18,6 +19,13 @@ namespace wcs::formats {
 /// found later (e.g. an unstabilisable plant while building the System) can name the line.
 class YamlSources;
 
+/// Where a value of a spec was written: "FILE:LINE" (or "--set KEY=VALUE") and its key path as
+/// written there ("plant_defaults.cost", "plants[0].generate.alpha.linspace").
+struct SourceLocation {
+  std::string where;
+  std::string path;
+};
+
 struct LoadedScenario {
   rl::ScenarioSpec spec;
   std::string path;                       ///< file it came from, as given
@@ -26,6 +34,9 @@ struct LoadedScenario {
   /// there) or "--set KEY=VALUE".
   std::map<std::string, std::string> plant_where;
   std::vector<std::string> overrides;     ///< the --set overrides applied, in order ("KEY.PATH=VALUE")
+  /// Spec key path ("power_budget", "plants[3]", "plants[3].cost") -> where its value was
+  /// written: the map LocateError uses to put a file and line on a structured InputError.
+  std::map<std::string, SourceLocation> locations;
   /// The composed YAML tree (base files merged, overrides applied) the spec was read from; other
   /// sections (learner:) are read from it with LocateNode for their messages.
   YAML::Node tree;
@@ -58,9 +69,13 @@ std::string LocateNode(const LoadedScenario& scenario, const YAML::Node& node);
 /// wcs::InputError "--set TEXT: ..." when it is malformed.
 void CheckOverrideSyntax(const std::string& text);
 
+/// The one-line message of a structured `error` about scenario.spec (thrown by its Validate() or
+/// by rl::System, key path in spec terms): "FILE:LINE: WRITTEN.PATH: DETAIL" for the longest
+/// recorded prefix of the key path, "FILE: KEY.PATH: DETAIL" when nothing was recorded.
+std::string LocateError(const LoadedScenario& scenario, const InputError& error);
+
 /// Builds the System (linearisation, discretisation, LQR), rethrowing its wcs::InputError with
-/// the file and the plant's line in front. A NumericalError while building (CVODE cannot
-/// discretise the plant's constants) is rethrown the same way as an InputError.
+/// the file and the plant's line in front (LocateError).
 rl::System BuildSystem(const LoadedScenario& scenario);
 
 /// The fully resolved scenario as YAML (every plant listed explicitly, every default filled in).

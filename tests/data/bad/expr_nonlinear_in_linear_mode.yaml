@@ -1,4 +1,4 @@
-# expect: plants[0].model: expected a linear model because dynamics is linear (line 5), got expressions f that are not affine
+# expect: plants[0].model: expected a linear model because dynamics is linear, got expressions f that are not affine
 # line: 8
 sample_period: 0.05
 power_budget: 1
