@@ -14,6 +14,7 @@
 #include "bench/workloads.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
+#include "wcs/rl/presets.h"
 
 namespace wcs::app {
 
@@ -95,7 +96,7 @@ int RunBench(const Args& args) {
   for (int batch : {1, 16, 128, 1024}) {
     const std::string name = "env-step linear m=10 batch=" + std::to_string(batch);
     if (!want(name)) continue;
-    bench::EnvStepWorkload w(bench::PaperNoisySpec(10), batch);
+    bench::EnvStepWorkload w(rl::PaperScenario(rl::PaperExperiment::kNoisy, 10), batch);
     add(name, 10, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
   }
   for (const auto& [dyn, label] : {std::pair{Dynamics::kLinearised, "linearised"}, std::pair{Dynamics::kNonlinear, "nonlinear-bdf"},
@@ -132,7 +133,7 @@ int RunBench(const Args& args) {
   for (int m : {10, 30, 100, 300, 1000}) {
     const std::string name = "simulate m=" + std::to_string(m) + " 300x10";
     if (!want(name)) continue;
-    bench::EnvStepWorkload w(bench::PaperNoisySpec(m), 300);
+    bench::EnvStepWorkload w(rl::PaperScenario(rl::PaperExperiment::kNoisy, m), 300);
     add(name, m, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
   }
 

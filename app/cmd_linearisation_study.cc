@@ -204,7 +204,7 @@ int RunLinearisationStudy(const Args& args) {
 
   studies::TrainJob job_lin, job_nl;
   if (crosscheck) {
-    formats::LearnerSpec learner = learner_flags.Resolve(scenario, learner_vm, /*paper_pretrain=*/true);
+    rl::LearnerSpec learner = learner_flags.Resolve(scenario, learner_vm, /*paper_pretrain=*/true);
     learner.train.threads = threads;
     learner.train.seed = system.spec().seed;
     if (vm.count("train-episodes")) learner.train.episodes = static_cast<int>(train_episodes);

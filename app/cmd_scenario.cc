@@ -9,6 +9,7 @@
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/scenario_file.h"
+#include "wcs/rl/presets.h"
 
 namespace wcs::app {
 
@@ -35,7 +36,7 @@ int RunScenarioCheck(const Args& args) {
   const formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   formats::BuildSystem(scenario);
   std::string text = formats::ResolvedScenarioYaml(scenario.spec);
-  if (HasLearnerSection(scenario)) text += formats::LearnerYaml(formats::ParseLearner(scenario, formats::TunedLearner()));
+  if (HasLearnerSection(scenario)) text += formats::LearnerYaml(formats::ParseLearner(scenario, rl::TunedLearner()));
   std::cout << text;
   return 0;
 }

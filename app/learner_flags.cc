@@ -33,17 +33,12 @@ void LearnerFlags::Validate(const po::variables_map& vm) const {
               "--precision: expected float64 or float32, got '" << precision_ << "'");
 }
 
-formats::LearnerSpec LearnerFlags::Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const {
+rl::LearnerSpec LearnerFlags::Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const {
   const bool paper = preset_ == "paper";
-  return ApplyFlags(formats::ParseLearner(scenario_path, paper ? formats::PaperLearner(paper_pretrain) : formats::TunedLearner(), !paper), vm);
+  return ApplyFlags(formats::ParseLearner(scenario, paper ? rl::PaperLearner(paper_pretrain) : rl::TunedLearner(), !paper), vm);
 }
 
-formats::LearnerSpec LearnerFlags::Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const {
-  const bool paper = preset_ == "paper";
-  return ApplyFlags(formats::ParseLearner(scenario, paper ? formats::PaperLearner(paper_pretrain) : formats::TunedLearner(), !paper), vm);
-}
-
-formats::LearnerSpec LearnerFlags::ApplyFlags(formats::LearnerSpec s, const po::variables_map& vm) const {
+rl::LearnerSpec LearnerFlags::ApplyFlags(rl::LearnerSpec s, const po::variables_map& vm) const {
   if (vm.count("iterations")) s.train.iterations = static_cast<int>(iterations_);
   if (vm.count("episodes")) s.train.episodes = static_cast<int>(episodes_);
   if (vm.count("horizon")) {

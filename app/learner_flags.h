@@ -5,6 +5,7 @@
 
 #include "app/cli_util.h"
 #include "wcs/formats/learner_section.h"
+#include "wcs/rl/presets.h"
 
 namespace wcs::app {
 
@@ -15,14 +16,13 @@ class LearnerFlags {
   void Add(po::options_description& options, bool training_shape);
   /// Checks the given values before any work; throws wcs::InputError naming the flag.
   void Validate(const po::variables_map& vm) const;
-  /// The learner for `scenario_path`: the preset's defaults, then the file's `learner:` section
-  /// (ignored with --preset paper), then the flags.
-  formats::LearnerSpec Resolve(const std::string& scenario_path, const po::variables_map& vm, bool paper_pretrain) const;
-  /// Same, from a loaded scenario (its composed `learner:` section: base files and --set applied).
-  formats::LearnerSpec Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const;
+  /// The learner for a loaded scenario: the preset's defaults (rl::TunedLearner or
+  /// rl::PaperLearner), then the scenario's composed `learner:` section (base files and --set
+  /// applied; ignored with --preset paper), then the flags.
+  rl::LearnerSpec Resolve(const formats::LoadedScenario& scenario, const po::variables_map& vm, bool paper_pretrain) const;
 
  private:
-  formats::LearnerSpec ApplyFlags(formats::LearnerSpec s, const po::variables_map& vm) const;
+  rl::LearnerSpec ApplyFlags(rl::LearnerSpec s, const po::variables_map& vm) const;
 
   std::string preset_ = "tuned";
   std::string architecture_;

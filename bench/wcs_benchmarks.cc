@@ -14,6 +14,7 @@
 #include "wcs/common/allocator.h"
 #include "wcs/common/random.h"
 #include "wcs/policy/myopic_optimal.h"
+#include "wcs/rl/presets.h"
 
 namespace {
 
@@ -41,7 +42,7 @@ template <int kMode>
 void BM_EnvStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0)), m = static_cast<int>(state.range(1));
   constexpr int kSteps = 10;
-  wcs::rl::ScenarioSpec spec = kMode == 0 ? wcs::bench::PaperNoisySpec(m)
+  wcs::rl::ScenarioSpec spec = kMode == 0 ? wcs::rl::PaperScenario(wcs::rl::PaperExperiment::kNoisy, m)
                                           : wcs::bench::PendulumSpec(m, kMode == 1 ? Dynamics::kLinearised
                                                                                    : Dynamics::kNonlinear);
   if (kMode == 3) spec.integrator.method = wcs::plants::IntegratorOptions::Method::kAdams;
@@ -153,7 +154,7 @@ BENCHMARK(BM_Exponentials)->Args({50, 10})->Args({1, 1000});
 // Simulation alone (equal allocation) against the number of plants: 300 episodes x 10 steps.
 void BM_SimulationScaling(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
-  EnvStepWorkload w(wcs::bench::PaperNoisySpec(m), 300);
+  EnvStepWorkload w(wcs::rl::PaperScenario(wcs::rl::PaperExperiment::kNoisy, m), 300);
   for (auto _ : state) w.Run(10);
   Rates(state, static_cast<double>(w.sample_steps(10)), m);
 }

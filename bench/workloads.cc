@@ -8,45 +8,25 @@
 #include "wcs/common/random.h"
 #include "wcs/plants/plant.h"
 #include "wcs/rl/policy_registry.h"
+#include "wcs/rl/presets.h"
 #include "wcs/rl/simulate.h"
 
 namespace wcs::bench {
 
 namespace {
 
-rl::PlantSpec ScalarPlant(const std::string& name, double alpha) {
-  rl::PlantSpec p;
-  p.name = name;
-  p.plant = std::make_shared<plants::ScalarPlant>(alpha, 1.0);
-  p.controller_Q = rl::Matrix::Constant(1, 1, 1.0);
-  p.controller_R = rl::Matrix::Constant(1, 1, 0.1);
-  p.process_noise = rl::Matrix::Constant(1, 1, 1.0);
-  p.initial_covariance = rl::Matrix::Constant(1, 1, 1.0);
-  p.cost_Q = rl::Matrix::Constant(1, 1, 1.0);
-  p.fading_rate = 1.0;
-  return p;
-}
-
 double Linspace(double a, double b, int i, int m) { return m == 1 ? a : a + (b - a) * i / (m - 1); }
 
-}  // namespace
+rl::ScenarioSpec NoisyScenario(int m) { return rl::PaperScenario(rl::PaperExperiment::kNoisy, m); }
 
-rl::ScenarioSpec PaperNoisySpec(int m) {
-  rl::ScenarioSpec s;
-  s.name = "paper-noisy-m" + std::to_string(m);
-  s.sample_period = 0.1;
-  s.dynamics = rl::Dynamics::kLinear;
-  s.p_max = 0.3 * m;
-  for (int i = 0; i < m; ++i) s.plants.push_back(ScalarPlant("p" + std::to_string(i + 1), Linspace(0.5, 2.0, i, m)));
-  s.observation_state_variance = 0.4;
-  s.observation_fading_variance = 0.4;
-  s.discount = 0.95;
-  s.train_episodes = 300;
-  s.train_horizon = 10;
-  s.test_episodes = 2000;
-  s.test_horizon = 40;
-  return s;
+// The network of `wcs train` / `wcs reproduce paper-noisy` (the tuned preset) in `precision`.
+policy::LearnedPolicyConfig TunedPolicyConfig(policy::MlpPrecision precision) {
+  policy::LearnedPolicyConfig c = rl::TunedLearner().policy;
+  c.precision = precision;
+  return c;
 }
+
+}  // namespace
 
 rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol) {
   rl::ScenarioSpec s;
@@ -75,15 +55,6 @@ rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol) {
   s.test_episodes = 300;
   s.test_horizon = 60;
   return s;
-}
-
-policy::LearnedPolicyConfig TunedPolicyConfig(policy::MlpPrecision precision) {
-  policy::LearnedPolicyConfig c;
-  c.precision = precision;
-  c.architecture = policy::Architecture::kCentral;
-  c.features = policy::InputFeatures::kScaleInvariant;
-  c.hidden = {64, 64};
-  return c;
 }
 
 // --- environment ------------------------------------------------------------------------------
@@ -145,19 +116,15 @@ double MlpWorkload::backward_flops() const { return MlpBackwardFlops(mlp_.layer_
 
 TrainWorkload::TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed,
                              policy::MlpPrecision precision)
-    : system_(std::make_unique<rl::System>(PaperNoisySpec(m))) {
+    : system_(std::make_unique<rl::System>(NoisyScenario(m))) {
   policy_ = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig(precision));
   policy_->Initialize(seed);
-  rl::TrainOptions o;
+  rl::TrainOptions o = rl::TunedLearner().train;
   o.iterations = 1000000;  // the schedules barely move over a benchmark's iterations
   o.episodes = episodes;
   o.horizon = horizon;
   o.threads = threads;
   o.seed = seed;
-  o.std_initial = 2.0;
-  o.std_final = 0.1;
-  o.initial_scale_min = 0.5;
-  o.initial_scale_max = 20.0;
   o.pretrain_iterations = 0;
   trainer_ = std::make_unique<rl::Trainer>(*system_, *policy_, o);
   trainer_->Prepare();
@@ -173,7 +140,7 @@ double TrainWorkload::flops() const {
 // --- evaluation -------------------------------------------------------------------------------
 
 EvaluateWorkload::EvaluateWorkload(int m, int episodes, int horizon, int threads, policy::MlpPrecision precision)
-    : system_(std::make_unique<rl::System>(PaperNoisySpec(m))), episodes_(episodes), horizon_(horizon), threads_(threads) {
+    : system_(std::make_unique<rl::System>(NoisyScenario(m))), episodes_(episodes), horizon_(horizon), threads_(threads) {
   auto learned = std::make_unique<policy::LearnedPolicy>(system_->layout(), TunedPolicyConfig(precision));
   learned->Initialize(1);
   policies_.push_back(std::move(learned));

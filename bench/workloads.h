@@ -18,17 +18,9 @@
 
 namespace wcs::bench {
 
-/// paper-noisy (DESIGN.md constants) generalised to m scalar plants: alpha = linspace(0.5, 2, m),
-/// p_max = 0.3 m (3 for m = 10), observation variances 0.4, train 300 x 10, test 2000 x 40.
-rl::ScenarioSpec PaperNoisySpec(int m = 10);
-
 /// m damped pendulums (lengths linspace(0.8, 1.6, m)), Ts = 0.05 s, p_max = 0.4 m, in the given
 /// dynamics mode; the integrator uses BDF with rtol and atol = rtol * 1e-2.
 rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol = 1e-6);
-
-/// The learner of `wcs reproduce paper-noisy` (app/learner_io.cc TunedLearner, policy section):
-/// central network 64-64, scale-invariant features.
-policy::LearnedPolicyConfig TunedPolicyConfig(policy::MlpPrecision precision = policy::MlpPrecision::kFloat64);
 
 /// One environment batch stepped under the equal allocation (the policy costs nothing, so this
 /// is the simulator alone). Construct once, call Run for `steps` sample periods.
@@ -67,8 +59,9 @@ class MlpWorkload {
   policy::MlpWorkspace ws_;
 };
 
-/// One REINFORCE iteration (rollout of N episodes x T steps, returns, backward, Adam) on
-/// paper-noisy with m plants, after the input normalisation has been fitted (no pre-training).
+/// One REINFORCE iteration (rollout of N episodes x T steps, returns, backward, Adam) of the tuned
+/// learner (rl::TunedLearner) on rl::PaperScenario(kNoisy, m), after the input normalisation has
+/// been fitted (no pre-training).
 class TrainWorkload {
  public:
   TrainWorkload(int m, int episodes, int horizon, int threads, std::uint64_t seed = 1,
@@ -89,9 +82,9 @@ class TrainWorkload {
   int k_ = 0;
 };
 
-/// The evaluation of `wcs reproduce`: `episodes` x `horizon` test episodes for the learned policy
-/// (untrained weights: the cost of a forward pass does not depend on them) and the three
-/// baselines, on common random numbers.
+/// The evaluation of `wcs reproduce` on rl::PaperScenario(kNoisy, m): `episodes` x `horizon` test
+/// episodes for the learned policy (the tuned network with untrained weights: the cost of a
+/// forward pass does not depend on them) and the three baselines, on common random numbers.
 class EvaluateWorkload {
  public:
   EvaluateWorkload(int m, int episodes, int horizon, int threads,

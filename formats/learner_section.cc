@@ -3,52 +3,16 @@
 #include <functional>
 #include <set>
 #include <sstream>
+#include <string>
+
+#include <yaml-cpp/yaml.h>
 
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 
 namespace wcs::formats {
 
-LearnerSpec TunedLearner() {
-  LearnerSpec s;
-  s.train.iterations = 2000;
-  s.train.std_initial = 2.0;
-  s.train.std_final = 0.1;
-  s.train.returns = rl::ReturnKind::kLogCost;
-  s.train.state_scale_baseline = true;
-  s.train.normalise_advantages = true;
-  s.train.learning_rate = 1e-3;
-  s.train.final_learning_rate = 3e-5;
-  s.train.grad_clip = 1.0;
-  s.train.initial_scale_min = 0.5;
-  s.train.initial_scale_max = 20.0;
-  s.train.pretrain_iterations = 2000;
-  s.train.pretrain_learning_rate = 1e-3;
-  s.policy.architecture = policy::Architecture::kCentral;
-  s.policy.features = policy::InputFeatures::kScaleInvariant;
-  s.horizon_is_test = true;
-  return s;
-}
-
-LearnerSpec PaperLearner(bool pretrain) {
-  LearnerSpec s;
-  s.train.iterations = 2000;
-  s.train.std_initial = 0.5;
-  s.train.std_final = 0.5;
-  s.train.returns = rl::ReturnKind::kCost;
-  s.train.state_scale_baseline = false;
-  s.train.normalise_advantages = true;
-  s.train.learning_rate = 3e-4;
-  s.train.final_learning_rate = 3e-4;
-  s.train.grad_clip = 0.0;
-  s.train.initial_scale_min = 1.0;
-  s.train.initial_scale_max = 1.0;
-  s.train.pretrain_iterations = pretrain ? 2000 : 0;
-  s.policy.architecture = policy::Architecture::kCentral;
-  s.policy.features = policy::InputFeatures::kRaw;
-  s.horizon_is_test = false;
-  return s;
-}
+using rl::LearnerSpec;
 
 namespace {
 
@@ -183,23 +147,6 @@ class LearnerParser {
 };
 
 }  // namespace
-
-LearnerSpec ParseLearner(const std::string& path, const LearnerSpec& base, bool apply) {
-  LearnerSpec s = base;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-  if (root.IsMap() && root["learner"]) {
-    LearnerSpec parsed = s;
-    LearnerParser([&path](const YAML::Node& n) { return path + ":" + std::to_string(n.Mark().line + 1); })
-        .Parse(root["learner"], &parsed);
-    if (apply) s = parsed;
-  }
-  return s;
-}
 
 LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base, bool apply) {
   LearnerSpec s = base;

@@ -23,8 +23,9 @@
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
-#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/policy_registry.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/training.h"
 #include "wcs/version.h"
@@ -435,9 +436,9 @@ std::string Relocate(const SweepSpec& s, const SweepPoint& p, const std::string&
   return located;
 }
 
-formats::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& sc) {
+rl::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& sc) {
   const bool paper = s.preset == "paper";
-  return formats::ParseLearner(sc, paper ? formats::PaperLearner(false) : formats::TunedLearner(), !paper);
+  return formats::ParseLearner(sc, paper ? rl::PaperLearner(false) : rl::TunedLearner(), !paper);
 }
 
 std::vector<std::string> StatColumns() { return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware"}; }
@@ -467,7 +468,7 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
   std::string all = "columns: " + Joined(plan.columns, ",") + "\n";
   for (const SweepPoint& p : spec.points) {
     formats::LoadedScenario sc;
-    formats::LearnerSpec learner;
+    rl::LearnerSpec learner;
     try {
       sc = formats::LoadScenario(spec.base, PointOverrides(spec, p));
       formats::BuildSystem(sc);
@@ -488,7 +489,7 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
       std::string inputs = std::string("run: ") + (spec.kind == SweepKind::kTrain ? "train" : "baselines") + "\n";
       inputs += "policies: " + Joined(spec.policies, ",") + "\n" + formats::ResolvedScenarioYaml(s);
       if (spec.kind == SweepKind::kTrain) {
-        formats::LearnerSpec l = learner;
+        rl::LearnerSpec l = learner;
         l.train.seed = r.seed;
         inputs += "preset: " + spec.preset + "\n" + formats::LearnerYaml(l);
       }

@@ -17,6 +17,7 @@
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/scenario_file.h"
+#include "wcs/rl/presets.h"
 
 namespace wcs::formats {
 namespace {
@@ -152,18 +153,18 @@ TEST(ScenarioCompose, LearnerSectionIsComposedToo) {
   Write(dir / "base.yaml", std::string(kBase) + "learner:\n  iterations: 30\n  policy: {hidden: [8]}\n");
   Write(dir / "child.yaml", "base: base.yaml\nlearner:\n  episodes: 12\n");
   const LoadedScenario sc = LoadScenario(dir / "child.yaml", {"learner.policy.hidden=[4, 4]"});
-  const LearnerSpec l = ParseLearner(sc, TunedLearner());
+  const rl::LearnerSpec l = ParseLearner(sc, rl::TunedLearner());
   EXPECT_EQ(l.train.iterations, 30);
   EXPECT_EQ(l.train.episodes, 12);
   EXPECT_EQ(l.policy.hidden, (std::vector<int>{4, 4}));
   const std::string msg = ErrorOf([&] {
-    ParseLearner(LoadScenario(dir / "child.yaml", {"learner.iterations=many"}), TunedLearner());
+    ParseLearner(LoadScenario(dir / "child.yaml", {"learner.iterations=many"}), rl::TunedLearner());
   });
   EXPECT_EQ(msg.rfind("--set learner.iterations=many: learner.iterations: expected an integer", 0), 0u) << msg;
   const std::string from_base = ErrorOf([&] {
     Write(dir / "base2.yaml", std::string(kBase) + "learner:\n  iterations: many\n");
     Write(dir / "child2.yaml", "base: base2.yaml\n");
-    ParseLearner(LoadScenario(dir / "child2.yaml"), TunedLearner());
+    ParseLearner(LoadScenario(dir / "child2.yaml"), rl::TunedLearner());
   });
   EXPECT_EQ(from_base.rfind(dir / "base2.yaml" + ":18: learner.iterations", 0), 0u) << from_base;
 }

@@ -1,6 +1,6 @@
-// rl::System and rl::Environment against the model of DESIGN.md, stepped by hand with allocations
-// that make every packet arrive or every packet get lost, so the expected next state is known in
-// closed form from the test's own scalar discretisation and LQR.
+// rl::System and rl::Environment against the model of docs/model.md, stepped by hand with
+// allocations that make every packet arrive or every packet get lost, so the expected next state is
+// known in closed form from the test's own scalar discretisation and LQR.
 
 #include "wcs/rl/environment.h"
 
@@ -14,6 +14,7 @@
 
 #include "tests/rl/paper_scenario.h"
 #include "wcs/common/check.h"
+#include "wcs/rl/presets.h"
 #include "wcs/rl/scenario.h"
 
 namespace wcs::rl {
@@ -23,7 +24,6 @@ void PrintTo(LossAction a, std::ostream* os) { *os << ToString(a); }
 
 namespace {
 
-using testing::PaperNoisySpec;
 using testing::ScalarClosedLoop;
 using testing::ScalarModel;
 
@@ -36,7 +36,7 @@ constexpr double kHugePower = 1e30;
 constexpr int kEpisodes = 64;
 
 ScenarioSpec NoiselessSpec(double p_max) {
-  ScenarioSpec s = PaperNoisySpec();
+  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
   s.p_max = p_max;
   s.observation_state_variance = 0.0;
   s.observation_fading_variance = 0.0;
@@ -51,7 +51,7 @@ std::vector<ScalarModel> PaperModels() {
 }
 
 TEST(System, ScalarPlantsGetTheClosedFormDiscretisationAndLqrGain) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const std::vector<ScalarModel> models = PaperModels();
   ASSERT_EQ(sys.m(), 10);
   ASSERT_EQ(sys.state_dim(), 10);
@@ -111,7 +111,7 @@ TEST(EnvironmentLinearMode, EveryPacketLostGivesTheOpenLoopStep) {
 
 TEST(EnvironmentLinearMode, ProcessNoiseAfterALostPacketIsStandardNormal) {
   // With W = 1, x+ - A x = w ~ N(0, 1): check mean and variance of 10 plants x 2000 episodes.
-  ScenarioSpec spec = PaperNoisySpec();
+  ScenarioSpec spec = PaperScenario(PaperExperiment::kNoisy);
   const System sys(spec);
   const std::vector<ScalarModel> models = PaperModels();
   constexpr int kN = 2000;
@@ -136,7 +136,7 @@ TEST(EnvironmentLinearMode, ProcessNoiseAfterALostPacketIsStandardNormal) {
 }
 
 TEST(EnvironmentObserve, ObservationNoiseHasTheScenarioVariances) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   constexpr int kN = 2000;
   Environment env(sys, kN);
   env.Reset(14, 0, kN);
@@ -236,7 +236,7 @@ ScenarioSpec MixedLinearSpec(Dynamics dynamics) {
   ScenarioSpec s;
   s.dynamics = dynamics;
   s.p_max = 2.0;
-  s.plants.push_back(testing::ScalarPlantSpec("scalar", 1.5));
+  s.plants.push_back(PaperPlant("scalar", 1.5));
   Matrix Ac(2, 2), Bc(2, 1);
   Ac << 0.0, 1.0, 2.0, -0.5;  // eigenvalues 1.19 and -1.69
   Bc << 0.0, 1.0;
@@ -302,7 +302,7 @@ TEST(EnvironmentDynamics, NonlinearModeOnLinearPlantsMatchesLinearModeToIntegrat
 }
 
 TEST(System, RejectsNonlinearPlantInLinearMode) {
-  ScenarioSpec s = PaperNoisySpec();
+  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
   PlantSpec p = s.plants[0];
   p.name = "pendulum";
   p.plant = std::make_shared<plants::PendulumPlant>(plants::PendulumParams{});

@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/rl/paper_scenario.h"
 #include "wcs/policy/baselines.h"
 #include "wcs/rl/adam.h"
+#include "wcs/rl/presets.h"
 #include "wcs/rl/simulate.h"
 
 namespace wcs::rl {
@@ -44,10 +44,10 @@ TEST(Adam, MinimisesAQuadratic) {
 ScenarioSpec SmallScenario() {
   // Four scalar plants of very different instability sharing a small budget: where the power goes
   // matters, so a policy that learns anything beats the near-equal split it starts from.
-  ScenarioSpec s = testing::PaperNoisySpec();
+  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
   s.plants.clear();
   const double alphas[] = {0.2, 0.5, 1.5, 2.5};
-  for (int i = 0; i < 4; ++i) s.plants.push_back(testing::ScalarPlantSpec("p" + std::to_string(i + 1), alphas[i]));
+  for (int i = 0; i < 4; ++i) s.plants.push_back(PaperPlant("p" + std::to_string(i + 1), alphas[i]));
   s.p_max = 1.5;
   s.train_episodes = 100;
   s.train_horizon = 20;

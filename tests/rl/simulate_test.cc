@@ -1,6 +1,6 @@
 // rl::Simulate and rl::Summarise. The key test re-implements the paper-noisy experiment from its
-// definition in DESIGN.md with its own code (std::mt19937_64, closed-form scalar discretisation
-// and LQR, its own baseline allocations) and compares the mean test cost of the two Monte Carlo
+// definition in docs/model.md with its own code (std::mt19937_64, closed-form scalar
+// discretisation and LQR, its own baseline allocations) and compares the mean test cost of the two Monte Carlo
 // estimates for the equal and control-aware baselines.
 
 #include "wcs/rl/simulate.h"
@@ -17,19 +17,16 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/rl/paper_scenario.h"
 #include "tests/support/paper_monte_carlo.h"
 #include "wcs/common/check.h"
 #include "wcs/plants/plant.h"
 #include "wcs/policy/baselines.h"
 #include "wcs/rl/environment.h"
+#include "wcs/rl/presets.h"
 
 namespace wcs::rl {
 namespace {
 
-using testing::PaperNoisySpec;
-using testing::ScalarClosedLoop;
-using testing::ScalarModel;
 using wcs::testing::Baseline;
 using wcs::testing::Estimate;
 using wcs::testing::IndependentMonteCarlo;
@@ -79,7 +76,7 @@ SimulationResult RunEpisodes(const System& sys, const policy::AllocationPolicy& 
 }
 
 TEST(Simulate, CostsAreBitwiseIdenticalForOneAndTwoThreads) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const policy::ControlAwarePolicy pol(sys.layout());
   constexpr int kN = 600;  // five chunks of 128, the last one partial
   const SimulationResult one = RunEpisodes(sys, pol, kN, 1);
@@ -96,7 +93,7 @@ TEST(Simulate, CostsAreBitwiseIdenticalForOneAndTwoThreads) {
 
 TEST(Simulate, EpisodeResultsDependOnlyOnTheirGlobalIndex) {
   // Episodes 200..327 of a long run equal a run that starts at first_episode = 200.
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const policy::ControlAwarePolicy pol(sys.layout());
   const SimulationResult all = RunEpisodes(sys, pol, 400, 1);
   const SimulationResult part = RunEpisodes(sys, pol, 128, 1, 200);
@@ -104,7 +101,7 @@ TEST(Simulate, EpisodeResultsDependOnlyOnTheirGlobalIndex) {
 }
 
 TEST(Simulate, RecordedTrajectoryIsConsistentWithTheCostDefinition) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const policy::ControlAwarePolicy pol(sys.layout());
   SimulationOptions o;
   o.episodes = 3;
@@ -139,7 +136,7 @@ class PaperNoisyMonteCarlo : public ::testing::TestWithParam<Baseline> {};
 
 TEST_P(PaperNoisyMonteCarlo, SimulateMeanCostAgreesWithIndependentImplementation) {
   constexpr int kEpisodes = 10000, kT = 40;
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   std::unique_ptr<policy::AllocationPolicy> pol;
   if (GetParam() == Baseline::kEqual) pol = std::make_unique<policy::EqualPolicy>(sys.layout());
   else pol = std::make_unique<policy::ControlAwarePolicy>(sys.layout());
@@ -179,7 +176,7 @@ INSTANTIATE_TEST_SUITE_P(Baselines, PaperNoisyMonteCarlo, ::testing::Values(Base
 
 TEST(PaperNoisyMonteCarlo, ControlAwareBeatsEqualAllocation) {
   // The paper's qualitative result for the baselines, on common random numbers.
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const SimulationResult eq = RunEpisodes(sys, policy::EqualPolicy(sys.layout()), 2000, 2);
   const SimulationResult ca = RunEpisodes(sys, policy::ControlAwarePolicy(sys.layout()), 2000, 2);
   const Vector diff = eq.cost - ca.cost;
@@ -200,7 +197,7 @@ TEST(Simulate, DivergedEpisodesAreCountedAndKeptOutOfTheStatistics) {
   // depended on FMA contraction (all 500 episodes diverged with -march=x86-64-v3).
   ScenarioSpec spec;
   spec.p_max = 0.4;
-  spec.plants.push_back(testing::ScalarPlantSpec("runaway", 50.0));
+  spec.plants.push_back(PaperPlant("runaway", 50.0));
   const System sys(spec);
   const policy::EqualPolicy pol(sys.layout());
   const SimulationResult r = RunEpisodes(sys, pol, 500, 2, 0, 100);
@@ -230,7 +227,7 @@ TEST(Simulate, DivergedEpisodesAreCountedAndKeptOutOfTheStatistics) {
 // general path (a two-state plant, lost packets holding the last input, the controller acting on
 // the observation), on one and two threads, with trajectories.
 ScenarioSpec MixedSpec() {
-  ScenarioSpec s = PaperNoisySpec();
+  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
   s.plants.resize(3);
   Matrix Ac(2, 2), Bc(2, 1);
   Ac << 0.0, 1.0, 2.0, -0.5;
@@ -267,11 +264,11 @@ void ExpectSameResult(const SimulationResult& a, const SimulationResult& b, cons
 TEST(SimulateAll, EachPolicyGetsExactlyItsOwnSimulation) {
   ScenarioSpec runaway;
   runaway.p_max = 0.4;
-  runaway.plants.push_back(testing::ScalarPlantSpec("runaway", 50.0));
-  runaway.plants.push_back(testing::ScalarPlantSpec("calm", 0.5));
+  runaway.plants.push_back(PaperPlant("runaway", 50.0));
+  runaway.plants.push_back(PaperPlant("calm", 0.5));
   runaway.observation_state_variance = 0.4;
   const std::vector<std::pair<std::string, ScenarioSpec>> specs = {
-      {"paper-noisy", PaperNoisySpec()}, {"runaway", runaway}, {"mixed", MixedSpec()}};
+      {"paper-noisy", PaperScenario(PaperExperiment::kNoisy)}, {"runaway", runaway}, {"mixed", MixedSpec()}};
   for (const auto& [name, spec] : specs) {
     const System sys(spec);
     const policy::EqualPolicy equal(sys.layout());
@@ -300,7 +297,7 @@ TEST(SimulateAll, EachPolicyGetsExactlyItsOwnSimulation) {
 }
 
 TEST(SimulateAll, AFollowerOutOfStepWithItsLeaderIsAProgrammingError) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   Environment leader(sys, 8), follower(sys, 8);
   follower.FollowDraws(&leader);
   leader.Reset(1, 0, 8);
@@ -317,7 +314,7 @@ TEST(SimulateAll, AFollowerOutOfStepWithItsLeaderIsAProgrammingError) {
 }
 
 TEST(Simulate, RejectsBadOptions) {
-  const System sys(PaperNoisySpec());
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
   const policy::EqualPolicy pol(sys.layout());
   SimulationOptions o;
   o.episodes = 0;

@@ -10,13 +10,14 @@
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/policy/learned_policy.h"
+#include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 
 namespace wcs::studies {
 
 struct TrainJob {
   formats::LoadedScenario scenario;
-  formats::LearnerSpec learner;
+  rl::LearnerSpec learner;
   /// Run directory for checkpoint.json and train.csv-so-far; empty: no checkpoints.
   std::string checkpoint_dir;
   int checkpoint_every = 50;      ///< iterations between checkpoints (0: only when stopped)
