@@ -155,7 +155,7 @@ bool IsRuleMap(const YAML::Node& n) {
 const std::vector<std::string> kTopKeys = {
     "name", "sample_period", "dynamics", "power_budget", "seed", "plant_defaults", "plants",
     "observation", "loss_action", "discount", "train", "test", "integrator",
-    "learner"};  // learner: options of wcs train, read by app/learner_io.cc
+    "learner"};  // learner: options of wcs train, read by formats/learner_section.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
                                                 "cost", "fading_rate"};
 const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole", "expression"};
@@ -672,7 +672,7 @@ class ScenarioParser {
  public:
   explicit ScenarioParser(const Loader& L) : L_(L) {}
 
-  // `root` is the composed tree (ComposeScenario): YAML syntax and documents are checked there.
+  // `root` is the composed tree (Composer): YAML syntax and documents are checked there.
   LoadedScenario Parse(const YAML::Node& root) {
     try {
       return ParseRoot(root);

@@ -4,7 +4,7 @@
 # BUILD_DIR (default build-fuzz) holds the build, the growing corpus (corpus/) and any crash
 # inputs (crashes/). The seed corpus is scenarios/ and tests/data/ (good, bad and fuzz files).
 # Exit status 0: no crash in SECONDS; otherwise libFuzzer's status, with the input in crashes/
-# (copy it to tests/data/fuzz/ once the bug is fixed: tests/app/fuzz_regression_test.cc runs it).
+# (copy it to tests/data/fuzz/ once the bug is fixed: tests/formats/fuzz_regression_test.cc runs it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:?usage: scripts/fuzz.sh SECONDS [libFuzzer flags]}

@@ -1,5 +1,5 @@
-// Scenario files: the example scenarios load with the constants of DESIGN.md, generate rules give
-// the right values, the resolved YAML round-trips, and every file of the bad-input corpus
+// Scenario files: the example scenarios load with the constants of docs/model.md, generate rules
+// give the right values, the resolved YAML round-trips, and every file of the bad-input corpus
 // (tests/data/bad) fails with one line "FILE:LINE: ..." naming the expected key.
 
 #include "wcs/formats/scenario_file.h"
@@ -131,7 +131,7 @@ void ExpectSpecEqual(const rl::ScenarioSpec& a, const rl::ScenarioSpec& b) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The example scenarios carry exactly the constants of DESIGN.md.
+// The example scenarios carry exactly the constants of docs/model.md.
 
 void ExpectPaperPlants(const rl::ScenarioSpec& spec, const std::vector<double>& alpha) {
   ASSERT_EQ(spec.plants.size(), alpha.size());
@@ -153,7 +153,7 @@ void ExpectPaperPlants(const rl::ScenarioSpec& spec, const std::vector<double>& 
   }
 }
 
-TEST(ScenarioIo, PaperNoisyHasTheConstantsOfTheDesign) {
+TEST(ScenarioIo, PaperNoisyHasTheConstantsOfTheModel) {
   const LoadedScenario sc = LoadScenario(SourcePath("scenarios/paper-noisy.yaml"));
   const rl::ScenarioSpec& s = sc.spec;
   EXPECT_EQ(s.name, "paper-noisy");
@@ -176,7 +176,7 @@ TEST(ScenarioIo, PaperNoisyHasTheConstantsOfTheDesign) {
   for (const auto& [name, line] : sc.plant_line) EXPECT_EQ(line, 18) << name;
 }
 
-TEST(ScenarioIo, PaperCleanHasTheConstantsOfTheDesign) {
+TEST(ScenarioIo, PaperCleanHasTheConstantsOfTheModel) {
   const rl::ScenarioSpec s = LoadScenario(SourcePath("scenarios/paper-clean.yaml")).spec;
   EXPECT_EQ(s.name, "paper-clean");
   EXPECT_EQ(s.sample_period, 0.1);

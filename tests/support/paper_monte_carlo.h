@@ -1,7 +1,7 @@
 #pragma once
 // An independent Monte Carlo of the paper-noisy experiment, written from its definition in
-// DESIGN.md with its own code (std::mt19937_64, closed-form scalar discretisation and LQR, its own
-// baseline allocations), shared by the library test (rl::Simulate) and the CLI test
+// docs/model.md with its own code (std::mt19937_64, closed-form scalar discretisation and LQR, its
+// own baseline allocations), shared by the library test (rl::Simulate) and the CLI test
 // (wcs simulate scenarios/paper-noisy.yaml).
 
 #include <cstdint>
@@ -18,7 +18,7 @@ struct McEstimate {
 
 McEstimate Estimate(const std::vector<double>& cost);
 
-/// The definition of DESIGN.md for paper-noisy, re-implemented: stage cost r_t = sum_i x_i^2 of
+/// The definition of docs/model.md for paper-noisy, re-implemented: stage cost r_t = sum_i x_i^2 of
 /// the state after the allocation of step t-1, t = 1..T; the controller uses the true state; the
 /// allocation uses x_obs = x + N(0, 0.4) (and h_obs = h + N(0, 0.4), unused by both baselines);
 /// success with probability 1 - exp(-h p) with the true h; a lost packet applies u = 0; process

@@ -47,7 +47,7 @@ struct EpisodeKey {
 
 namespace detail {
 
-// The generator's arithmetic (channel/random.cc), shared bit for bit by the scalar draws and the
+// The generator's arithmetic (common/random.cc), shared bit for bit by the scalar draws and the
 // 8-lane AVX-512 ones: every multiply-add is an explicit fma, the file is compiled without
 // floating-point contraction, and the polynomials are fixed constants, so the numbers depend
 // neither on the platform's libm nor on the build's instruction set.

@@ -19,8 +19,8 @@ class EqualPolicy : public AllocationPolicy {
 
 /// The control-aware heuristic: power proportional to each plant's observed distance from
 /// equilibrium, d_i = sqrt((x_obs_i - x*_i)' Q_i (x_obs_i - x*_i)) (|x_obs_i - x*_i| for scalar
-/// plants with Q = 1), p_i = p_max d_i / sum_j d_j, which sums to p_max. When every d_i is zero the
-/// power is split equally.
+/// plants with Q = 1), p_i = p_max d_i / sum_j d_j, which sums to p_max. When the sum is zero or
+/// not finite (an observation of inf or NaN) the power is split equally.
 class ControlAwarePolicy : public AllocationPolicy {
  public:
   explicit ControlAwarePolicy(const SystemLayout& layout);
@@ -30,7 +30,7 @@ class ControlAwarePolicy : public AllocationPolicy {
 
  private:
   SystemLayout layout_;
-  std::vector<Matrix> q_sqrt_;  // upper Cholesky-like factor L' with Q = L L', per plant
+  std::vector<Matrix> q_sqrt_;  // symmetric square root Q^{1/2} of each plant's cost weight Q
 };
 
 }  // namespace wcs::policy

@@ -21,8 +21,10 @@ struct PolicyEvaluation {
 struct Evaluation {
   SimulationOptions options;
   std::vector<PolicyEvaluation> policies;  ///< the first is the one the others are compared with
-  /// wins[j]: fraction of episodes (both finite) where policies[0] costs strictly less than
-  /// policies[j], ties counting one half; wins[0] = 0.5.
+  /// wins[j]: fraction of episodes where policies[0] costs strictly less than policies[j], ties
+  /// counting one half. An episode is skipped only when both costs are non-finite; when one is
+  /// (a diverged episode, +inf), the finite one wins. 0.5 when every episode is skipped; wins[0] =
+  /// 0.5.
   std::vector<double> wins;
 
   /// The evaluation of the policy named `name`, or nullptr.

@@ -21,8 +21,9 @@ enum class ReturnKind {
 
 const char* ToString(ReturnKind r);
 
-/// Every option of the learner. Defaults are the tuned configuration; `PaperSettings()` gives the
-/// paper's literal ones. None of them carries plant, gain or channel knowledge.
+/// Every option of the learner. The presets `wcs train` starts from are rl::TunedLearner() and
+/// rl::PaperLearner() (wcs/rl/presets.h); these defaults are neither. None of the options carries
+/// plant, gain or channel knowledge.
 struct TrainOptions {
   int iterations = 300;
   int episodes = 0;  ///< per iteration; 0: the scenario's train.episodes

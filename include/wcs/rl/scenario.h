@@ -16,7 +16,7 @@ namespace wcs::rl {
 using Matrix = Eigen::MatrixXd;
 using Vector = Eigen::VectorXd;
 
-/// How plants are stepped between sample instants (DESIGN.md, "three dynamics modes").
+/// How plants are stepped between sample instants (docs/model.md, "Dynamics modes").
 enum class Dynamics {
   kLinear,      ///< the plant is linear; stepped with its exact (A, B)
   kNonlinear,   ///< CVODE integrates f(x, u) over every sample interval
