@@ -1,12 +1,12 @@
 #include "wcs/formats/policy_file.h"
 
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "wcs/common/check.h"
+#include "wcs/common/hash.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/version.h"
 
@@ -34,15 +34,7 @@ std::string ScenarioHash(const rl::ScenarioSpec& spec) {
   s.train_horizon = defaults.train_horizon;
   s.test_episodes = defaults.test_episodes;
   s.test_horizon = defaults.test_horizon;
-  const std::string text = ResolvedScenarioYaml(s);
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return Fnv1a64Hex(ResolvedScenarioYaml(s));
 }
 
 std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& info) {

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +18,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "wcs/common/check.h"
+#include "wcs/common/hash.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
@@ -53,17 +53,13 @@ bool Exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-// FNV-1a, 64 bits, as 16 hex digits: a fingerprint of a run's inputs (not a security hash).
-std::string Fnv1a(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
+// The fingerprint of a run's inputs and of the whole plan (plan.json, the done markers): 64-bit
+// FNV-1a, 16 hex digits, from the basis 1469598103934665603, which is FNV's offset basis
+// 14695981039346656037 with its last digit dropped. The sweep has always hashed from it; it is
+// kept so that sweep folders written before stay resumable.
+constexpr std::uint64_t kSweepHashBasis = 1469598103934665603ULL;
+
+std::string Fnv1a(const std::string& text) { return Fnv1a64Hex(text, kSweepHashBasis); }
 
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
