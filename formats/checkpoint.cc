@@ -1,8 +1,9 @@
 #include "wcs/formats/checkpoint.h"
 
 #include <cmath>
-#include <fstream>
+#include <optional>
 #include <sstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -78,13 +79,11 @@ void WriteCheckpoint(const std::string& dir, const TrainCheckpoint& c) {
 
 TrainCheckpoint ReadCheckpoint(const std::string& dir) {
   const std::string path = CheckpointPath(dir);
-  std::ifstream in(path);
-  WCS_REQUIRE(in, "--resume: " << path << ": no checkpoint to resume from (the run finished, or was not started with this --out)");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::optional<std::string> text = TryReadTextFile(path);
+  WCS_REQUIRE(text, "--resume: " << path << ": no checkpoint to resume from (the run finished, or was not started with this --out)");
   json j;
   try {
-    j = json::parse(ss.str());
+    j = json::parse(*text);
   } catch (const json::exception& e) {
     throw InputError(path + ": not a valid checkpoint (truncated or not JSON): " + e.what());
   }

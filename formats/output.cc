@@ -8,7 +8,10 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "wcs/common/check.h"
 
@@ -29,6 +32,24 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
   }
+}
+
+std::optional<std::string> TryReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream os;
+  os << in.rdbuf();
+  if (in.bad()) return std::nullopt;
+  return os.str();
+}
+
+std::string ReadTextFile(const std::string& path, const std::string& what) {
+  std::optional<std::string> text = TryReadTextFile(path);
+  if (!text) {
+    const int error = errno;
+    throw InputError(path + ": cannot open" + (what.empty() ? "" : " " + what) + ": " + std::strerror(error));
+  }
+  return std::move(*text);
 }
 
 void EnsureDirectory(const std::string& dir) {

@@ -1,12 +1,12 @@
 #include "wcs/formats/policy_file.h"
 
-#include <fstream>
-#include <sstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "wcs/common/check.h"
 #include "wcs/common/hash.h"
+#include "wcs/formats/output.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/version.h"
 
@@ -64,13 +64,10 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
 
 std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const rl::System& system,
                                                   bool allow_other_scenario, PolicyFileInfo* info) {
-  std::ifstream in(path);
-  WCS_REQUIRE(in, path << ": cannot open the policy file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = ReadTextFile(path, "the policy file");
   json j;
   try {
-    j = json::parse(ss.str());
+    j = json::parse(text);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     throw InputError(path + ": not a valid policy file (truncated or not JSON): " + e.what());
   }

@@ -11,10 +11,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <system_error>
 #include <tuple>
@@ -26,6 +26,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "wcs/common/check.h"
+#include "wcs/formats/output.h"
 #include "wcs/plants/expression_plant.h"
 #include "wcs/plants/plant.h"
 
@@ -1183,17 +1184,6 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Composition: base files and --set overrides, merged into one tree before it is parsed.
 
-// Reads a whole file; false with errno set when it cannot be opened or read.
-bool ReadText(const std::string& path, std::string* text) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream os;
-  os << in.rdbuf();
-  if (in.bad()) return false;
-  *text = os.str();
-  return true;
-}
-
 std::string Canonical(const std::string& path) {
   std::error_code ec;
   const std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
@@ -1346,8 +1336,8 @@ class Composer {
     std::filesystem::path resolved(written);
     if (resolved.is_relative()) resolved = std::filesystem::path(path).parent_path() / resolved;
     const std::string base_path = resolved.lexically_normal().string();
-    std::string base_text;
-    if (!ReadText(base_path, &base_text))
+    const std::optional<std::string> base_text = TryReadTextFile(base_path);
+    if (!base_text)
       L.Fail(line, "base", "cannot open '" + written + "' (" + base_path + "): " + std::strerror(errno));
     const std::string canon = Canonical(base_path);
     for (std::size_t k = 0; k < chain.size(); ++k)
@@ -1358,7 +1348,7 @@ class Composer {
       }
     chain.push_back(canon);
     names.push_back(base_path);
-    const YAML::Node base = File(base_path, base_text, chain, names);
+    const YAML::Node base = File(base_path, *base_text, chain, names);
     chain.pop_back();
     names.pop_back();
     if (!base.IsMap())
@@ -1530,9 +1520,9 @@ LoadedScenario ParseScenario(const std::string& text, const std::string& path,
 
 LoadedScenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) CheckOverrideSyntax(o);  // before touching any file
-  std::string text;
-  if (!ReadText(path, &text)) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
-  return ParseScenario(text, path, overrides);
+  const std::optional<std::string> text = TryReadTextFile(path);
+  if (!text) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
+  return ParseScenario(*text, path, overrides);
 }
 
 LoadedScenario LoadScenario(const std::string& path) { return LoadScenario(path, {}); }

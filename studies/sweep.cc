@@ -1,16 +1,14 @@
 #include "wcs/studies/sweep.h"
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -39,18 +37,9 @@ using nlohmann::json;
 // ---------------------------------------------------------------------------------------------
 // Small helpers
 
-std::string ReadWhole(const std::string& path, bool* ok = nullptr) {
-  std::ifstream in(path, std::ios::binary);
-  if (ok) *ok = static_cast<bool>(in);
-  if (!in) return "";
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
 bool Exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  std::error_code ec;
+  return std::filesystem::exists(p, ec);
 }
 
 // The fingerprint of a run's inputs and of the whole plan (plan.json, the done markers): 64-bit
@@ -199,11 +188,11 @@ class SweepReader {
   }
 
   SweepSpec Read(const std::vector<std::string>& extra) const {
+    const std::optional<std::string> file_text = formats::TryReadTextFile(path_);
+    if (!file_text) throw InputError(path_ + ": cannot open the sweep file");
     YAML::Node root;
     try {
-      root = YAML::LoadFile(path_);
-    } catch (const YAML::BadFile&) {
-      throw InputError(path_ + ": cannot open the sweep file");
+      root = YAML::Load(*file_text);
     } catch (const YAML::ParserException& e) {
       Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "invalid YAML: " + e.msg);
     }
@@ -502,12 +491,11 @@ bool InShard(const SweepRun& run, int shard, int shards) { return shards <= 1 ||
 
 void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool force) {
   const std::string plan_path = dir + "/plan.json";
-  bool ok = false;
-  const std::string old = ReadWhole(plan_path, &ok);
-  if (ok) {
+  const std::optional<std::string> old = formats::TryReadTextFile(plan_path);
+  if (old) {
     std::string old_hash;
     try {
-      old_hash = json::parse(old).at("hash").get<std::string>();
+      old_hash = json::parse(*old).at("hash").get<std::string>();
     } catch (const std::exception&) {
       throw InputError(plan_path + ": not a sweep plan (cannot read its hash); use another --out");
     }
@@ -544,14 +532,13 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
   for (const SweepRun& r : plan.runs)
     runs.push_back({{"index", r.index}, {"point", r.point}, {"seed", r.seed}, {"dir", r.dir}, {"hash", r.hash}});
   j["runs"] = runs;
-  formats::WriteFileAtomic(dir + "/sweep.yaml", ReadWhole(s.path));
+  formats::WriteFileAtomic(dir + "/sweep.yaml", formats::ReadTextFile(s.path, "the sweep file"));
   formats::WriteFileAtomic(plan_path, j.dump(1) + "\n");
 }
 
 bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
-  bool ok = false;
-  const std::string marker = ReadWhole(dir + "/" + run_dir + "/done", &ok);
-  return ok && marker == hash + "\n";
+  const std::optional<std::string> marker = formats::TryReadTextFile(dir + "/" + run_dir + "/done");
+  return marker && *marker == hash + "\n";
 }
 
 double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads) {
@@ -640,12 +627,11 @@ struct PlanFile {
 };
 
 PlanFile ReadPlan(const std::string& dir) {
-  bool ok = false;
-  const std::string text = ReadWhole(dir + "/plan.json", &ok);
-  if (!ok) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
+  const std::optional<std::string> text = formats::TryReadTextFile(dir + "/plan.json");
+  if (!text) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
   PlanFile pf;
   try {
-    pf.j = json::parse(text);
+    pf.j = json::parse(*text);
     for (const auto& r : pf.j.at("runs")) {
       SweepRun run;
       run.index = r.at("index").get<int>();
@@ -718,7 +704,7 @@ int MergeSweep(const std::string& dir, bool figures) {
   std::map<int, std::vector<std::vector<std::string>>> by_point;
   for (const SweepRun& r : pf.runs) {
     if (!RunIsDone(dir, r.dir, r.hash)) continue;
-    std::istringstream in(ReadWhole(dir + "/" + r.dir + "/row.csv"));
+    std::istringstream in(formats::TryReadTextFile(dir + "/" + r.dir + "/row.csv").value_or(""));
     std::string h, row;
     std::getline(in, h);
     std::getline(in, row);
@@ -860,7 +846,7 @@ std::string SweepStatus(const std::string& dir, int shards) {
     if (state[i] != 1) {
       os << "  " << (state[i] == 2 ? "failed  " : "pending ") << pf.runs[i].dir;
       if (state[i] == 2) {
-        std::string e = ReadWhole(dir + "/" + pf.runs[i].dir + "/error.txt");
+        std::string e = formats::TryReadTextFile(dir + "/" + pf.runs[i].dir + "/error.txt").value_or("");
         if (!e.empty() && e.back() == '\n') e.pop_back();
         os << ": " << e;
       }
