@@ -6,7 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,25 +17,9 @@
 #include "formats/scenario_internal.h"
 #include "formats/yaml_reader.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/output.h"
 
 namespace wcs::formats {
-
-namespace {
-
-// ---------------------------------------------------------------------------------------------
-// Composition: base files and --set overrides, merged into one tree before it is parsed.
-
-}  // namespace
-
-bool ReadText(const std::string& path, std::string* text) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream os;
-  os << in.rdbuf();
-  if (in.bad()) return false;
-  *text = os.str();
-  return true;
-}
 
 namespace {
 
@@ -191,8 +175,8 @@ class Composer {
     std::filesystem::path resolved(written);
     if (resolved.is_relative()) resolved = std::filesystem::path(path).parent_path() / resolved;
     const std::string base_path = resolved.lexically_normal().string();
-    std::string base_text;
-    if (!ReadText(base_path, &base_text))
+    const std::optional<std::string> base_text = TryReadTextFile(base_path);
+    if (!base_text)
       L.Fail(line, "base", "cannot open '" + written + "' (" + base_path + "): " + std::strerror(errno));
     const std::string canon = Canonical(base_path);
     for (std::size_t k = 0; k < chain.size(); ++k)
@@ -203,7 +187,7 @@ class Composer {
       }
     chain.push_back(canon);
     names.push_back(base_path);
-    const YAML::Node base = File(base_path, base_text, chain, names);
+    const YAML::Node base = File(base_path, *base_text, chain, names);
     chain.pop_back();
     names.pop_back();
     if (!base.IsMap())

@@ -7,12 +7,14 @@
 #include <cerrno>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "formats/scenario_internal.h"
 #include "formats/yaml_reader.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/output.h"
 
 namespace wcs::formats {
 
@@ -33,9 +35,9 @@ LoadedScenario ParseScenario(const std::string& text, const std::string& path,
 
 LoadedScenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) CheckOverrideSyntax(o);  // before touching any file
-  std::string text;
-  if (!ReadText(path, &text)) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
-  return ParseScenario(text, path, overrides);
+  const std::optional<std::string> text = TryReadTextFile(path);
+  if (!text) throw InputError(OneLine(path + ": cannot open: " + std::strerror(errno)));
+  return ParseScenario(*text, path, overrides);
 }
 
 LoadedScenario LoadScenario(const std::string& path) { return LoadScenario(path, {}); }

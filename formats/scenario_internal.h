@@ -26,7 +26,4 @@ LoadedScenario ParseScenarioTree(const YAML::Node& root, const YamlReader& reade
 std::string LocateError(const std::map<std::string, SourceLocation>& locations, const std::string& file,
                         const InputError& error);
 
-/// Reads a whole file; false with errno set when it cannot be opened or read.
-bool ReadText(const std::string& path, std::string* text);
-
 }  // namespace wcs::formats

@@ -25,7 +25,7 @@ namespace {
 const std::vector<std::string> kTopKeys = {
     "name", "sample_period", "dynamics", "power_budget", "seed", "plant_defaults", "plants",
     "observation", "loss_action", "discount", "train", "test", "integrator",
-    "learner"};  // learner: options of wcs train, read by app/learner_io.cc
+    "learner"};  // learner: options of wcs train, read by formats/learner_section.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
                                                 "cost", "fading_rate"};
 const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole", "expression"};

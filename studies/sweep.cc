@@ -1,17 +1,14 @@
 #include "wcs/studies/sweep.h"
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -19,12 +16,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include "wcs/common/check.h"
+#include "wcs/common/hash.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
-#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/policy_registry.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/training.h"
 #include "wcs/version.h"
@@ -38,31 +37,18 @@ using nlohmann::json;
 // ---------------------------------------------------------------------------------------------
 // Small helpers
 
-std::string ReadWhole(const std::string& path, bool* ok = nullptr) {
-  std::ifstream in(path, std::ios::binary);
-  if (ok) *ok = static_cast<bool>(in);
-  if (!in) return "";
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
 bool Exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  std::error_code ec;
+  return std::filesystem::exists(p, ec);
 }
 
-// FNV-1a, 64 bits, as 16 hex digits: a fingerprint of a run's inputs (not a security hash).
-std::string Fnv1a(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
+// The fingerprint of a run's inputs and of the whole plan (plan.json, the done markers): 64-bit
+// FNV-1a, 16 hex digits, from the basis 1469598103934665603, which is FNV's offset basis
+// 14695981039346656037 with its last digit dropped. The sweep has always hashed from it; it is
+// kept so that sweep folders written before stay resumable.
+constexpr std::uint64_t kSweepHashBasis = 1469598103934665603ULL;
+
+std::string Fnv1a(const std::string& text) { return Fnv1a64Hex(text, kSweepHashBasis); }
 
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -202,11 +188,11 @@ class SweepReader {
   }
 
   SweepSpec Read(const std::vector<std::string>& extra) const {
+    const std::optional<std::string> file_text = formats::TryReadTextFile(path_);
+    if (!file_text) throw InputError(path_ + ": cannot open the sweep file");
     YAML::Node root;
     try {
-      root = YAML::LoadFile(path_);
-    } catch (const YAML::BadFile&) {
-      throw InputError(path_ + ": cannot open the sweep file");
+      root = YAML::Load(*file_text);
     } catch (const YAML::ParserException& e) {
       Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "invalid YAML: " + e.msg);
     }
@@ -435,9 +421,9 @@ std::string Relocate(const SweepSpec& s, const SweepPoint& p, const std::string&
   return located;
 }
 
-formats::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& sc) {
+rl::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& sc) {
   const bool paper = s.preset == "paper";
-  return formats::ParseLearner(sc, paper ? formats::PaperLearner(false) : formats::TunedLearner(), !paper);
+  return formats::ParseLearner(sc, paper ? rl::PaperLearner(false) : rl::TunedLearner(), !paper);
 }
 
 std::vector<std::string> StatColumns() { return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware"}; }
@@ -467,7 +453,7 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
   std::string all = "columns: " + Joined(plan.columns, ",") + "\n";
   for (const SweepPoint& p : spec.points) {
     formats::LoadedScenario sc;
-    formats::LearnerSpec learner;
+    rl::LearnerSpec learner;
     try {
       sc = formats::LoadScenario(spec.base, PointOverrides(spec, p));
       formats::BuildSystem(sc);
@@ -488,7 +474,7 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
       std::string inputs = std::string("run: ") + (spec.kind == SweepKind::kTrain ? "train" : "baselines") + "\n";
       inputs += "policies: " + Joined(spec.policies, ",") + "\n" + formats::ResolvedScenarioYaml(s);
       if (spec.kind == SweepKind::kTrain) {
-        formats::LearnerSpec l = learner;
+        rl::LearnerSpec l = learner;
         l.train.seed = r.seed;
         inputs += "preset: " + spec.preset + "\n" + formats::LearnerYaml(l);
       }
@@ -505,12 +491,11 @@ bool InShard(const SweepRun& run, int shard, int shards) { return shards <= 1 ||
 
 void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool force) {
   const std::string plan_path = dir + "/plan.json";
-  bool ok = false;
-  const std::string old = ReadWhole(plan_path, &ok);
-  if (ok) {
+  const std::optional<std::string> old = formats::TryReadTextFile(plan_path);
+  if (old) {
     std::string old_hash;
     try {
-      old_hash = json::parse(old).at("hash").get<std::string>();
+      old_hash = json::parse(*old).at("hash").get<std::string>();
     } catch (const std::exception&) {
       throw InputError(plan_path + ": not a sweep plan (cannot read its hash); use another --out");
     }
@@ -547,14 +532,13 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
   for (const SweepRun& r : plan.runs)
     runs.push_back({{"index", r.index}, {"point", r.point}, {"seed", r.seed}, {"dir", r.dir}, {"hash", r.hash}});
   j["runs"] = runs;
-  formats::WriteFileAtomic(dir + "/sweep.yaml", ReadWhole(s.path));
+  formats::WriteFileAtomic(dir + "/sweep.yaml", formats::ReadTextFile(s.path, "the sweep file"));
   formats::WriteFileAtomic(plan_path, j.dump(1) + "\n");
 }
 
 bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
-  bool ok = false;
-  const std::string marker = ReadWhole(dir + "/" + run_dir + "/done", &ok);
-  return ok && marker == hash + "\n";
+  const std::optional<std::string> marker = formats::TryReadTextFile(dir + "/" + run_dir + "/done");
+  return marker && *marker == hash + "\n";
 }
 
 double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads) {
@@ -643,12 +627,11 @@ struct PlanFile {
 };
 
 PlanFile ReadPlan(const std::string& dir) {
-  bool ok = false;
-  const std::string text = ReadWhole(dir + "/plan.json", &ok);
-  if (!ok) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
+  const std::optional<std::string> text = formats::TryReadTextFile(dir + "/plan.json");
+  if (!text) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
   PlanFile pf;
   try {
-    pf.j = json::parse(text);
+    pf.j = json::parse(*text);
     for (const auto& r : pf.j.at("runs")) {
       SweepRun run;
       run.index = r.at("index").get<int>();
@@ -721,7 +704,7 @@ int MergeSweep(const std::string& dir, bool figures) {
   std::map<int, std::vector<std::vector<std::string>>> by_point;
   for (const SweepRun& r : pf.runs) {
     if (!RunIsDone(dir, r.dir, r.hash)) continue;
-    std::istringstream in(ReadWhole(dir + "/" + r.dir + "/row.csv"));
+    std::istringstream in(formats::TryReadTextFile(dir + "/" + r.dir + "/row.csv").value_or(""));
     std::string h, row;
     std::getline(in, h);
     std::getline(in, row);
@@ -863,7 +846,7 @@ std::string SweepStatus(const std::string& dir, int shards) {
     if (state[i] != 1) {
       os << "  " << (state[i] == 2 ? "failed  " : "pending ") << pf.runs[i].dir;
       if (state[i] == 2) {
-        std::string e = ReadWhole(dir + "/" + pf.runs[i].dir + "/error.txt");
+        std::string e = formats::TryReadTextFile(dir + "/" + pf.runs[i].dir + "/error.txt").value_or("");
         if (!e.empty() && e.back() == '\n') e.pop_back();
         os << ": " << e;
       }
