@@ -1,13 +1,34 @@
 #pragma once
-// The shared wireless medium: fading, packet success and observation noise at the access point.
+// The shared wireless medium: fading, packet success and observation noise at the access point,
+// for m plants and a batch of N episodes (one column per episode).
+//
+// The model ("Model", constant, shared by all threads) is a Channel; the per-batch state
+// ("Data") is a Keys, the step-independent parts of each episode's random streams. Every draw is
+// a pure function of (seed, purpose, episode, step) (wcs/common/random.h), with these purposes;
+// within a stream the draws are taken in plant order (or state-entry order), whole columns at once:
+//
+//   fading               h(i, e)     = E / lambda_i,  E ~ Exp(1)   Purpose::kFading,        m draws
+//   observed fading      h_obs(i, e) = h(i, e) + s_h Z                Purpose::kObserveFading, m draws
+//   observed state       x_obs(j, e) = x(j, e) + s_x Z                Purpose::kObserveState,  nx draws
+//   packet               arrives iff e1(i, e) < h(i, e) p(i, e),      Purpose::kPacket,        m draws
+//                        e1 ~ Exp(1), probability 1 - exp(-h p)
+//
+// with Z ~ N(0, 1), s_h = sqrt(observation fading variance), s_x = sqrt(observation state
+// variance). A stream with a zero standard deviation is not drawn at all. These purposes, their
+// order and lengths are part of the reproducibility contract: changing them changes every result.
 
 #include <cmath>
-#include <string>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Dense>
 
+#include "wcs/common/random.h"
+
 namespace wcs::channel {
+
+using Matrix = Eigen::MatrixXd;
+using Vector = Eigen::VectorXd;
 
 /// Packet success probability q(h, p) = 1 - exp(-h p) (the paper's law), for h, p >= 0.
 /// Computed as -expm1(-h p) to keep accuracy at small h p. Negative products give 0.
@@ -19,23 +40,88 @@ inline double SuccessProbability(double h, double p) {
 /// One packet outcome from a unit-exponential draw e1 ~ Exp(1): it arrives iff e1 < h p, an
 /// event of probability 1 - exp(-h p) = SuccessProbability(h, p). Comparing with an exponential
 /// avoids a uniform draw plus expm1 per packet; for a fixed draw more power never loses a packet
-/// that less power delivered (the coupling common random numbers rely on).
+/// that less power delivered (the coupling common random numbers rely on). h p <= 0 or NaN: lost.
 inline bool PacketArrives(double h, double p, double e1) {
   const double hp = h * p;
   return (hp > 0.0) & (e1 < hp);  // no branch: the outcome is a coin flip, a branch mispredicts
 }
 
-/// Channel description for m plants.
-struct ChannelSpec {
-  std::vector<double> fading_rate;      ///< lambda_i > 0: h_i ~ Exp(lambda_i), mean 1/lambda_i
-  double observation_state_variance = 0.0;   ///< variance of x_obs - x (per state entry)
-  double observation_fading_variance = 0.0;  ///< variance of h_obs - h
-
-  /// Throws wcs::InputError naming the field when a value is out of range.
-  void Validate() const;
-};
-
 /// Expected success probability over Exp(lambda) fading at power p: E[1 - e^{-hp}] = p/(lambda+p).
 inline double MeanSuccessProbability(double lambda, double p) { return p / (lambda + p); }
+
+/// The per-episode stream keys of a batch of up to `capacity` episodes (the channel's "Data"):
+/// episode e of the batch is global episode first_episode + e, and its keys are
+/// random::EpisodeKey(seed, purpose, first_episode + e) for the four channel purposes.
+class Keys {
+ public:
+  Keys() = default;
+  explicit Keys(int capacity);
+
+  /// Sets the keys of n <= capacity() episodes starting at global index first_episode.
+  void Reset(std::uint64_t seed, std::uint64_t first_episode, int n);
+
+  int capacity() const { return static_cast<int>(fading.size()); }
+
+  std::vector<random::EpisodeKey> fading;          ///< Purpose::kFading
+  std::vector<random::EpisodeKey> observe_state;   ///< Purpose::kObserveState
+  std::vector<random::EpisodeKey> observe_fading;  ///< Purpose::kObserveFading
+  std::vector<random::EpisodeKey> packet;          ///< Purpose::kPacket
+};
+
+/// The constant channel of m plants: plant i's fading h_i ~ Exp(lambda_i) (mean 1 / lambda_i),
+/// independent over plants and steps, and the access point's observation noise. The batched
+/// operations below write columns 0..n-1 of their outputs (episodes, with any column stride);
+/// all inputs are read only in those columns; none allocates.
+class Channel {
+ public:
+  /// fading_rate: lambda_i > 0 per plant (m >= 1 entries); the variances >= 0, per entry of the
+  /// observed state and fading. Throws wcs::InputError naming the field when one is out of range.
+  Channel(std::vector<double> fading_rate, double observation_state_variance,
+          double observation_fading_variance);
+
+  int m() const { return static_cast<int>(fading_rate_.size()); }
+  /// lambda_i, m entries.
+  const Vector& fading_rate() const { return fading_rate_; }
+  double observation_state_variance() const { return state_variance_; }
+  double observation_fading_variance() const { return fading_variance_; }
+  /// s_x = sqrt(state variance) and s_h = sqrt(fading variance).
+  double state_noise_sd() const { return state_sd_; }
+  double fading_noise_sd() const { return fading_sd_; }
+
+  /// h(i, e) = E(i, e) / lambda_i, e < n, with E(:, e) the first m Exponential() draws of
+  /// RandomStream(keys.fading[e], step). h: m x >= n.
+  void DrawFading(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const;
+
+  /// h_obs(:, e) = h(:, e) + s_h Z(:, e), Z(:, e) the first m Normal() draws of
+  /// RandomStream(keys.observe_fading[e], step); h_obs = h (nothing drawn) when s_h = 0. The
+  /// value is passed on as is: it can be negative. n = h.cols(); h, h_obs: m x n.
+  void ObserveFading(const Keys& keys, std::uint64_t step, const Eigen::Ref<const Matrix>& h,
+                     Eigen::Ref<Matrix> h_obs) const;
+
+  /// noise(:, e) = the first noise.rows() Normal() draws of RandomStream(keys.observe_state[e],
+  /// step), e < n, when s_x > 0; untouched (nothing drawn) when s_x = 0. Separate from
+  /// ObserveStates so that episodes run on common random numbers can share one draw.
+  void DrawStateNoise(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> noise) const;
+
+  /// x_obs = x + s_x noise (noise from DrawStateNoise, read only when s_x > 0). x, noise,
+  /// x_obs: nx x n, n = x.cols().
+  void ObserveStates(const Eigen::Ref<const Matrix>& x, const Eigen::Ref<const Matrix>& noise,
+                     Eigen::Ref<Matrix> x_obs) const;
+
+  /// e1(:, e) = the first m Exponential() draws of RandomStream(keys.packet[e], step), e < n:
+  /// the draws PacketArrives compares with h p. Taken whatever the allocation, so that policies
+  /// compared on common random numbers see the same draws. e1: m x >= n.
+  void DrawPacketExponentials(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> e1) const;
+
+  /// success(i, e) = 1 if PacketArrives(h(i, e), p(i, e), e1(i, e)) else 0. All m x n,
+  /// n = h.cols().
+  static void PacketOutcomes(const Eigen::Ref<const Matrix>& h, const Eigen::Ref<const Matrix>& p,
+                             const Eigen::Ref<const Matrix>& e1, Eigen::Ref<Matrix> success);
+
+ private:
+  Vector fading_rate_;
+  double state_variance_ = 0.0, fading_variance_ = 0.0;
+  double state_sd_ = 0.0, fading_sd_ = 0.0;
+};
 
 }  // namespace wcs::channel
