@@ -25,10 +25,18 @@ Matrix PsdFactor(const Matrix& S) {
   return es.eigenvectors() * d.asDiagonal();
 }
 
+// The channel of a scenario, built after the whole spec is validated (so that errors name the
+// plant and field as ScenarioSpec::Validate words them).
+channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
+  spec.Validate();
+  std::vector<double> rates;
+  for (const PlantSpec& ps : spec.plants) rates.push_back(ps.fading_rate);
+  return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
+}
+
 }  // namespace
 
-System::System(ScenarioSpec spec) : spec_(std::move(spec)) {
-  spec_.Validate();
+System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedChannel(spec_)) {
   const double Ts = spec_.sample_period;
   layout_.p_max = spec_.p_max;
   for (const PlantSpec& ps : spec_.plants) {
@@ -62,7 +70,8 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)) {
   layout_.state_dim = state_dim_;
 }
 
-Environment::Environment(const System& system, int capacity) : sys_(system), capacity_(capacity) {
+Environment::Environment(const System& system, int capacity)
+    : sys_(system), capacity_(capacity), keys_(capacity > 0 ? capacity : 1) {
   WCS_CHECK(capacity > 0, "batch capacity must be > 0");
   const int nx = sys_.state_dim(), nu = sys_.input_dim(), m = sys_.m();
   x_.setZero(nx, capacity);
@@ -73,8 +82,6 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   packet_draw_.setZero(m, capacity);
   obs_noise_x_.setZero(nx, capacity);
   process_noise_.setZero(nx, capacity);
-  fading_rate_.resize(m);
-  for (int i = 0; i < m; ++i) fading_rate_[i] = sys_.plants()[i].fading_rate;
   h_obs_.setZero(m, capacity);
   success_.setZero(m, capacity);
   u_cmd_.setZero(nu, capacity);
@@ -82,7 +89,7 @@ Environment::Environment(const System& system, int capacity) : sys_(system), cap
   u_last_.setZero(nu, capacity);
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
-  for (auto* keys : {&key_fading_, &key_obs_x_, &key_obs_h_, &key_packet_, &key_noise_}) keys->resize(capacity);
+  key_noise_.resize(capacity);
   scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear;
   for (const PlantModel& pm : sys_.plants()) {
     scalar_discrete_ = scalar_discrete_ && pm.n == 1 && pm.q == 1;
@@ -141,14 +148,8 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   if (batch_) batch_->ForgetHistory();
   const int nx = sys_.state_dim();
   Vector z(nx);
-  for (int e = 0; e < n; ++e) {
-    const std::uint64_t ep = first_ + e;
-    key_fading_[e] = random::EpisodeKey(seed, Purpose::kFading, ep);
-    key_obs_x_[e] = random::EpisodeKey(seed, Purpose::kObserveState, ep);
-    key_obs_h_[e] = random::EpisodeKey(seed, Purpose::kObserveFading, ep);
-    key_packet_[e] = random::EpisodeKey(seed, Purpose::kPacket, ep);
-    key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, ep);
-  }
+  keys_.Reset(seed, first_, n);
+  for (int e = 0; e < n; ++e) key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, first_ + e);
   for (int e = 0; e < n; ++e) {
     RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
     const double s = initial_scale ? (*initial_scale)[e] : 1.0;
@@ -164,43 +165,22 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
 }
 
 void Environment::Observe() {
-  const int m = sys_.m(), nx = sys_.state_dim();
+  const channel::Channel& ch = sys_.channel();
   observed_ = t_;
-  const double sx = std::sqrt(sys_.spec().observation_state_variance);
-  const double sh = std::sqrt(sys_.spec().observation_fading_variance);
-  // All episodes' draws of a purpose at once (random::Normals / Exponentials: the numbers one
-  // scalar call per entry gives), then the noise is applied to the whole batch. Fading and its
-  // observation do not depend on the state: a follower copies them.
-  const Eigen::Index nxe = Eigen::Index{nx} * n_, me = Eigen::Index{m} * n_;
+  // The channel draws all episodes' numbers of a purpose at once (the numbers one scalar call
+  // per entry gives). Fading and its observation do not depend on the state: a follower copies
+  // them; the state's observation noise it takes from the leader's buffer.
   if (leader_ != nullptr) {
     CheckLeader(false);
     h_.leftCols(n_) = leader_->h_.leftCols(n_);
     h_obs_.leftCols(n_) = leader_->h_obs_.leftCols(n_);
   } else {
-    random::Exponentials(key_fading_.data(), t_, n_, m, h_.data(), m);
-    const double* rate = fading_rate_.data();
-    for (int e = 0; e < n_; ++e) {
-      double* he = h_.col(e).data();
-      for (int i = 0; i < m; ++i) he[i] /= rate[i];
-    }
-    const double* h = h_.data();
-    double* ho = h_obs_.data();
-    if (sh > 0) {
-      random::Normals(key_obs_h_.data(), t_, n_, m, ho, m);
-      for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j] + sh * ho[j];
-    } else {
-      for (Eigen::Index j = 0; j < me; ++j) ho[j] = h[j];
-    }
-    if (sx > 0) random::Normals(key_obs_x_.data(), t_, n_, nx, obs_noise_x_.data(), nx);
+    ch.DrawFading(keys_, t_, n_, h_);
+    ch.ObserveFading(keys_, t_, h_.leftCols(n_), h_obs_.leftCols(n_));
+    ch.DrawStateNoise(keys_, t_, n_, obs_noise_x_);
   }
-  const double* x = x_.data();
-  double* xo = x_obs_.data();
-  if (sx > 0) {
-    const double* noise = (leader_ != nullptr ? leader_->obs_noise_x_ : obs_noise_x_).data();
-    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j] + sx * noise[j];
-  } else {
-    for (Eigen::Index j = 0; j < nxe; ++j) xo[j] = x[j];
-  }
+  const Matrix& noise = leader_ != nullptr ? leader_->obs_noise_x_ : obs_noise_x_;
+  ch.ObserveStates(x_.leftCols(n_), noise.leftCols(n_), x_obs_.leftCols(n_));
 }
 
 const Matrix& Environment::PacketAndNoiseDraws() {
@@ -208,7 +188,7 @@ const Matrix& Environment::PacketAndNoiseDraws() {
     CheckLeader(true);
     return leader_->packet_draw_;
   }
-  random::Exponentials(key_packet_.data(), t_, n_, sys_.m(), packet_draw_.data(), sys_.m());
+  sys_.channel().DrawPacketExponentials(keys_, t_, n_, packet_draw_);
   random::Normals(key_noise_.data(), t_, n_, sys_.state_dim(), process_noise_.data(), sys_.state_dim());
   return packet_draw_;
 }
@@ -257,11 +237,11 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   // The draw is taken whatever the allocation, so policies compared on common random numbers
   // see the same draws.
   const Matrix& packet_draw = PacketAndNoiseDraws();
+  channel::Channel::PacketOutcomes(h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
   for (int e = 0; e < n_; ++e) {
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
-      const bool ok = channel::PacketArrives(h_(i, e), p(i, e), packet_draw(i, e));
-      success_(i, e) = ok ? 1.0 : 0.0;
+      const bool ok = success_(i, e) != 0.0;
       if (pm.q == 1) {  // selects instead of branches and segment copies (outcomes are coin flips)
         const Eigen::Index j = Eigen::Index{e} * nu + pm.input_offset;
         const double cmd = u_cmd_.data()[j], last = u_last_.data()[j];
@@ -393,8 +373,8 @@ void ScalarPlantsInputs(int m, bool hold, const double* __restrict kneg, const d
                         double* __restrict next) {
   for (int i = 0; i < m; ++i) {
     const double c = Fma(kneg[i], xc[i] - x0[i], u0[i]);  // u = u* - K (x_c - x*)
-    const double hp = h[i] * p[i];
-    const bool ok = (hp > 0.0) & (draw[i] < hp);  // channel::PacketArrives
+    // The channel's success law, inlined (branch-free) so that the loop over plants vectorises.
+    const bool ok = channel::PacketArrives(h[i], p[i], draw[i]);
     const double l = last[i];
     const double u = ok ? c : (hold ? l : u0[i]);
     cmd[i] = c;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "wcs/channel/channel.h"
 #include "wcs/common/random.h"
 
 #include "wcs/plants/cvode_integrator.h"
@@ -31,17 +32,20 @@ struct PlantModel {
   Matrix W_factor;              ///< L with L L' = W (process noise)
   Matrix S0_factor;             ///< L with L L' = S0 (initial state)
   Matrix cost_Q;                ///< stage cost weight
-  double fading_rate = 1.0;
+  double fading_rate = 1.0;     ///< lambda of this plant's fading (also in System::channel())
 };
 
 /// The constant model of a scenario (Pinocchio's "Model"): built once, shared by all threads.
 class System {
  public:
-  /// Validates the spec, then linearises, discretises (CVODE) and computes the LQR gains.
+  /// Validates the spec, builds the channel (the plants' fading rates, the observation
+  /// variances), then linearises, discretises (CVODE) and computes the LQR gains.
   /// Throws wcs::InputError for an invalid spec or an unstabilisable plant.
   explicit System(ScenarioSpec spec);
 
   const ScenarioSpec& spec() const { return spec_; }
+  /// The shared channel: fading, observation noise and packet law of all m plants.
+  const channel::Channel& channel() const { return channel_; }
   const std::vector<PlantModel>& plants() const { return plants_; }
   const policy::SystemLayout& layout() const { return layout_; }
   int m() const { return static_cast<int>(plants_.size()); }
@@ -50,6 +54,7 @@ class System {
 
  private:
   ScenarioSpec spec_;
+  channel::Channel channel_;
   std::vector<PlantModel> plants_;
   policy::SystemLayout layout_;
   int state_dim_ = 0;
@@ -60,10 +65,13 @@ class System {
 /// allocated once. One per thread. Episode e of the batch is global episode first_episode + e,
 /// whose random draws depend only on (seed, purpose, global episode, step).
 ///
-/// A step is Observe() then Step(p):
-///   Observe: draws h_t ~ Exp(lambda), x_obs = x_t + v_x, h_obs = h_t + v_h.
-///   Step:    packets succeed w.p. 1 - exp(-h p); controllers act; plants advance over Ts;
-///            process noise is added; stage_cost() is r_{t+1} = sum_i (x_i - x*_i)' Q_i (...).
+/// A step is Observe() then Step(p); the channel's laws and draws are System::channel()'s
+/// (channel::Channel), the environment keeps their buffers:
+///   Observe: h_t ~ Exp(lambda) (DrawFading), h_obs = h_t + v_h (ObserveFading),
+///            x_obs = x_t + v_x (DrawStateNoise, ObserveStates).
+///   Step:    packets arrive iff e1 < h p, e1 ~ Exp(1) (DrawPacketExponentials, PacketArrives),
+///            w.p. 1 - exp(-h p); controllers act; plants advance over Ts; process noise is
+///            added; stage_cost() is r_{t+1} = sum_i (x_i - x*_i)' Q_i (x_i - x*_i).
 class Environment {
  public:
   /// A read-only view of the first size() columns of a batch buffer.
@@ -135,10 +143,11 @@ class Environment {
     std::vector<double> kneg, x0, u0, a, b, w, q;
   } scalar_;
   void StepScalarDiscrete(const Eigen::Ref<const Matrix>& p);
-  Vector fading_rate_;   // lambda_i per plant
   // Step-independent parts of the per-episode stream keys, set by Reset (hoisted out of the
-  // step loop; the streams are the same as RandomStream(seed, purpose, episode, step)).
-  std::vector<random::EpisodeKey> key_fading_, key_obs_x_, key_obs_h_, key_packet_, key_noise_;
+  // step loop; the streams are the same as RandomStream(seed, purpose, episode, step)): the
+  // channel's four purposes, and the process noise.
+  channel::Keys keys_;
+  std::vector<random::EpisodeKey> key_noise_;
   Vector cost_;
   std::vector<unsigned char> diverged_;
   std::vector<plants::CvodeIntegrator> integrators_;  // one per plant, nonlinear mode only
