@@ -8,6 +8,30 @@ namespace wcs::channel {
 
 using random::Purpose;
 
+namespace {
+
+// out = a + s * b entry by entry (out = a when s = 0, b not read; b may be out): one loop over
+// all entries when all three are contiguous (whole columns, the environment's buffers), else
+// column by column.
+void AddScaled(const Eigen::Ref<const Matrix>& a, double s, const Eigen::Ref<const Matrix>& b,
+               Eigen::Ref<Matrix> out) {
+  const Eigen::Index rows = a.rows(), cols = a.cols();
+  const bool flat = a.outerStride() == rows && out.outerStride() == rows && (s == 0 || b.outerStride() == rows);
+  const Eigen::Index len = flat ? rows * cols : rows, blocks = flat ? 1 : cols;
+  for (Eigen::Index c = 0; c < blocks; ++c) {
+    const double* ac = a.data() + c * a.outerStride();
+    double* oc = out.data() + c * out.outerStride();
+    if (s > 0) {
+      const double* bc = b.data() + c * b.outerStride();
+      for (Eigen::Index j = 0; j < len; ++j) oc[j] = ac[j] + s * bc[j];
+    } else {
+      for (Eigen::Index j = 0; j < len; ++j) oc[j] = ac[j];
+    }
+  }
+}
+
+}  // namespace
+
 Keys::Keys(int capacity) {
   WCS_CHECK(capacity > 0, "channel keys: capacity must be > 0, got " << capacity);
   for (auto* k : {&fading, &observe_state, &observe_fading, &packet}) k->resize(capacity);
@@ -58,15 +82,7 @@ void Channel::ObserveFading(const Keys& keys, std::uint64_t step, const Eigen::R
             "ObserveFading: bad sizes");
   const double sh = fading_sd_;
   if (sh > 0) random::Normals(keys.observe_fading.data(), step, n, m, h_obs.data(), h_obs.outerStride());
-  for (int e = 0; e < n; ++e) {
-    const double* he = h.col(e).data();
-    double* ho = h_obs.col(e).data();
-    if (sh > 0) {
-      for (int i = 0; i < m; ++i) ho[i] = he[i] + sh * ho[i];
-    } else {
-      for (int i = 0; i < m; ++i) ho[i] = he[i];
-    }
-  }
+  AddScaled(h, sh, h_obs, h_obs);
 }
 
 void Channel::DrawStateNoise(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> noise) const {
@@ -81,17 +97,7 @@ void Channel::ObserveStates(const Eigen::Ref<const Matrix>& x, const Eigen::Ref<
   const Eigen::Index nx = x.rows(), n = x.cols();
   WCS_CHECK(x_obs.rows() == nx && x_obs.cols() == n && (state_sd_ == 0 || (noise.rows() == nx && noise.cols() == n)),
             "ObserveStates: bad sizes");
-  const double sx = state_sd_;
-  for (Eigen::Index e = 0; e < n; ++e) {
-    const double* xe = x.col(e).data();
-    double* xo = x_obs.col(e).data();
-    if (sx > 0) {
-      const double* ze = noise.col(e).data();
-      for (Eigen::Index j = 0; j < nx; ++j) xo[j] = xe[j] + sx * ze[j];
-    } else {
-      for (Eigen::Index j = 0; j < nx; ++j) xo[j] = xe[j];
-    }
-  }
+  AddScaled(x, state_sd_, noise, x_obs);
 }
 
 void Channel::DrawPacketExponentials(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> e1) const {

@@ -191,6 +191,11 @@ TEST(ObserveFading, AddsTheObserveFadingStreamsNormalsScaledBySd) {
     random::RandomStream s(kSeed, random::Purpose::kObserveFading, kFirst + e, kStep);
     for (int i = 0; i < 2; ++i) EXPECT_EQ(h_obs(i, e), h(i, e) + 0.5 * s.Normal());
   }
+  // The same numbers into blocks with an outer stride (column by column, not one flat loop).
+  Matrix big_h = Matrix::Zero(4, kEpisodes), big_obs = Matrix::Zero(4, kEpisodes);
+  big_h.middleRows(1, 2) = h;
+  c.ObserveFading(keys, kStep, big_h.middleRows(1, 2), big_obs.middleRows(2, 2));
+  EXPECT_EQ(Matrix(big_obs.middleRows(2, 2)), h_obs);
   // Without noise the observation is the fading itself.
   const Channel clean({1.0, 2.0}, 0.4, 0.0);
   c.ObserveFading(keys, kStep, h, h_obs);
@@ -230,6 +235,9 @@ TEST(ObserveStates, AddsTheObserveStateStreamsNormalsScaledBySd) {
       EXPECT_EQ(x_obs(j, e), x(j, e) + 0.3 * z);
     }
   }
+  Matrix big_obs = Matrix::Zero(kNx + 3, kEpisodes);  // an output with an outer stride
+  c.ObserveStates(x, noise, big_obs.topRows(kNx));
+  EXPECT_EQ(Matrix(big_obs.topRows(kNx)), x_obs);
   // Without noise nothing is drawn and the observation is the state.
   const Channel clean({1.0}, 0.0, 0.4);
   Matrix untouched = Matrix::Constant(kNx, kEpisodes, 3.0);
