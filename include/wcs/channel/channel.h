@@ -23,6 +23,7 @@
 
 #include <Eigen/Dense>
 
+#include "wcs/common/check.h"
 #include "wcs/common/random.h"
 
 namespace wcs::channel {
@@ -123,5 +124,73 @@ class Channel {
   double state_variance_ = 0.0, fading_variance_ = 0.0;
   double state_sd_ = 0.0, fading_sd_ = 0.0;
 };
+
+// Implementation: the per-step operations are inline so that a step of a small batch pays no
+// call overhead (the single-episode environment step was 12% slower with them out of line).
+
+namespace detail {
+
+// out = a + s * b entry by entry (out = a when s = 0, b not read; b may be out): one loop over
+// all entries when all three are contiguous (whole columns, the environment's buffers), else
+// column by column.
+inline void AddScaled(const Eigen::Ref<const Matrix>& a, double s, const Eigen::Ref<const Matrix>& b,
+                      Eigen::Ref<Matrix> out) {
+  const Eigen::Index rows = a.rows(), cols = a.cols();
+  const bool flat = a.outerStride() == rows && out.outerStride() == rows && (s == 0 || b.outerStride() == rows);
+  const Eigen::Index len = flat ? rows * cols : rows, blocks = flat ? 1 : cols;
+  for (Eigen::Index c = 0; c < blocks; ++c) {
+    const double* ac = a.data() + c * a.outerStride();
+    double* oc = out.data() + c * out.outerStride();
+    if (s > 0) {
+      const double* bc = b.data() + c * b.outerStride();
+      for (Eigen::Index j = 0; j < len; ++j) oc[j] = ac[j] + s * bc[j];
+    } else {
+      for (Eigen::Index j = 0; j < len; ++j) oc[j] = ac[j];
+    }
+  }
+}
+
+}  // namespace detail
+
+inline void Channel::DrawFading(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const {
+  const int m = this->m();
+  WCS_CHECK(h.rows() == m && h.cols() >= n && n <= keys.capacity(), "DrawFading: bad sizes");
+  random::Exponentials(keys.fading.data(), step, n, m, h.data(), h.outerStride());
+  const double* rate = fading_rate_.data();
+  for (int e = 0; e < n; ++e) {
+    double* he = h.col(e).data();
+    for (int i = 0; i < m; ++i) he[i] /= rate[i];
+  }
+}
+
+inline void Channel::ObserveFading(const Keys& keys, std::uint64_t step, const Eigen::Ref<const Matrix>& h,
+                            Eigen::Ref<Matrix> h_obs) const {
+  const int m = this->m(), n = static_cast<int>(h.cols());
+  WCS_CHECK(h.rows() == m && h_obs.rows() == m && h_obs.cols() == n && n <= keys.capacity(),
+            "ObserveFading: bad sizes");
+  const double sh = fading_sd_;
+  if (sh > 0) random::Normals(keys.observe_fading.data(), step, n, m, h_obs.data(), h_obs.outerStride());
+  detail::AddScaled(h, sh, h_obs, h_obs);
+}
+
+inline void Channel::DrawStateNoise(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> noise) const {
+  WCS_CHECK(noise.cols() >= n && n <= keys.capacity(), "DrawStateNoise: bad sizes");
+  if (state_sd_ > 0)
+    random::Normals(keys.observe_state.data(), step, n, static_cast<int>(noise.rows()), noise.data(),
+                    noise.outerStride());
+}
+
+inline void Channel::ObserveStates(const Eigen::Ref<const Matrix>& x, const Eigen::Ref<const Matrix>& noise,
+                            Eigen::Ref<Matrix> x_obs) const {
+  const Eigen::Index nx = x.rows(), n = x.cols();
+  WCS_CHECK(x_obs.rows() == nx && x_obs.cols() == n && (state_sd_ == 0 || (noise.rows() == nx && noise.cols() == n)),
+            "ObserveStates: bad sizes");
+  detail::AddScaled(x, state_sd_, noise, x_obs);
+}
+
+inline void Channel::DrawPacketExponentials(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> e1) const {
+  WCS_CHECK(e1.rows() == m() && e1.cols() >= n && n <= keys.capacity(), "DrawPacketExponentials: bad sizes");
+  random::Exponentials(keys.packet.data(), step, n, m(), e1.data(), e1.outerStride());
+}
 
 }  // namespace wcs::channel
