@@ -7,6 +7,10 @@ wcs_library(app
   PUBLIC wcs::studies wcs::formats wcs::rl
   PRIVATE wcs::bench_workloads Boost::program_options yaml-cpp nlohmann_json::nlohmann_json)
 target_compile_definitions(wcs_app PRIVATE WCS_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+# An installed wcs finds its scenarios (installed to DATADIR/wcs/scenarios) beside the program.
+file(RELATIVE_PATH WCS_SCENARIO_DIR_FROM_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/wcs/scenarios)
+set_source_files_properties(cmd_reproduce.cc PROPERTIES
+                            COMPILE_DEFINITIONS "WCS_SCENARIO_DIR_FROM_BINDIR=\"${WCS_SCENARIO_DIR_FROM_BINDIR}\"")
 if(WCS_MPI)
   target_compile_definitions(wcs_app PRIVATE WCS_HAVE_MPI=1)
   target_link_libraries(wcs_app PRIVATE MPI::MPI_CXX)

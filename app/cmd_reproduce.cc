@@ -2,6 +2,7 @@
 // common random numbers against every baseline, example trajectories and the figures.
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -31,12 +32,27 @@ bool FileExists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-// scenarios/NAME.yaml under the working directory, else under the source tree wcs was built from.
+// The installed scenarios beside the running program (PREFIX/share/wcs/scenarios for
+// PREFIX/bin/wcs), "" when the program's path is unknown.
+std::string InstalledScenarioDir() {
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "";
+  const std::string exe(buf, static_cast<std::size_t>(n));
+  const std::size_t slash = exe.rfind('/');
+  if (slash == std::string::npos) return "";
+  return exe.substr(0, slash) + "/" WCS_SCENARIO_DIR_FROM_BINDIR;
+}
+
+// scenarios/NAME.yaml under the working directory, else among the installed scenarios of an
+// installed wcs, else under the source tree wcs was built from.
 std::string FindScenario(const std::string& name) {
   const std::string local = "scenarios/" + name + ".yaml";
   if (FileExists(local)) return local;
-  const std::string installed = std::string(WCS_SCENARIO_DIR) + "/" + name + ".yaml";
-  if (FileExists(installed)) return installed;
+  const std::string dir = InstalledScenarioDir();
+  if (!dir.empty() && FileExists(dir + "/" + name + ".yaml")) return dir + "/" + name + ".yaml";
+  const std::string source = std::string(WCS_SCENARIO_DIR) + "/" + name + ".yaml";
+  if (FileExists(source)) return source;
   throw InputError("reproduce: cannot find " + local + " (run from the repository root)");
 }
 

@@ -12,6 +12,7 @@ wcs_library(plants
 # std::sin.
 find_library(WCS_LIBMVEC mvec)
 if(WCS_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_link_libraries(wcs_plants PRIVATE ${WCS_LIBMVEC})
+  # By name once installed: the library's path on the build machine is not that of every user.
+  target_link_libraries(wcs_plants PRIVATE $<BUILD_INTERFACE:${WCS_LIBMVEC}> $<INSTALL_INTERFACE:mvec>)
   set_source_files_properties(cvode_integrator.cc PROPERTIES COMPILE_DEFINITIONS WCS_HAVE_LIBMVEC=1)
 endif()
