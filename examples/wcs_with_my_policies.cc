@@ -1,0 +1,18 @@
+// wcs-with-my-policies: the whole wcs command line (wcs::app::Main) with two more allocation
+// policies, round-robin and max-weight (my_policies.h), registered before it starts. Every
+// command that takes policies by name offers them:
+//
+//   wcs-with-my-policies simulate SCENARIO --policy round-robin,max-weight,control-aware
+//   wcs-with-my-policies evaluate SCENARIO --policy max-weight,round-robin,myopic-optimal
+//   wcs-with-my-policies sweep SWEEP.yaml      (with policies: [max-weight, control-aware])
+//   wcs-with-my-policies linearisation-study ... --policy max-weight
+
+#include "my_policies.h"
+#include "wcs/app/cli.h"
+#include "wcs/common/allocator.h"
+
+int main(int argc, char** argv) {
+  wcs::KeepFreedMemory();  // as the wcs program does (wcs/common/allocator.h)
+  my_policies::RegisterMyPolicies();
+  return wcs::app::Main(argc, argv);
+}
