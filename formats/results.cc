@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <sstream>
 
+#include "formats/json.h"
 #include "wcs/formats/output.h"
 
 namespace wcs::formats {
@@ -20,20 +22,29 @@ std::string EvaluationCsv(const rl::Evaluation& ev) {
 
 std::string EvaluationJson(const rl::Evaluation& ev, const std::string& ratio_to) {
   const rl::PolicyEvaluation* ref = ev.Find(ratio_to);
-  std::ostringstream os;
-  os << "{\"episodes\": " << ev.options.episodes << ", \"horizon\": " << ev.options.horizon
-     << ", \"seed\": " << ev.options.seed << ", \"compared\": " << JsonString(ev.policies.front().name)
-     << ", \"ratio_to\": " << JsonString(ratio_to) << ", \"policies\": [";
-  for (std::size_t j = 0; j < ev.policies.size(); ++j) {
-    const auto& s = ev.policies[j].summary;
-    os << (j ? ", " : "") << "{\"policy\": " << JsonString(ev.policies[j].name) << ", \"mean\": " << JsonNumber(s.mean)
-       << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
-       << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << ", \"finite_episodes\": " << s.episodes - s.diverged;
-    if (ref) os << ", \"ratio\": " << JsonNumber(s.mean / ref->summary.mean);
-    os << ", \"win_rate_of_" << ev.policies.front().name << "\": " << JsonNumber(ev.wins[j]) << "}";
+  Json j;
+  j["episodes"] = ev.options.episodes;
+  j["horizon"] = ev.options.horizon;
+  j["seed"] = ev.options.seed;
+  j["compared"] = ev.policies.front().name;
+  j["ratio_to"] = ratio_to;
+  Json policies = Json::array();
+  for (std::size_t k = 0; k < ev.policies.size(); ++k) {
+    const auto& s = ev.policies[k].summary;
+    Json p;
+    p["policy"] = ev.policies[k].name;
+    p["mean"] = JsonValue(s.mean);
+    p["std_error"] = JsonValue(s.std_error);
+    p["median"] = JsonValue(s.median);
+    p["std_dev"] = JsonValue(s.std_dev);
+    p["diverged"] = s.diverged;
+    p["finite_episodes"] = s.episodes - s.diverged;
+    if (ref) p["ratio"] = JsonValue(s.mean / ref->summary.mean);
+    p["win_rate_of_" + ev.policies.front().name] = JsonValue(ev.wins[k]);
+    policies.push_back(std::move(p));
   }
-  os << "]}";
-  return os.str();
+  j["policies"] = std::move(policies);
+  return j.dump();
 }
 
 std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_to) {
@@ -56,25 +67,27 @@ std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_t
 
 namespace {
 
-std::string SummaryJson(const std::string& policy, const rl::SimulationOptions& o, const rl::CostSummary& s) {
-  std::ostringstream os;
-  os << "{\"policy\": " << JsonString(policy) << ", \"episodes\": " << o.episodes
-     << ", \"horizon\": " << o.horizon << ", \"seed\": " << o.seed << ", \"mean\": " << JsonNumber(s.mean)
-     << ", \"std_error\": " << JsonNumber(s.std_error) << ", \"median\": " << JsonNumber(s.median)
-     << ", \"std_dev\": " << JsonNumber(s.std_dev) << ", \"diverged\": " << s.diverged << "}";
-  return os.str();
+Json SummaryJson(const std::string& policy, const rl::SimulationOptions& o, const rl::CostSummary& s) {
+  Json j;
+  j["policy"] = policy;
+  j["episodes"] = o.episodes;
+  j["horizon"] = o.horizon;
+  j["seed"] = o.seed;
+  j["mean"] = JsonValue(s.mean);
+  j["std_error"] = JsonValue(s.std_error);
+  j["median"] = JsonValue(s.median);
+  j["std_dev"] = JsonValue(s.std_dev);
+  j["diverged"] = s.diverged;
+  return j;
 }
 
 }  // namespace
 
 std::string SimulationJson(const rl::Evaluation& ev) {
-  std::ostringstream json;
-  const bool many = ev.policies.size() > 1;
-  if (many) json << "[";
-  for (std::size_t k = 0; k < ev.policies.size(); ++k)
-    json << (k ? ", " : "") << SummaryJson(ev.policies[k].name, ev.options, ev.policies[k].summary);
-  if (many) json << "]";
-  return json.str();
+  if (ev.policies.size() == 1) return SummaryJson(ev.policies[0].name, ev.options, ev.policies[0].summary).dump();
+  Json all = Json::array();
+  for (const rl::PolicyEvaluation& pe : ev.policies) all.push_back(SummaryJson(pe.name, ev.options, pe.summary));
+  return all.dump();
 }
 
 std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev) {
@@ -146,5 +159,52 @@ std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
   return os.str();
 }
 
+
+std::string DiscretisationJson(const rl::System& system) {
+  Json j;
+  j["sample_period"] = JsonValue(system.spec().sample_period);
+  Json plants = Json::array();
+  for (const rl::PlantModel& pm : system.plants()) {
+    Json p;
+    p["name"] = pm.name;
+    p["model"] = pm.plant->model();
+    p["x_star"] = JsonArray(pm.x_op);
+    p["u_star"] = JsonArray(pm.u_op);
+    p["Ac"] = JsonMatrix(pm.linearisation.Ac);
+    p["Bc"] = JsonMatrix(pm.linearisation.Bc);
+    p["A"] = JsonMatrix(pm.discretisation.A);
+    p["B"] = JsonMatrix(pm.discretisation.B);
+    p["K"] = JsonMatrix(pm.K);
+    plants.push_back(std::move(p));
+  }
+  j["plants"] = std::move(plants);
+  return j.dump() + "\n";
+}
+
+namespace {
+
+void PrintMatrix(std::ostream& os, const char* label, const Eigen::MatrixXd& M) {
+  const Eigen::IOFormat fmt(10, 0, ", ", "\n", "      [", "]");
+  os << "    " << label << " (" << M.rows() << "x" << M.cols() << "):\n" << M.format(fmt) << "\n";
+}
+
+}  // namespace
+
+std::string DiscretisationText(const rl::System& system) {
+  std::ostringstream os;
+  os << "scenario " << system.spec().name << ": " << system.m() << " plants, Ts = " << system.spec().sample_period << " s\n"
+     << "x+ - x* = A (x - x*) + B (u - u*),  u = u* - K (x - x*)\n";
+  for (const rl::PlantModel& pm : system.plants()) {
+    os << "\n  " << pm.name << " (" << pm.plant->model() << ", n = " << pm.n << ", q = " << pm.q
+       << (pm.plant->is_linear() ? "" : pm.linearisation.analytic ? ", analytic linearisation" : ", numerical linearisation")
+       << ")\n";
+    PrintMatrix(os, "Ac", pm.linearisation.Ac);
+    PrintMatrix(os, "Bc", pm.linearisation.Bc);
+    PrintMatrix(os, "A", pm.discretisation.A);
+    PrintMatrix(os, "B", pm.discretisation.B);
+    PrintMatrix(os, "K", pm.K);
+  }
+  return os.str();
+}
 
 }  // namespace wcs::formats

@@ -1,5 +1,6 @@
 #include "wcs/studies/simulation.h"
 
+#include "formats/json.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
@@ -11,38 +12,45 @@ const std::vector<std::string> kSimulationFiles = {"costs.csv", "summary.json", 
 const std::vector<std::string> kEvaluationFiles = {"eval.csv", "summary.json", "scenario.yaml"};
 
 void WriteSimulationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev) {
-  using formats::JsonString;
   const rl::SimulationOptions& so = ev.options;
-  const bool many = ev.policies.size() > 1;
-  const std::string summary = "{\"wcs_version\": " + JsonString(WCS_VERSION) + ", \"command\": \"simulate\", \"scenario\": " +
-                              JsonString(system.spec().name) + ", \"scenario_hash\": " +
-                              JsonString(formats::ScenarioHash(system.spec())) + ", \"seed\": " + std::to_string(so.seed) +
-                              ", \"episodes\": " + std::to_string(so.episodes) + ", \"horizon\": " +
-                              std::to_string(so.horizon) + ", \"results\": " + (many ? "" : "[") +
-                              formats::SimulationJson(ev) + (many ? "" : "]") + "}\n";
+  formats::Json summary;
+  summary["wcs_version"] = WCS_VERSION;
+  summary["command"] = "simulate";
+  summary["scenario"] = system.spec().name;
+  summary["scenario_hash"] = formats::ScenarioHash(system.spec());
+  summary["seed"] = so.seed;
+  summary["episodes"] = so.episodes;
+  summary["horizon"] = so.horizon;
+  formats::Json results = formats::Json::parse(formats::SimulationJson(ev));
+  if (!results.is_array()) results = formats::Json::array({std::move(results)});
+  summary["results"] = std::move(results);
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/costs.csv", formats::CostsCsv(ev));
   for (const rl::PolicyEvaluation& pe : ev.policies)
     if (pe.result.trajectory)
       formats::WriteFileAtomic(dir + "/trajectory-" + pe.name + ".csv", formats::TrajectoryCsv(system, *pe.result.trajectory));
-  formats::WriteFileAtomic(dir + "/summary.json", summary);
+  formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 
 void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
                             const std::string& policy_file, const formats::PolicyFileInfo& policy_info) {
-  using formats::JsonString;
-  std::string summary = "{\"wcs_version\": \"" WCS_VERSION "\", \"command\": \"evaluate\", \"scenario\": " +
-                        JsonString(system.spec().name) + ", \"scenario_hash\": " +
-                        JsonString(formats::ScenarioHash(system.spec())) + ", \"seed\": " + std::to_string(ev.options.seed);
-  if (!policy_file.empty())
-    summary += ", \"policy_file\": " + JsonString(policy_file) + ", \"policy_scenario_hash\": " +
-               JsonString(policy_info.scenario_hash) + ", \"policy_training_seed\": " + std::to_string(policy_info.seed);
-  summary += ", \"evaluation\": " + formats::EvaluationJson(ev, "control-aware") + "}\n";
+  formats::Json summary;
+  summary["wcs_version"] = WCS_VERSION;
+  summary["command"] = "evaluate";
+  summary["scenario"] = system.spec().name;
+  summary["scenario_hash"] = formats::ScenarioHash(system.spec());
+  summary["seed"] = ev.options.seed;
+  if (!policy_file.empty()) {
+    summary["policy_file"] = policy_file;
+    summary["policy_scenario_hash"] = policy_info.scenario_hash;
+    summary["policy_training_seed"] = policy_info.seed;
+  }
+  summary["evaluation"] = formats::Json::parse(formats::EvaluationJson(ev, "control-aware"));
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/eval.csv", formats::EvaluationCsv(ev));
-  formats::WriteFileAtomic(dir + "/summary.json", summary);
+  formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 
 }  // namespace wcs::studies

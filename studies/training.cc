@@ -3,6 +3,7 @@
 #include <chrono>
 #include <sstream>
 
+#include "formats/json.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
@@ -135,20 +136,26 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
     diverged += s.diverged;
     skipped += s.skipped;
   }
-  std::ostringstream summary;
-  summary << "{\"wcs_version\": \"" << WCS_VERSION << "\", \"command\": \"train\", \"scenario\": \"" << spec.name
-          << "\", \"scenario_hash\": \"" << info.scenario_hash << "\", \"seed\": " << info.seed
-          << ", \"iterations\": " << info.iterations << ", \"episodes\": " << r.episodes << ", \"horizon\": " << r.horizon
-          << ", \"pretrain\": {\"iterations\": " << r.pretrain.iterations
-          << ", \"initial_loss\": " << formats::JsonNumber(r.pretrain.initial_loss)
-          << ", \"final_loss\": " << formats::JsonNumber(r.pretrain.final_loss) << "}"
-          << ", \"diverged_episodes\": " << diverged << ", \"skipped_updates\": " << skipped
-          << ", \"final_mean_cost\": " << formats::JsonNumber(r.history.empty() ? 0.0 : r.history.back().mean_cost) << "}\n";
+  formats::Json summary;
+  summary["wcs_version"] = WCS_VERSION;
+  summary["command"] = "train";
+  summary["scenario"] = spec.name;
+  summary["scenario_hash"] = info.scenario_hash;
+  summary["seed"] = info.seed;
+  summary["iterations"] = info.iterations;
+  summary["episodes"] = r.episodes;
+  summary["horizon"] = r.horizon;
+  summary["pretrain"]["iterations"] = r.pretrain.iterations;
+  summary["pretrain"]["initial_loss"] = formats::JsonValue(r.pretrain.initial_loss);
+  summary["pretrain"]["final_loss"] = formats::JsonValue(r.pretrain.final_loss);
+  summary["diverged_episodes"] = diverged;
+  summary["skipped_updates"] = skipped;
+  summary["final_mean_cost"] = formats::JsonValue(r.history.empty() ? 0.0 : r.history.back().mean_cost);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(spec) + formats::LearnerYaml(job.learner));
   formats::WriteFileAtomic(dir + "/train.csv", TrainCsv(r.history));
   formats::WriteFileAtomic(dir + "/timing.csv", timing.str());
   formats::WriteFileAtomic(dir + "/policy.json", formats::PolicyJson(*r.policy, info));
-  formats::WriteFileAtomic(dir + "/train-summary.json", summary.str());
+  formats::WriteFileAtomic(dir + "/train-summary.json", summary.dump(1) + "\n");
 }
 
 }  // namespace wcs::studies

@@ -1,6 +1,6 @@
 #pragma once
-// Result files and reports of simulations and evaluations: per-episode CSV, trajectory CSV, the
-// JSON summaries and the terminal tables.
+// Result files and reports of simulations and evaluations (per-episode CSV, trajectory CSV, the
+// JSON summaries and the terminal tables) and of the discretisation.
 
 #include <string>
 
@@ -29,5 +29,12 @@ std::string CostsCsv(const rl::Evaluation& ev);
 /// state) components, fading, observed fading, power, packet outcome and applied input, and the
 /// stage cost r_k. The row of k = T holds the final state only.
 std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr);
+
+/// wcs discretise --json: one line, {"sample_period", "plants": [{"name", "model", "x_star",
+/// "u_star", "Ac", "Bc", "A", "B", "K"}]}, matrices as arrays of rows (x_star: n, u_star: q,
+/// Ac, A: n x n, Bc, B: n x q, K: q x n); non-finite numbers null.
+std::string DiscretisationJson(const rl::System& system);
+/// wcs discretise's report: the scenario line, then per plant its model and Ac, Bc, A, B, K.
+std::string DiscretisationText(const rl::System& system);
 
 }  // namespace wcs::formats

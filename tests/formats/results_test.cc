@@ -1,0 +1,125 @@
+// Result formats: the discretisation JSON and report against the system they describe, and the
+// evaluation and simulation JSON against the statistics (nulls for non-finite numbers).
+
+#include "wcs/formats/results.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/test_support.h"
+#include "wcs/formats/scenario_file.h"
+
+namespace wcs::formats {
+namespace {
+
+using nlohmann::json;
+using wcs::testing::SourcePath;
+
+void ExpectMatrix(const json& j, const Eigen::MatrixXd& M, const std::string& what) {
+  ASSERT_EQ(j.size(), static_cast<std::size_t>(M.rows())) << what;
+  for (Eigen::Index r = 0; r < M.rows(); ++r) {
+    ASSERT_EQ(j[r].size(), static_cast<std::size_t>(M.cols())) << what;
+    for (Eigen::Index c = 0; c < M.cols(); ++c) EXPECT_EQ(j[r][c].get<double>(), M(r, c)) << what << "(" << r << "," << c << ")";
+  }
+}
+
+TEST(DiscretisationJson, HoldsEveryPlantsOperatingPointAndMatricesExactly) {
+  const rl::System system = BuildSystem(LoadScenario(SourcePath("scenarios/heterogeneous-mix.yaml")));
+  const std::string text = DiscretisationJson(system);
+  EXPECT_EQ(text.find('\n'), text.size() - 1) << "one line";
+  const json j = json::parse(text);
+  EXPECT_EQ(j["sample_period"].get<double>(), system.spec().sample_period);
+  ASSERT_EQ(j["plants"].size(), static_cast<std::size_t>(system.m()));
+  bool nonzero_operating_point = false;
+  for (int i = 0; i < system.m(); ++i) {
+    const rl::PlantModel& pm = system.plants()[i];
+    const json& p = j["plants"][i];
+    EXPECT_EQ(p["name"], pm.name);
+    EXPECT_EQ(p["model"], pm.plant->model());
+    ASSERT_EQ(p["x_star"].size(), static_cast<std::size_t>(pm.n));
+    ASSERT_EQ(p["u_star"].size(), static_cast<std::size_t>(pm.q));
+    for (int k = 0; k < pm.n; ++k) EXPECT_EQ(p["x_star"][k].get<double>(), pm.x_op[k]);
+    for (int k = 0; k < pm.q; ++k) EXPECT_EQ(p["u_star"][k].get<double>(), pm.u_op[k]);
+    nonzero_operating_point = nonzero_operating_point || pm.x_op.norm() > 0;
+    ExpectMatrix(p["Ac"], pm.linearisation.Ac, pm.name + ".Ac");
+    ExpectMatrix(p["Bc"], pm.linearisation.Bc, pm.name + ".Bc");
+    ExpectMatrix(p["A"], pm.discretisation.A, pm.name + ".A");
+    ExpectMatrix(p["B"], pm.discretisation.B, pm.name + ".B");
+    ExpectMatrix(p["K"], pm.K, pm.name + ".K");
+  }
+  EXPECT_TRUE(nonzero_operating_point) << "the scenario should exercise x* != 0 (the tank)";
+}
+
+TEST(DiscretisationText, NamesTheScenarioEveryPlantAndItsMatrices) {
+  const rl::System system = BuildSystem(LoadScenario(SourcePath("scenarios/heterogeneous-mix.yaml")));
+  const std::string text = DiscretisationText(system);
+  EXPECT_EQ(text.rfind("scenario " + system.spec().name + ": " + std::to_string(system.m()) + " plants", 0), 0u) << text;
+  for (const rl::PlantModel& pm : system.plants()) EXPECT_NE(text.find("\n  " + pm.name + " (" + pm.plant->model()), std::string::npos);
+  EXPECT_NE(text.find("numerical linearisation"), std::string::npos) << "the expression tank";
+  EXPECT_NE(text.find("    K (1x4):"), std::string::npos) << "the cart-pole's gain";
+}
+
+rl::Evaluation TwoPolicies() {
+  rl::Evaluation ev;
+  ev.options.episodes = 3;
+  ev.options.horizon = 5;
+  ev.options.seed = 9;
+  for (const char* name : {"learned", "control-aware"}) {
+    rl::PolicyEvaluation pe;
+    pe.name = name;
+    ev.policies.push_back(pe);
+  }
+  ev.policies[0].summary.mean = 2.5;
+  ev.policies[0].summary.std_error = 0.25;
+  ev.policies[0].summary.median = 2.0;
+  ev.policies[0].summary.std_dev = std::numeric_limits<double>::quiet_NaN();
+  ev.policies[0].summary.episodes = 3;
+  ev.policies[0].summary.diverged = 1;
+  ev.policies[1].summary.mean = 5.0;
+  ev.policies[1].summary.episodes = 3;
+  ev.wins = {0.5, std::numeric_limits<double>::infinity()};
+  return ev;
+}
+
+TEST(EvaluationJson, HoldsTheStatisticsRatiosAndWinRatesWithNullForNonFinite) {
+  const json j = json::parse(EvaluationJson(TwoPolicies(), "control-aware"));
+  EXPECT_EQ(j["episodes"], 3);
+  EXPECT_EQ(j["horizon"], 5);
+  EXPECT_EQ(j["seed"], 9);
+  EXPECT_EQ(j["compared"], "learned");
+  EXPECT_EQ(j["ratio_to"], "control-aware");
+  const json& p = j["policies"][0];
+  EXPECT_EQ(p["policy"], "learned");
+  EXPECT_EQ(p["mean"], 2.5);
+  EXPECT_EQ(p["std_error"], 0.25);
+  EXPECT_TRUE(p["std_dev"].is_null());
+  EXPECT_EQ(p["diverged"], 1);
+  EXPECT_EQ(p["finite_episodes"], 2);
+  EXPECT_EQ(p["ratio"], 0.5);
+  EXPECT_EQ(p["win_rate_of_learned"], 0.5);
+  EXPECT_TRUE(j["policies"][1]["win_rate_of_learned"].is_null());
+  EXPECT_FALSE(json::parse(EvaluationJson(TwoPolicies(), "absent"))["policies"][0].contains("ratio"));
+}
+
+TEST(SimulationJson, IsAnObjectForOnePolicyAndAnArrayForSeveral) {
+  rl::Evaluation ev = TwoPolicies();
+  const json many = json::parse(SimulationJson(ev));
+  ASSERT_TRUE(many.is_array());
+  ASSERT_EQ(many.size(), 2u);
+  EXPECT_EQ(many[1]["policy"], "control-aware");
+  EXPECT_EQ(many[1]["mean"], 5.0);
+  EXPECT_EQ(many[0]["seed"], 9);
+  EXPECT_TRUE(many[0]["std_dev"].is_null());
+  ev.policies.resize(1);
+  const json one = json::parse(SimulationJson(ev));
+  ASSERT_TRUE(one.is_object());
+  for (const char* k : {"policy", "episodes", "horizon", "seed", "mean", "std_error", "median", "std_dev", "diverged"})
+    EXPECT_TRUE(one.contains(k)) << k;
+}
+
+}  // namespace
+}  // namespace wcs::formats
