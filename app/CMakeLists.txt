@@ -6,7 +6,6 @@ wcs_library(app
           cmd_bench.cc cmd_scenario.cc cmd_sweep.cc learner_flags.cc cmd_linearisation_study.cc
   PUBLIC wcs::studies wcs::formats wcs::rl
   PRIVATE wcs::bench_workloads Boost::program_options yaml-cpp nlohmann_json::nlohmann_json)
-target_compile_definitions(wcs_app PRIVATE WCS_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 if(WCS_MPI)
   target_compile_definitions(wcs_app PRIVATE WCS_HAVE_MPI=1)
   target_link_libraries(wcs_app PRIVATE MPI::MPI_CXX)

@@ -18,10 +18,9 @@
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/policy_registry.h"
-#include "wcs/studies/figures.h"
+#include "wcs/studies/linearisation_run.h"
 #include "wcs/studies/linearisation_study.h"
 #include "wcs/studies/training.h"
-#include "wcs/version.h"
 
 namespace wcs::app {
 
@@ -46,47 +45,6 @@ std::vector<double> ParseNumbers(const std::string& flag, const std::string& tex
   }
   WCS_REQUIRE(!out.empty(), flag << ": expected a comma-separated list of numbers, got '" << text << "'");
   return out;
-}
-
-struct CrossCheckRow {
-  double amplitude = 0.0;
-  std::string policy;
-  rl::CostSummary summary;
-  studies::PairedGap to_heuristic, to_trained_nonlinear;
-  double left = 0.0;
-};
-
-std::string CrossCheckCsv(const std::vector<CrossCheckRow>& rows) {
-  std::ostringstream os;
-  os << "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
-        "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region\n";
-  for (const CrossCheckRow& r : rows)
-    os << formats::FormatDouble(r.amplitude) << "," << r.policy << "," << r.summary.episodes << "," << r.summary.diverged << ","
-       << formats::FormatDouble(r.summary.mean) << "," << formats::FormatDouble(r.summary.std_error) << "," << formats::FormatDouble(r.summary.median)
-       << "," << formats::FormatDouble(r.to_heuristic.gap) << "," << formats::FormatDouble(r.to_heuristic.std_error) << ","
-       << formats::FormatDouble(r.to_trained_nonlinear.gap) << "," << formats::FormatDouble(r.to_trained_nonlinear.std_error) << ","
-       << formats::FormatDouble(r.left) << "\n";
-  return os.str();
-}
-
-std::string JsonNumbers(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + formats::FormatDouble(v[i]);
-  return s + "]";
-}
-
-// The local order log(e_k / e_{k-1}) / log(a_k / a_{k-1}) between consecutive amplitudes (sorted)
-// of one noise scale, and the least-squares slope over all of them.
-void PrintOrders(const std::vector<studies::StudyPoint>& points, double scale, std::ostream& os) {
-  std::vector<double> a, e;
-  for (const studies::StudyPoint& p : points)
-    if (p.noise_scale == scale) {
-      a.push_back(p.amplitude);
-      e.push_back(p.rms_error);
-    }
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", studies::LogLogSlope(a, e, 0.0, INFINITY));
-  os << "noise scale " << formats::FormatDouble(scale) << ": least-squares slope of log(RMS error) on log(amplitude) = " << buf << "\n";
 }
 
 }  // namespace
@@ -202,7 +160,9 @@ int RunLinearisationStudy(const Args& args) {
   if (!vm.count("validity")) region = studies::DefaultValidityRegion(system);
   else if (validity_arg != "none") region = studies::ParseValidityRegion("--validity", validity_arg, system);
 
-  studies::TrainJob job_lin, job_nl;
+  studies::LinearisationStudyConfig config;
+  studies::TrainJob& job_lin = config.train_linearised;
+  studies::TrainJob& job_nl = config.train_nonlinear;
   if (crosscheck) {
     formats::LearnerSpec learner = learner_flags.Resolve(scenario, learner_vm, /*paper_pretrain=*/true);
     learner.train.threads = threads;
@@ -225,147 +185,24 @@ int RunLinearisationStudy(const Args& args) {
   }
   formats::CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png"}, vm.count("force") > 0);
 
-  // The study.
-  const int n_points = static_cast<int>(so.amplitudes.size() * so.noise_scales.size());
-  if (!quiet)
-    std::fprintf(stderr, "linearisation-study: %d points x %d episodes x %d steps, nonlinear (CVODE) and linearised\n",
-                 n_points, so.episodes, so.horizon);
-  std::vector<studies::StudyPoint> points;
-  for (double s : so.noise_scales) {
-    studies::StudyOptions one = so;
-    one.noise_scales = {s};
-    for (double a : so.amplitudes) {
-      one.amplitudes = {a};
-      points.push_back(studies::StudyLinearisationError(system.spec(), *study_policy, region, one).front());
-      if (!quiet)
-        std::fprintf(stderr, "  point %zu/%d: amplitude %g, noise scale %g: RMS error %.3g, relative cost gap %.3g\n",
-                     points.size(), n_points, a, s, points.back().rms_error, points.back().relative_gap);
-    }
-  }
+  config.system = &system;
+  config.policy = study_policy.get();
+  config.policy_label = policy_label;
+  config.scenario_file = scenario_path;
+  config.overrides = overrides;
+  config.region = region;
+  config.options = so;
+  config.sigma_ref = sigma_ref;
+  config.crosscheck = crosscheck;
 
-  // The cross-check: a policy trained on each model, both evaluated on the nonlinear plant.
-  std::vector<CrossCheckRow> rows;
-  studies::TrainResult trained_lin, trained_nl;
-  if (crosscheck) {
-    auto progress = [&](const char* what, int total) {
-      return [what, total, quiet](const rl::IterationStats& s) {
-        const int done = s.iteration + 1, every = std::max(1, total / 10);
-        if (!quiet && (done % every == 0 || done == total))
-          std::fprintf(stderr, "  training on the %s model: iteration %d/%d, mean cost %.4g\n", what, done, total, s.mean_cost);
-      };
-    };
-    const int iterations = job_lin.learner.train.iterations;
-    trained_lin = studies::RunTrainJob(job_lin, progress("linearised", iterations));
-    trained_nl = studies::RunTrainJob(job_nl, progress("nonlinear", iterations));
-    const auto heuristic = rl::MakePolicy("control-aware", system);
-    const std::vector<std::pair<std::string, const policy::AllocationPolicy*>> policies = {
-        {"trained-linearised", trained_lin.policy.get()},
-        {"trained-nonlinear", trained_nl.policy.get()},
-        {"control-aware", heuristic.get()}};
-    for (double a : so.amplitudes) {
-      std::vector<studies::AmplitudeEvaluation> evs;
-      for (const auto& [name, pol] : policies) evs.push_back(studies::EvaluateAtAmplitude(system, *pol, region, a, so));
-      for (std::size_t j = 0; j < policies.size(); ++j) {
-        CrossCheckRow row;
-        row.amplitude = a;
-        row.policy = policies[j].first;
-        row.summary = rl::Summarise(evs[j].cost, evs[j].diverged);
-        auto paired = [&](const studies::AmplitudeEvaluation& ref) {
-          std::vector<unsigned char> excl(so.episodes);
-          for (int e = 0; e < so.episodes; ++e)
-            excl[e] = evs[j].diverged[e] || ref.diverged[e] || !std::isfinite(evs[j].cost[e]) || !std::isfinite(ref.cost[e]);
-          return studies::RelativeGap(evs[j].cost, ref.cost, excl);
-        };
-        row.to_heuristic = paired(evs[2]);
-        row.to_trained_nonlinear = paired(evs[1]);
-        long long left = 0;
-        for (unsigned char f : evs[j].left) left += f;
-        row.left = region.empty() ? NAN : static_cast<double>(left) / so.episodes;
-        rows.push_back(row);
-      }
-      if (!quiet) std::fprintf(stderr, "  cross-check evaluated at amplitude %g\n", a);
-    }
-  }
-
+  studies::LinearisationStudyResult result = studies::RunLinearisationStudy(config, [quiet](const std::string& line) {
+    if (!quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  });
   // Outputs, only now that everything succeeded.
-  std::ostringstream summary;
-  summary << "{\"wcs_version\": " << formats::JsonString(WCS_VERSION) << ", \"command\": \"linearisation-study\", \"scenario\": "
-          << formats::JsonString(system.spec().name) << ", \"scenario_file\": " << formats::JsonString(scenario_path) << ", \"overrides\": [";
-  for (std::size_t k = 0; k < overrides.size(); ++k) summary << (k ? ", " : "") << formats::JsonString(overrides[k]);
-  summary << "]"
-          << ", \"seed\": " << so.seed << ", \"episodes\": " << so.episodes << ", \"horizon\": " << so.horizon
-          << ", \"amplitudes\": " << JsonNumbers(so.amplitudes) << ", \"noise_scales\": " << JsonNumbers(so.noise_scales)
-          << ", \"sigma_ref\": " << formats::FormatDouble(sigma_ref) << ", \"policy\": " << formats::JsonString(policy_label)
-          << ", \"allocation\": " << formats::JsonString(ToString(so.allocation)) << ", \"validity\": " << formats::JsonString(region.text)
-          << ", \"slopes\": {";
-  for (std::size_t j = 0; j < so.noise_scales.size(); ++j) {
-    std::vector<double> a, rms, mx, gap;
-    for (const studies::StudyPoint& p : points)
-      if (p.noise_scale == so.noise_scales[j]) {
-        a.push_back(p.amplitude);
-        rms.push_back(p.rms_error);
-        mx.push_back(p.max_error);
-        gap.push_back(std::abs(p.relative_gap));
-      }
-    summary << (j ? ", " : "") << formats::JsonString(formats::FormatDouble(so.noise_scales[j])) << ": {\"rms_error\": "
-            << formats::JsonNumber(studies::LogLogSlope(a, rms, 0.0, INFINITY)) << ", \"max_error\": " << formats::JsonNumber(studies::LogLogSlope(a, mx, 0.0, INFINITY))
-            << ", \"abs_relative_gap\": " << formats::JsonNumber(studies::LogLogSlope(a, gap, 0.0, INFINITY)) << "}";
-  }
-  summary << "}";
-  if (crosscheck) {
-    summary << ", \"crosscheck\": {\"iterations\": " << job_lin.learner.train.iterations << ", \"episodes\": " << trained_lin.episodes
-            << ", \"horizon\": " << trained_lin.horizon << ", \"train_amplitudes\": "
-            << JsonNumbers({job_lin.learner.train.initial_scale_min * sigma_ref, job_lin.learner.train.initial_scale_max * sigma_ref})
-            << ", \"final_mean_cost\": {\"linearised\": "
-            << formats::JsonNumber(trained_lin.history.empty() ? NAN : trained_lin.history.back().mean_cost) << ", \"nonlinear\": "
-            << formats::JsonNumber(trained_nl.history.empty() ? NAN : trained_nl.history.back().mean_cost) << "}}";
-  }
-  summary << ", \"resolved_scenario\": " << formats::JsonString(formats::ResolvedScenarioYaml(system.spec())) << "}\n";
-
-  formats::EnsureDirectory(out_dir);
-  formats::WriteFileAtomic(out_dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
-  formats::WriteFileAtomic(out_dir + "/study.csv", studies::StudyCsv(points));
-  if (crosscheck) {
-    formats::WriteFileAtomic(out_dir + "/crosscheck.csv", CrossCheckCsv(rows));
-    studies::WriteTrainOutputs(out_dir + "/train-linearised", job_lin, trained_lin);
-    studies::WriteTrainOutputs(out_dir + "/train-nonlinear", job_nl, trained_nl);
-  }
-  formats::WriteFileAtomic(out_dir + "/fig-linearisation.csv", studies::StudyFigureData(points));
-  formats::WriteFileAtomic(out_dir + "/summary.json", summary.str());
-  bool figure = false;
-  if (studies::GnuplotAvailable()) {
-    studies::RunGnuplot(out_dir, "fig-linearisation",
-               studies::StudyFigureScript(points, system.spec().name + ": nonlinear vs linearised closed loops, policy " + policy_label +
-                                             ", allocation " + ToString(so.allocation)));
-    figure = true;
-  } else {
+  studies::WriteLinearisationStudy(out_dir, config, &result);
+  if (!result.figure)
     std::fprintf(stderr, "linearisation-study: gnuplot (pngcairo) not found, figure skipped; its data is in %s\n", out_dir.c_str());
-  }
-
-  // The terminal report.
-  std::printf("scenario %s: %d plants, %d episodes x %d steps per point, seed %llu, policy %s, allocation %s\n",
-              system.spec().name.c_str(), system.m(), so.episodes, so.horizon, static_cast<unsigned long long>(so.seed),
-              policy_label.c_str(), ToString(so.allocation));
-  std::printf("x0 = x* + (a / %g) L z (largest initial std = a); validity region: %s\n", sigma_ref,
-              region.empty() ? "none" : region.text.c_str());
-  std::printf("%9s %6s %11s %11s %12s %10s %12s %10s %9s %8s %8s\n", "amplitude", "noise", "rms error", "max error",
-              "J nonlinear", "(se)", "J linearised", "(se)", "rel. gap", "left nl", "left lin");
-  for (const studies::StudyPoint& p : points)
-    std::printf("%9.4g %6.3g %11.3e %11.3e %12.5g %10.3g %12.5g %10.3g %9.3g %8.3f %8.3f\n", p.amplitude, p.noise_scale,
-                p.rms_error, p.max_error, p.cost_nonlinear.mean, p.cost_nonlinear.std_error, p.cost_linearised.mean,
-                p.cost_linearised.std_error, p.relative_gap, p.left_nonlinear, p.left_linearised);
-  for (double s : so.noise_scales) PrintOrders(points, s, std::cout);
-  if (crosscheck) {
-    std::printf("cross-check on the nonlinear plant (trained %d iterations x %d episodes x %d steps on each model):\n",
-                job_lin.learner.train.iterations, trained_lin.episodes, trained_lin.horizon);
-    std::printf("%9s %-20s %12s %10s %16s %18s %8s\n", "amplitude", "policy", "mean cost", "(se)", "vs control-aware",
-                "vs trained-nonlin.", "left");
-    for (const CrossCheckRow& r : rows)
-      std::printf("%9.4g %-20s %12.5g %10.3g %+9.3f (%.3f) %+11.3f (%.3f) %8.3f\n", r.amplitude, r.policy.c_str(), r.summary.mean,
-                  r.summary.std_error, r.to_heuristic.gap, r.to_heuristic.std_error, r.to_trained_nonlinear.gap,
-                  r.to_trained_nonlinear.std_error, r.left);
-  }
-  std::printf("results written to %s%s\n", out_dir.c_str(), figure ? " (figure fig-linearisation.png)" : "");
+  std::cout << studies::LinearisationStudyReport(out_dir, config, result);
   return 0;
 }
 

@@ -1,0 +1,236 @@
+#include "wcs/studies/linearisation_run.h"
+
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <sstream>
+
+#include "formats/json.h"
+#include "wcs/common/check.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/policy_registry.h"
+#include "wcs/studies/figures.h"
+#include "wcs/version.h"
+
+namespace wcs::studies {
+
+namespace {
+
+std::string Printf(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string Printf(const char* format, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof buf, format, args);
+  va_end(args);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<CrossCheckRow> CrossCheck(const rl::System& system, const std::vector<NamedPolicy>& policies,
+                                      std::size_t heuristic, std::size_t trained_nonlinear, const ValidityRegion& region,
+                                      const StudyOptions& options, const std::function<void(double amplitude)>& done) {
+  WCS_CHECK(heuristic < policies.size() && trained_nonlinear < policies.size(), "CrossCheck: reference index out of range");
+  std::vector<CrossCheckRow> rows;
+  for (double a : options.amplitudes) {
+    std::vector<AmplitudeEvaluation> evs;
+    for (const NamedPolicy& p : policies) evs.push_back(EvaluateAtAmplitude(system, *p.policy, region, a, options));
+    for (std::size_t j = 0; j < policies.size(); ++j) {
+      CrossCheckRow row;
+      row.amplitude = a;
+      row.policy = policies[j].name;
+      row.summary = rl::Summarise(evs[j].cost, evs[j].diverged);
+      auto paired = [&](const AmplitudeEvaluation& ref) {
+        std::vector<unsigned char> excl(options.episodes);
+        for (int e = 0; e < options.episodes; ++e)
+          excl[e] = evs[j].diverged[e] || ref.diverged[e] || !std::isfinite(evs[j].cost[e]) || !std::isfinite(ref.cost[e]);
+        return RelativeGap(evs[j].cost, ref.cost, excl);
+      };
+      row.to_heuristic = paired(evs[heuristic]);
+      row.to_trained_nonlinear = paired(evs[trained_nonlinear]);
+      long long left = 0;
+      for (unsigned char f : evs[j].left) left += f;
+      row.left = region.empty() ? NAN : static_cast<double>(left) / options.episodes;
+      rows.push_back(row);
+    }
+    if (done) done(a);
+  }
+  return rows;
+}
+
+std::string CrossCheckCsv(const std::vector<CrossCheckRow>& rows) {
+  using formats::FormatDouble;
+  std::ostringstream os;
+  os << "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
+        "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region\n";
+  for (const CrossCheckRow& r : rows)
+    os << FormatDouble(r.amplitude) << "," << r.policy << "," << r.summary.episodes << "," << r.summary.diverged << ","
+       << FormatDouble(r.summary.mean) << "," << FormatDouble(r.summary.std_error) << "," << FormatDouble(r.summary.median) << ","
+       << FormatDouble(r.to_heuristic.gap) << "," << FormatDouble(r.to_heuristic.std_error) << ","
+       << FormatDouble(r.to_trained_nonlinear.gap) << "," << FormatDouble(r.to_trained_nonlinear.std_error) << ","
+       << FormatDouble(r.left) << "\n";
+  return os.str();
+}
+
+std::string OrderLine(const std::vector<StudyPoint>& points, double scale) {
+  std::vector<double> a, e;
+  for (const StudyPoint& p : points)
+    if (p.noise_scale == scale) {
+      a.push_back(p.amplitude);
+      e.push_back(p.rms_error);
+    }
+  return "noise scale " + formats::FormatDouble(scale) + ": least-squares slope of log(RMS error) on log(amplitude) = " +
+         Printf("%.3f", LogLogSlope(a, e, 0.0, INFINITY)) + "\n";
+}
+
+LinearisationStudyResult RunLinearisationStudy(const LinearisationStudyConfig& config,
+                                               const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
+  const rl::System& system = *config.system;
+  const StudyOptions& so = config.options;
+  LinearisationStudyResult r;
+  const int n_points = static_cast<int>(so.amplitudes.size() * so.noise_scales.size());
+  say(Printf("linearisation-study: %d points x %d episodes x %d steps, nonlinear (CVODE) and linearised", n_points, so.episodes,
+             so.horizon));
+  for (double s : so.noise_scales) {
+    StudyOptions one = so;
+    one.noise_scales = {s};
+    for (double a : so.amplitudes) {
+      one.amplitudes = {a};
+      r.points.push_back(StudyLinearisationError(system.spec(), *config.policy, config.region, one).front());
+      say(Printf("  point %zu/%d: amplitude %g, noise scale %g: RMS error %.3g, relative cost gap %.3g", r.points.size(), n_points,
+                 a, s, r.points.back().rms_error, r.points.back().relative_gap));
+    }
+  }
+  if (!config.crosscheck) return r;
+
+  // The cross-check: a policy trained on each model, both evaluated on the nonlinear plant.
+  auto trace = [&](const char* what, int total) {
+    return [what, total, &say](const rl::IterationStats& s) {
+      const int done = s.iteration + 1, every = std::max(1, total / 10);
+      if (done % every == 0 || done == total)
+        say(Printf("  training on the %s model: iteration %d/%d, mean cost %.4g", what, done, total, s.mean_cost));
+    };
+  };
+  const int iterations = config.train_linearised.learner.train.iterations;
+  r.trained_linearised = RunTrainJob(config.train_linearised, trace("linearised", iterations));
+  r.trained_nonlinear = RunTrainJob(config.train_nonlinear, trace("nonlinear", config.train_nonlinear.learner.train.iterations));
+  const auto heuristic = rl::MakePolicy("control-aware", system);
+  r.rows = CrossCheck(system,
+                      {{"trained-linearised", r.trained_linearised.policy.get()},
+                       {"trained-nonlinear", r.trained_nonlinear.policy.get()},
+                       {"control-aware", heuristic.get()}},
+                      /*heuristic=*/2, /*trained_nonlinear=*/1, config.region, so,
+                      [&](double a) { say(Printf("  cross-check evaluated at amplitude %g", a)); });
+  return r;
+}
+
+std::string LinearisationStudyJson(const LinearisationStudyConfig& config, const LinearisationStudyResult& r) {
+  using formats::JsonValue;
+  const rl::System& system = *config.system;
+  const StudyOptions& so = config.options;
+  formats::Json j;
+  j["wcs_version"] = WCS_VERSION;
+  j["command"] = "linearisation-study";
+  j["scenario"] = system.spec().name;
+  j["scenario_file"] = config.scenario_file;
+  j["overrides"] = config.overrides;
+  j["seed"] = so.seed;
+  j["episodes"] = so.episodes;
+  j["horizon"] = so.horizon;
+  j["amplitudes"] = formats::JsonArray(so.amplitudes);
+  j["noise_scales"] = formats::JsonArray(so.noise_scales);
+  j["sigma_ref"] = JsonValue(config.sigma_ref);
+  j["policy"] = config.policy_label;
+  j["allocation"] = ToString(so.allocation);
+  j["validity"] = config.region.text;
+  formats::Json slopes = formats::Json::object();
+  for (double scale : so.noise_scales) {
+    std::vector<double> a, rms, mx, gap;
+    for (const StudyPoint& p : r.points)
+      if (p.noise_scale == scale) {
+        a.push_back(p.amplitude);
+        rms.push_back(p.rms_error);
+        mx.push_back(p.max_error);
+        gap.push_back(std::abs(p.relative_gap));
+      }
+    formats::Json& s = slopes[formats::FormatDouble(scale)];
+    s["rms_error"] = JsonValue(LogLogSlope(a, rms, 0.0, INFINITY));
+    s["max_error"] = JsonValue(LogLogSlope(a, mx, 0.0, INFINITY));
+    s["abs_relative_gap"] = JsonValue(LogLogSlope(a, gap, 0.0, INFINITY));
+  }
+  j["slopes"] = std::move(slopes);
+  if (config.crosscheck) {
+    const rl::TrainOptions& t = config.train_linearised.learner.train;
+    formats::Json& c = j["crosscheck"];
+    c["iterations"] = t.iterations;
+    c["episodes"] = r.trained_linearised.episodes;
+    c["horizon"] = r.trained_linearised.horizon;
+    c["train_amplitudes"] = formats::JsonArray(std::vector<double>{t.initial_scale_min * config.sigma_ref,
+                                                                   t.initial_scale_max * config.sigma_ref});
+    c["final_mean_cost"]["linearised"] =
+        JsonValue(r.trained_linearised.history.empty() ? NAN : r.trained_linearised.history.back().mean_cost);
+    c["final_mean_cost"]["nonlinear"] =
+        JsonValue(r.trained_nonlinear.history.empty() ? NAN : r.trained_nonlinear.history.back().mean_cost);
+  }
+  j["resolved_scenario"] = formats::ResolvedScenarioYaml(system.spec());
+  return j.dump(1) + "\n";
+}
+
+void WriteLinearisationStudy(const std::string& dir, const LinearisationStudyConfig& config, LinearisationStudyResult* r) {
+  const rl::System& system = *config.system;
+  formats::EnsureDirectory(dir);
+  formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
+  formats::WriteFileAtomic(dir + "/study.csv", StudyCsv(r->points));
+  if (config.crosscheck) {
+    formats::WriteFileAtomic(dir + "/crosscheck.csv", CrossCheckCsv(r->rows));
+    WriteTrainOutputs(dir + "/train-linearised", config.train_linearised, r->trained_linearised);
+    WriteTrainOutputs(dir + "/train-nonlinear", config.train_nonlinear, r->trained_nonlinear);
+  }
+  formats::WriteFileAtomic(dir + "/fig-linearisation.csv", StudyFigureData(r->points));
+  formats::WriteFileAtomic(dir + "/summary.json", LinearisationStudyJson(config, *r));
+  r->figure = false;
+  if (GnuplotAvailable()) {
+    RunGnuplot(dir, "fig-linearisation",
+               StudyFigureScript(r->points, system.spec().name + ": nonlinear vs linearised closed loops, policy " +
+                                                config.policy_label + ", allocation " + ToString(config.options.allocation)));
+    r->figure = true;
+  }
+}
+
+std::string LinearisationStudyReport(const std::string& dir, const LinearisationStudyConfig& config,
+                                     const LinearisationStudyResult& r) {
+  const rl::System& system = *config.system;
+  const StudyOptions& so = config.options;
+  std::string out;
+  out += Printf("scenario %s: %d plants, %d episodes x %d steps per point, seed %llu, policy %s, allocation %s\n",
+                system.spec().name.c_str(), system.m(), so.episodes, so.horizon, static_cast<unsigned long long>(so.seed),
+                config.policy_label.c_str(), ToString(so.allocation));
+  out += Printf("x0 = x* + (a / %g) L z (largest initial std = a); validity region: %s\n", config.sigma_ref,
+                config.region.empty() ? "none" : config.region.text.c_str());
+  out += Printf("%9s %6s %11s %11s %12s %10s %12s %10s %9s %8s %8s\n", "amplitude", "noise", "rms error", "max error",
+                "J nonlinear", "(se)", "J linearised", "(se)", "rel. gap", "left nl", "left lin");
+  for (const StudyPoint& p : r.points)
+    out += Printf("%9.4g %6.3g %11.3e %11.3e %12.5g %10.3g %12.5g %10.3g %9.3g %8.3f %8.3f\n", p.amplitude, p.noise_scale,
+                  p.rms_error, p.max_error, p.cost_nonlinear.mean, p.cost_nonlinear.std_error, p.cost_linearised.mean,
+                  p.cost_linearised.std_error, p.relative_gap, p.left_nonlinear, p.left_linearised);
+  for (double s : so.noise_scales) out += OrderLine(r.points, s);
+  if (config.crosscheck) {
+    out += Printf("cross-check on the nonlinear plant (trained %d iterations x %d episodes x %d steps on each model):\n",
+                  config.train_linearised.learner.train.iterations, r.trained_linearised.episodes, r.trained_linearised.horizon);
+    out += Printf("%9s %-20s %12s %10s %16s %18s %8s\n", "amplitude", "policy", "mean cost", "(se)", "vs control-aware",
+                  "vs trained-nonlin.", "left");
+    for (const CrossCheckRow& c : r.rows)
+      out += Printf("%9.4g %-20s %12.5g %10.3g %+9.3f (%.3f) %+11.3f (%.3f) %8.3f\n", c.amplitude, c.policy.c_str(), c.summary.mean,
+                    c.summary.std_error, c.to_heuristic.gap, c.to_heuristic.std_error, c.to_trained_nonlinear.gap,
+                    c.to_trained_nonlinear.std_error, c.left);
+  }
+  out += "results written to " + dir + (r.figure ? " (figure fig-linearisation.png)" : "") + "\n";
+  return out;
+}
+
+}  // namespace wcs::studies

@@ -1,0 +1,134 @@
+// The linearisation study as a whole: the cross-check's paired gaps (zero against itself, equal to
+// RelativeGap of the evaluations), crosscheck.csv, the order line, summary.json and the report of
+// a run without training, and the output folder.
+
+#include "wcs/studies/linearisation_run.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/test_support.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/policy_registry.h"
+
+namespace wcs::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+rl::System NonlinearPendulums() {
+  formats::LoadedScenario s = formats::LoadScenario(wcs::testing::SourcePath("scenarios/pendulum-linearised.yaml"));
+  s.spec = StudyVariant(s.spec, rl::Dynamics::kNonlinear, 1.0);
+  return formats::BuildSystem(s);
+}
+
+StudyOptions SmallStudy() {
+  StudyOptions o;
+  o.amplitudes = {0.05, 0.2};
+  o.noise_scales = {0.0, 1.0};
+  o.episodes = 8;
+  o.horizon = 10;
+  o.seed = 5;
+  return o;
+}
+
+TEST(CrossCheck, GapsArePairedRelativeGapsAndZeroAgainstThemselves) {
+  const rl::System system = NonlinearPendulums();
+  const ValidityRegion region = DefaultValidityRegion(system);
+  const StudyOptions o = SmallStudy();
+  const auto equal = rl::MakePolicy("equal", system), aware = rl::MakePolicy("control-aware", system);
+  std::vector<double> done;
+  const std::vector<CrossCheckRow> rows =
+      CrossCheck(system, {{"equal", equal.get()}, {"aware-as-trained", aware.get()}, {"control-aware", aware.get()}}, 2, 1, region, o,
+                 [&](double a) { done.push_back(a); });
+  EXPECT_EQ(done, o.amplitudes);
+  ASSERT_EQ(rows.size(), 6u);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    EXPECT_EQ(rows[k].amplitude, o.amplitudes[k / 3]);
+    EXPECT_EQ(rows[k].summary.episodes, o.episodes);
+    EXPECT_GE(rows[k].left, 0.0);
+  }
+  EXPECT_EQ(rows[2].to_heuristic.gap, 0.0);
+  EXPECT_EQ(rows[1].to_trained_nonlinear.gap, 0.0);
+  EXPECT_EQ(rows[1].to_heuristic.gap, 0.0) << "the same policy on common random numbers";
+  const AmplitudeEvaluation e = EvaluateAtAmplitude(system, *equal, region, o.amplitudes[0], o);
+  const AmplitudeEvaluation c = EvaluateAtAmplitude(system, *aware, region, o.amplitudes[0], o);
+  std::vector<unsigned char> excl(o.episodes);
+  for (int k = 0; k < o.episodes; ++k) excl[k] = e.diverged[k] || c.diverged[k];
+  const PairedGap g = RelativeGap(e.cost, c.cost, excl);
+  EXPECT_EQ(rows[0].to_heuristic.gap, g.gap);
+  EXPECT_EQ(rows[0].to_heuristic.std_error, g.std_error);
+  EXPECT_EQ(rows[0].summary.mean, rl::Summarise(e.cost, e.diverged).mean);
+
+  const std::string csv = CrossCheckCsv(rows);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
+            "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
+  EXPECT_NE(csv.find("\n0.2,control-aware,8,"), std::string::npos) << csv;
+}
+
+TEST(OrderLine, IsTheLogLogSlopeOfTheRmsErrorToThreeDecimals) {
+  std::vector<StudyPoint> points(3);
+  for (int k = 0; k < 3; ++k) {
+    points[k].noise_scale = 0.5;
+    points[k].amplitude = std::pow(2.0, k);
+    points[k].rms_error = std::pow(2.0, 2 * k);  // slope 2
+  }
+  EXPECT_EQ(OrderLine(points, 0.5), "noise scale 0.5: least-squares slope of log(RMS error) on log(amplitude) = 2.000\n");
+}
+
+TEST(LinearisationStudyRun, WithoutCrossCheckWritesTheStudySummaryAndReport) {
+  const rl::System system = NonlinearPendulums();
+  const auto aware = rl::MakePolicy("control-aware", system);
+  LinearisationStudyConfig config;
+  config.system = &system;
+  config.policy = aware.get();
+  config.policy_label = "control-aware";
+  config.scenario_file = "pendulum-linearised.yaml";
+  config.overrides = {"power_budget=4"};
+  config.region = DefaultValidityRegion(system);
+  config.options = SmallStudy();
+  config.sigma_ref = InitialScaleReference(system);
+  config.crosscheck = false;
+  std::vector<std::string> lines;
+  LinearisationStudyResult r = RunLinearisationStudy(config, [&](const std::string& l) { lines.push_back(l); });
+  ASSERT_EQ(r.points.size(), 4u);
+  EXPECT_TRUE(r.rows.empty());
+  EXPECT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[0], "linearisation-study: 4 points x 8 episodes x 10 steps, nonlinear (CVODE) and linearised");
+
+  const nlohmann::json j = nlohmann::json::parse(LinearisationStudyJson(config, r));
+  EXPECT_EQ(j["command"], "linearisation-study");
+  EXPECT_EQ(j["overrides"], nlohmann::json::array({"power_budget=4"}));
+  EXPECT_EQ(j["amplitudes"], nlohmann::json::array({0.05, 0.2}));
+  EXPECT_EQ(j["seed"], 5);
+  EXPECT_EQ(j["sigma_ref"].get<double>(), config.sigma_ref);
+  EXPECT_EQ(j["allocation"], "own");
+  EXPECT_TRUE(j["slopes"].contains("0"));
+  EXPECT_TRUE(j["slopes"].contains("1"));
+  EXPECT_FALSE(j.contains("crosscheck"));
+  EXPECT_EQ(j["resolved_scenario"], formats::ResolvedScenarioYaml(system.spec()));
+
+  const fs::path dir = fs::temp_directory_path() / ("wcs-linrun-test-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  WriteLinearisationStudy(dir.string(), config, &r);
+  for (const char* f : {"scenario.yaml", "study.csv", "fig-linearisation.csv", "summary.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  EXPECT_FALSE(fs::exists(dir / "crosscheck.csv"));
+  const std::string report = LinearisationStudyReport(dir.string(), config, r);
+  EXPECT_EQ(report.rfind("scenario pendulum-linearised: 4 plants, 8 episodes x 10 steps per point, seed 5", 0), 0u) << report;
+  EXPECT_NE(report.find(OrderLine(r.points, 1.0)), std::string::npos);
+  EXPECT_EQ(report.find("cross-check"), std::string::npos);
+  EXPECT_NE(report.find("results written to " + dir.string()), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace wcs::studies
