@@ -5,7 +5,7 @@ wcs_library(app
   SOURCES cli.cc cli_util.cc commands.cc cmd_discretise.cc cmd_simulate.cc cmd_train.cc cmd_evaluate.cc cmd_reproduce.cc
           cmd_bench.cc cmd_scenario.cc cmd_sweep.cc learner_flags.cc cmd_linearisation_study.cc
   PUBLIC wcs::studies wcs::formats wcs::rl
-  PRIVATE wcs::bench_workloads Boost::program_options yaml-cpp nlohmann_json::nlohmann_json)
+  PRIVATE wcs::bench_workloads Boost::program_options yaml-cpp)
 if(WCS_MPI)
   target_compile_definitions(wcs_app PRIVATE WCS_HAVE_MPI=1)
   target_link_libraries(wcs_app PRIVATE MPI::MPI_CXX)

@@ -67,40 +67,4 @@ std::string FormatDouble(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string JsonNumber(double v) { return std::isfinite(v) ? FormatDouble(v) : "null"; }
-
-std::string MatrixJson(const Eigen::MatrixXd& M) {
-  std::string s = "[";
-  for (Eigen::Index r = 0; r < M.rows(); ++r) {
-    s += r ? ", [" : "[";
-    for (Eigen::Index c = 0; c < M.cols(); ++c) {
-      if (c) s += ", ";
-      s += std::isfinite(M(r, c)) ? FormatDouble(M(r, c)) : "null";
-    }
-    s += "]";
-  }
-  return s + "]";
-}
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
 }  // namespace wcs::formats

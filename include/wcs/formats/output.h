@@ -4,8 +4,6 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
-
 namespace wcs::formats {
 
 /// Writes `content` to `path` through a temporary file in the same directory, flushed and then
@@ -26,14 +24,5 @@ void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>
 
 /// Formats a double so that it reads back exactly (shortest round-trip form, "inf"/"nan" kept).
 std::string FormatDouble(double v);
-
-/// A double as a JSON value: FormatDouble for finite numbers, null otherwise (JSON has no inf/nan).
-std::string JsonNumber(double v);
-
-/// A matrix as a JSON array of rows.
-std::string MatrixJson(const Eigen::MatrixXd& M);
-
-/// A JSON string literal with escapes.
-std::string JsonString(const std::string& s);
 
 }  // namespace wcs::formats
