@@ -1,6 +1,7 @@
 // wcs sweep: a scenario over a grid of parameter values and replicate seeds (docs/sweeps.md).
-// Runs are executed by --jobs worker threads, split into --shard i/N for job arrays, or handed
-// out by rank 0 to the ranks of an MPI job (`mpirun -n K wcs sweep ...`, WCS_MPI builds).
+// Runs are executed by --jobs worker threads (studies::RunSweepLocally), split into --shard i/N
+// for job arrays, or handed out by rank 0 to the ranks of an MPI job (`mpirun -n K wcs sweep ...`,
+// WCS_MPI builds): the MPI transport stays here, the work of each run is studies::RunAndRecord.
 
 #include <atomic>
 #include <chrono>
@@ -20,6 +21,7 @@
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/studies/sweep.h"
+#include "wcs/studies/sweep_runner.h"
 
 namespace wcs::app {
 
@@ -49,72 +51,35 @@ Shard ParseShard(const std::string& text) {
   return s;
 }
 
-// Runs one run, turning a failure into error.txt (the sweep goes on); false if it failed.
-bool RunOne(const std::string& dir, const studies::SweepPlan& plan, const studies::SweepRun& run, int threads, bool quiet,
-            std::mutex& print, int* finished, int total, const std::string& who) {
-  std::string error;
-  double seconds = 0;
-  try {
-    seconds = studies::ExecuteRun(dir, plan, run, threads);
-  } catch (const std::exception& e) {
-    error = e.what();
-    try {
-      formats::WriteFileAtomic(dir + "/" + run.dir + "/error.txt", error + "\n");
-    } catch (const std::exception&) {
-    }
-  }
-  const std::lock_guard<std::mutex> lock(print);
-  ++*finished;
-  if (!quiet || !error.empty())
-    std::fprintf(stderr, "[%d/%d]%s %s: %s\n", *finished, total, who.c_str(), run.dir.c_str(),
-                 error.empty() ? ("done in " + std::to_string(seconds).substr(0, 5) + " s").c_str()
-                               : ("FAILED: " + error).c_str());
-  return error.empty();
-}
-
-// The runs of `shard` that are not done yet, in index order.
-std::vector<studies::SweepRun> Todo(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int* already) {
-  std::vector<studies::SweepRun> todo;
-  *already = 0;
-  for (const studies::SweepRun& r : plan.runs) {
-    if (!studies::InShard(r, shard.index, shard.count)) continue;
-    if (studies::RunIsDone(dir, r.dir, r.hash)) ++*already;
-    else todo.push_back(r);
-  }
-  return todo;
-}
-
 int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
              bool quiet, bool figures) {
-  studies::PrepareSweepDirectory(dir, plan, force);
-  int already = 0;
-  const std::vector<studies::SweepRun> todo = Todo(dir, plan, shard, &already);
+  studies::LocalSweepOptions o;
+  o.shard = shard.index;
+  o.shards = shard.count;
+  o.jobs = jobs;
+  o.threads = threads;
+  o.force = force;
+  o.figures = figures;
+  const studies::LocalSweepResult r = studies::RunSweepLocally(dir, plan, o, [quiet](const std::string& line, bool failure) {
+    if (!quiet || failure) std::fprintf(stderr, "%s\n", line.c_str());
+  });
   if (!quiet)
-    std::fprintf(stderr, "sweep %s: %zu runs%s, %d already done, %zu to run (%d jobs x %d threads)\n",
-                 plan.spec.name.c_str(), plan.runs.size(),
-                 shard.count > 1 ? (" (shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) + ")").c_str()
-                                 : "",
-                 already, todo.size(), jobs, threads);
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> failed{0};
-  std::mutex print;
-  int finished = 0;
-  auto worker = [&] {
-    for (std::size_t k; (k = next++) < todo.size();)
-      if (!RunOne(dir, plan, todo[k], threads, quiet, print, &finished, static_cast<int>(todo.size()), "")) ++failed;
-  };
-  std::vector<std::thread> pool;
-  for (int j = 1; j < std::min<int>(jobs, static_cast<int>(todo.size())); ++j) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  const int done = studies::MergeSweep(dir, figures);
-  if (!quiet)
-    std::printf("sweep %s: %d of %zu runs done%s; %s/sweep.csv\n", plan.spec.name.c_str(), done, plan.runs.size(),
-                failed ? (", " + std::to_string(failed.load()) + " failed (see --status)").c_str() : "", dir.c_str());
-  return failed ? 1 : 0;
+    std::printf("sweep %s: %d of %zu runs done%s; %s/sweep.csv\n", plan.spec.name.c_str(), r.done, plan.runs.size(),
+                r.failed ? (", " + std::to_string(r.failed) + " failed (see --status)").c_str() : "", dir.c_str());
+  return r.failed ? 1 : 0;
 }
 
 #ifdef WCS_HAVE_MPI
+
+// One run of the MPI transport: studies::RunAndRecord, its line printed under `print`.
+bool RunOne(const std::string& dir, const studies::SweepPlan& plan, const studies::SweepRun& run, int threads, bool quiet,
+            std::mutex& print, int* finished, int total, const std::string& who) {
+  const studies::RunOutcome o = studies::RunAndRecord(dir, plan, run, threads);
+  const std::lock_guard<std::mutex> lock(print);
+  ++*finished;
+  if (!quiet || !o.error.empty()) std::fprintf(stderr, "%s\n", studies::RunLine(*finished, total, who, run, o).c_str());
+  return o.error.empty();
+}
 
 bool UnderMpirun() {
   return std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
@@ -166,7 +131,7 @@ int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& 
   const std::string who = " rank " + std::to_string(rank);
   if (rank == 0) {
     int already = 0;
-    const std::vector<studies::SweepRun> todo = Todo(dir, plan, shard, &already);
+    const std::vector<studies::SweepRun> todo = studies::PendingRuns(dir, plan, shard.index, shard.count, &already);
     if (!quiet)
       std::fprintf(stderr, "sweep %s: %zu runs, %d already done, %zu to run on %d ranks (%d jobs x %d threads each)\n",
                    plan.spec.name.c_str(), plan.runs.size(), already, todo.size(), size, jobs, threads);
