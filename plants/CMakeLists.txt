@@ -2,7 +2,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
 
 wcs_library(plants
-  SOURCES plant.cc builtin_plants.cc expression_plant.cc cvode_integrator.cc discretisation.cc linearisation.cc lqr.cc
+  SOURCES plant.cc builtin_plants.cc expression_plant.cc cvode_integrator.cc cvode_batch_integrator.cc discretisation.cc linearisation.cc lqr.cc
   PUBLIC wcs::common Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared PkgConfig::MUPARSER OpenMP::OpenMP_CXX)
@@ -13,5 +13,5 @@ wcs_library(plants
 find_library(WCS_LIBMVEC mvec)
 if(WCS_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_link_libraries(wcs_plants PRIVATE ${WCS_LIBMVEC})
-  set_source_files_properties(cvode_integrator.cc PROPERTIES COMPILE_DEFINITIONS WCS_HAVE_LIBMVEC=1)
+  set_source_files_properties(cvode_batch_integrator.cc PROPERTIES COMPILE_DEFINITIONS WCS_HAVE_LIBMVEC=1)
 endif()
