@@ -51,7 +51,7 @@ TEST(Reproduce, WritesEveryFileAndReportsTheEvaluation) {
   o.out_dir = dir.string();
   o.test_episodes = 6;
   o.job.scenario = formats::LoadScenario(wcs::testing::SourcePath("scenarios/paper-clean.yaml"));
-  o.job.learner = formats::TunedLearner();
+  o.job.learner = rl::TunedLearner();
   o.job.learner.train.iterations = 2;
   o.job.learner.train.episodes = 4;
   o.job.learner.train.seed = 3;

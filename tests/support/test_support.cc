@@ -26,6 +26,18 @@ std::string ReadFile(const std::string& path) {
   return os.str();
 }
 
+std::vector<std::string> YamlBlocks(const std::string& doc) {
+  std::vector<std::string> blocks;
+  std::size_t pos = 0;
+  while ((pos = doc.find("```yaml\n", pos)) != std::string::npos) {
+    pos += 8;
+    const std::size_t end = doc.find("```", pos);
+    blocks.push_back(doc.substr(pos, end - pos));
+    pos = end + 3;
+  }
+  return blocks;
+}
+
 CommandResult RunWcs(const std::string& args) {
   TempDir tmp;
   const std::string out = tmp / "stdout", err = tmp / "stderr";

@@ -2,6 +2,7 @@
 // Helpers shared by the test suite.
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -42,5 +43,8 @@ class TempDir {
 
 /// Whole contents of a file ("" if it cannot be read).
 std::string ReadFile(const std::string& path);
+
+/// The contents of every ```yaml fenced block of a Markdown document, in order.
+std::vector<std::string> YamlBlocks(const std::string& doc);
 
 }  // namespace wcs::testing
