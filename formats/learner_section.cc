@@ -1,12 +1,15 @@
 #include "wcs/formats/learner_section.h"
 
-#include <functional>
-#include <set>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
+#include "formats/yaml_reader.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 
@@ -16,134 +19,107 @@ using rl::LearnerSpec;
 
 namespace {
 
-class LearnerParser {
+// The learner section through the typed YAML reader of every wcs file (formats/yaml_reader.h):
+// the same syntax rules, one-line messages and provenance (base files, --set) as the rest of
+// the scenario file.
+class LearnerReader {
  public:
-  // `where` gives "FILE:LINE" (or "--set ...") for a node.
-  explicit LearnerParser(std::function<std::string(const YAML::Node&)> where) : where_(std::move(where)) {}
+  explicit LearnerReader(const YamlReader& reader) : R_(reader) {}
 
-  [[noreturn]] void Fail(const YAML::Node& n, const std::string& key, const std::string& msg) const {
-    std::ostringstream os;
-    os << where_(n) << ": learner" << (key.empty() ? "" : ".") << key << ": " << msg;
-    throw InputError(os.str());
-  }
-
-  double Number(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) Fail(n, key, "expected a number");
-    try {
-      return n.as<double>();
-    } catch (const YAML::Exception&) {
-      Fail(n, key, "expected a number, got '" + n.Scalar() + "'");
-    }
-  }
-  int Integer(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) Fail(n, key, "expected an integer");
-    try {
-      return n.as<int>();
-    } catch (const YAML::Exception&) {
-      Fail(n, key, "expected an integer, got '" + n.Scalar() + "'");
-    }
-  }
-  bool Bool(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) Fail(n, key, "expected true or false");
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      Fail(n, key, "expected true or false, got '" + n.Scalar() + "'");
-    }
-  }
-  std::string Choice(const YAML::Node& n, const std::string& key, const std::set<std::string>& options) const {
-    std::string all;
-    for (const auto& o : options) all += (all.empty() ? "" : ", ") + o;
-    if (!n.IsScalar() || !options.count(n.Scalar()))
-      Fail(n, key, "expected one of " + all + (n.IsScalar() ? ", got '" + n.Scalar() + "'" : ""));
-    return n.Scalar();
-  }
-  std::pair<double, double> Pair(const YAML::Node& n, const std::string& key) const {
-    if (n.IsScalar()) {
-      const double v = Number(n, key);
-      return {v, v};
-    }
-    if (!n.IsSequence() || n.size() != 2) Fail(n, key, "expected a number or a list [initial, final]");
-    return {Number(n[0], key + "[0]"), Number(n[1], key + "[1]")};
-  }
-
-  void Parse(const YAML::Node& root, LearnerSpec* s) const {
-    if (!root.IsMap()) Fail(root, "", "expected a map of learner options");
-    for (const auto& kv : root) {
-      const std::string key = kv.first.as<std::string>();
-      const YAML::Node& v = kv.second;
-      if (key == "iterations") s->train.iterations = Integer(v, key);
-      else if (key == "episodes") s->train.episodes = Integer(v, key);
+  void Parse(const Src& root, LearnerSpec* s) const {
+    static const std::vector<std::string> keys = {
+        "iterations", "episodes", "horizon", "exploration_std", "learning_rate", "initial_scale", "returns",
+        "state_scale_baseline", "normalise_advantages", "discount_weighting", "grad_clip", "pretrain_iterations",
+        "pretrain_learning_rate", "policy"};
+    if (!root.node.IsMap()) R_.Fail(root, "expected a map of learner options, got " + Describe(root.node));
+    const YamlReader::MapView m = R_.ReadMap(root, &keys);
+    for (const Entry& e : m.entries) {
+      const Src v = R_.ValueOf(m, e);
+      const std::string& key = e.key;
+      if (key == "iterations") s->train.iterations = Int(v);
+      else if (key == "episodes") s->train.episodes = Int(v);
       else if (key == "horizon") {
-        if (v.IsScalar() && (v.Scalar() == "test" || v.Scalar() == "train")) {
-          s->horizon_is_test = v.Scalar() == "test";
+        if (v.node.IsScalar() && (v.node.Scalar() == "test" || v.node.Scalar() == "train")) {
+          s->horizon_is_test = v.node.Scalar() == "test";
           s->train.horizon = 0;
         } else {
-          s->train.horizon = Integer(v, key);
+          if (!v.node.IsScalar()) R_.Fail(v, "expected test, train or a positive integer, got " + Describe(v.node));
+          s->train.horizon = Int(v);
           s->horizon_is_test = false;
-          if (s->train.horizon <= 0) Fail(v, key, "expected test, train or a positive integer");
+          if (s->train.horizon <= 0) R_.Fail(v, "expected test, train or a positive integer, got " + v.node.Scalar());
         }
       } else if (key == "exploration_std") {
-        std::tie(s->train.std_initial, s->train.std_final) = Pair(v, key);
+        std::tie(s->train.std_initial, s->train.std_final) = Pair(v);
       } else if (key == "learning_rate") {
-        std::tie(s->train.learning_rate, s->train.final_learning_rate) = Pair(v, key);
+        std::tie(s->train.learning_rate, s->train.final_learning_rate) = Pair(v);
       } else if (key == "initial_scale") {
-        std::tie(s->train.initial_scale_min, s->train.initial_scale_max) = Pair(v, key);
+        std::tie(s->train.initial_scale_min, s->train.initial_scale_max) = Pair(v);
       } else if (key == "returns") {
-        s->train.returns = Choice(v, key, {"cost", "log-cost"}) == "cost" ? rl::ReturnKind::kCost : rl::ReturnKind::kLogCost;
-      } else if (key == "state_scale_baseline") s->train.state_scale_baseline = Bool(v, key);
-      else if (key == "normalise_advantages") s->train.normalise_advantages = Bool(v, key);
-      else if (key == "discount_weighting") s->train.discount_weighting = Bool(v, key);
-      else if (key == "grad_clip") s->train.grad_clip = Number(v, key);
-      else if (key == "pretrain_iterations") s->train.pretrain_iterations = Integer(v, key);
-      else if (key == "pretrain_learning_rate") s->train.pretrain_learning_rate = Number(v, key);
-      else if (key == "policy") ParsePolicy(v, &s->policy);
-      else
-        Fail(kv.first, key,
-             "unknown key (expected iterations, episodes, horizon, exploration_std, learning_rate, initial_scale, "
-             "returns, state_scale_baseline, normalise_advantages, discount_weighting, grad_clip, "
-             "pretrain_iterations, pretrain_learning_rate, policy)");
+        s->train.returns = R_.OneOf(v, {"cost", "log-cost"}) == "cost" ? rl::ReturnKind::kCost : rl::ReturnKind::kLogCost;
+      } else if (key == "state_scale_baseline") s->train.state_scale_baseline = R_.Bool(v);
+      else if (key == "normalise_advantages") s->train.normalise_advantages = R_.Bool(v);
+      else if (key == "discount_weighting") s->train.discount_weighting = R_.Bool(v);
+      else if (key == "grad_clip") s->train.grad_clip = R_.Number(v);
+      else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v);
+      else if (key == "pretrain_learning_rate") s->train.pretrain_learning_rate = R_.Number(v);
+      else ParsePolicy(v, &s->policy);  // "policy": ReadMap allowed no other key
     }
     try {
       s->train.Validate();
       s->policy.Validate();
     } catch (const InputError& e) {
-      Fail(root, "", e.what());
-    }
-  }
-
-  void ParsePolicy(const YAML::Node& n, policy::LearnedPolicyConfig* c) const {
-    if (!n.IsMap()) Fail(n, "policy", "expected a map");
-    for (const auto& kv : n) {
-      const std::string key = kv.first.as<std::string>();
-      const std::string full = "policy." + key;
-      const YAML::Node& v = kv.second;
-      if (key == "architecture") {
-        c->architecture = Choice(v, full, {"central", "per-plant"}) == "central" ? policy::Architecture::kCentral
-                                                                                 : policy::Architecture::kPerPlant;
-      } else if (key == "features") {
-        c->features = Choice(v, full, {"raw", "scale-invariant"}) == "raw" ? policy::InputFeatures::kRaw
-                                                                           : policy::InputFeatures::kScaleInvariant;
-      } else if (key == "hidden") {
-        if (!v.IsSequence() || v.size() == 0) Fail(v, full, "expected a list of layer sizes, e.g. [64, 64]");
-        c->hidden.clear();
-        for (std::size_t i = 0; i < v.size(); ++i) c->hidden.push_back(Integer(v[i], full));
-      } else if (key == "embedding_dim") {
-        c->embedding_dim = Integer(v, full);
-      } else if (key == "unused_power_logit") {
-        c->unused_power_logit = Bool(v, full);
-      } else if (key == "precision") {
-        c->precision = Choice(v, full, {"float64", "float32"}) == "float32" ? policy::MlpPrecision::kFloat32
-                                                                          : policy::MlpPrecision::kFloat64;
-      } else {
-        Fail(kv.first, full,
-             "unknown key (expected architecture, features, hidden, embedding_dim, unused_power_logit, precision)");
-      }
+      R_.Fail(root, e.what());
     }
   }
 
  private:
-  std::function<std::string(const YAML::Node&)> where_;
+  int Int(const Src& v) const {
+    return static_cast<int>(R_.Integer(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+  }
+
+  // A number (initial = final) or a list [initial, final].
+  std::pair<double, double> Pair(const Src& v) const {
+    if (v.node.IsScalar()) {
+      const double x = R_.Number(v);
+      return {x, x};
+    }
+    if (!v.node.IsSequence() || v.node.size() != 2)
+      R_.Fail(v, "expected a number or a list [initial, final], got " + Describe(v.node));
+    const Src a{v.node[0], Index(v.path, 0), R_.Line(v.node[0], v.line)};
+    const Src b{v.node[1], Index(v.path, 1), R_.Line(v.node[1], v.line)};
+    return {R_.Number(a), R_.Number(b)};
+  }
+
+  void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
+    static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
+                                                  "unused_power_logit", "precision"};
+    const YamlReader::MapView m = R_.ReadMap(v, &keys);
+    for (const Entry& e : m.entries) {
+      const Src x = R_.ValueOf(m, e);
+      if (e.key == "architecture") {
+        c->architecture = R_.OneOf(x, {"central", "per-plant"}) == "central" ? policy::Architecture::kCentral
+                                                                             : policy::Architecture::kPerPlant;
+      } else if (e.key == "features") {
+        c->features = R_.OneOf(x, {"raw", "scale-invariant"}) == "raw" ? policy::InputFeatures::kRaw
+                                                                       : policy::InputFeatures::kScaleInvariant;
+      } else if (e.key == "hidden") {
+        if (!x.node.IsSequence() || x.node.size() == 0)
+          R_.Fail(x, "expected a list of layer sizes, e.g. [64, 64], got " + Describe(x.node));
+        c->hidden.clear();
+        for (std::size_t i = 0; i < x.node.size(); ++i)
+          c->hidden.push_back(Int(Src{x.node[i], Index(x.path, i), R_.Line(x.node[i], x.line)}));
+      } else if (e.key == "embedding_dim") {
+        c->embedding_dim = Int(x);
+      } else if (e.key == "unused_power_logit") {
+        c->unused_power_logit = R_.Bool(x);
+      } else {
+        c->precision = R_.OneOf(x, {"float32", "float64"}) == "float32" ? policy::MlpPrecision::kFloat32
+                                                                       : policy::MlpPrecision::kFloat64;
+      }
+    }
+  }
+
+  const YamlReader& R_;
 };
 
 }  // namespace
@@ -152,15 +128,12 @@ LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base
   LearnerSpec s = base;
   const YAML::Node& root = scenario.tree;
   if (!root.IsMap()) return s;
+  const YamlReader reader(scenario.path, scenario.sources.get());
   for (auto it = root.begin(); it != root.end(); ++it) {
     if (!it->first.IsScalar() || it->first.Scalar() != "learner") continue;
     LearnerSpec parsed = s;
-    // A value without a line of its own (e.g. a merged map) is located by its key.
-    const YAML::Node key = it->first;
-    LearnerParser([&scenario, key](const YAML::Node& n) {
-      const std::string w = LocateNode(scenario, n);
-      return w == scenario.path ? LocateNode(scenario, key) : w;
-    }).Parse(it->second, &parsed);
+    // Errors about the value name the key's line (a block map starts on a later line).
+    LearnerReader(reader).Parse(Src{it->second, "learner", reader.Line(it->first, 0)}, &parsed);
     if (apply) s = parsed;
   }
   return s;
