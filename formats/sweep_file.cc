@@ -12,6 +12,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "formats/yaml_reader.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/scenario_file.h"
@@ -58,39 +59,25 @@ const std::vector<std::string> kSweepKeys = {"base", "name", "run", "preset", "p
 
 class SweepReader {
  public:
-  explicit SweepReader(std::string path) : path_(std::move(path)) {}
+  explicit SweepReader(std::string path) : path_(std::move(path)), R_(path_) {}
 
+  // Errors through the typed reader of every wcs file (formats/yaml_reader.h): one line
+  // "FILE:LINE: KEY: ...", newlines escaped, long values cut.
   [[noreturn]] void Fail(const YAML::Node& n, const std::string& key, const std::string& what) const {
-    const YAML::Mark m = n.Mark();
-    Fail(m.line >= 0 ? m.line + 1 : 0, key, what);
+    R_.Fail(R_.Line(n, 0), key, what);
   }
-  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const {
-    std::string msg = path_;
-    if (line > 0) msg += ":" + std::to_string(line);
-    msg += ": ";
-    if (!key.empty()) msg += key + ": ";
-    throw InputError(msg + what);
-  }
+  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const { R_.Fail(line, key, what); }
   std::string Where(const YAML::Node& n, const std::string& key) const {
     const YAML::Mark m = n.Mark();
     return path_ + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : "") + ": " + key;
   }
 
-  // The entries of a map, keys checked to be scalars and unique.
+  // The entries of a map, keys checked to be scalars and unique (YamlReader::ReadMap).
   std::vector<std::pair<YAML::Node, YAML::Node>> Entries(const YAML::Node& map, const std::string& key) const {
     if (!map.IsMap()) Fail(map, key, "expected a map, got " + Kind(map));
+    const YamlReader::MapView m = R_.ReadMap(Src{map, key, R_.Line(map, 0)}, nullptr);
     std::vector<std::pair<YAML::Node, YAML::Node>> out;
-    std::map<std::string, int> seen;
-    for (auto it = map.begin(); it != map.end(); ++it) {
-      if (!it->first.IsScalar()) Fail(it->first, key, "expected keys that are plain names");
-      const std::string k = it->first.Scalar();
-      const int line = it->first.Mark().line + 1;
-      if (seen.count(k))
-        Fail(it->first, Join(key, k), "expected each key once, got '" + k + "' again (first at line " +
-                                          std::to_string(seen[k]) + ")");
-      seen[k] = line;
-      out.emplace_back(it->first, it->second);
-    }
+    for (const Entry& e : m.entries) out.emplace_back(e.key_node, e.value);
     return out;
   }
 
@@ -323,6 +310,7 @@ class SweepReader {
 
  private:
   std::string path_;
+  YamlReader R_;
   mutable std::map<std::string, YAML::Node> key_nodes_;
 };
 
