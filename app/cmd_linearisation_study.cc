@@ -49,6 +49,8 @@ std::vector<double> ParseNumbers(const std::string& flag, const std::string& tex
 
 }  // namespace
 
+// Long (about 150 lines) because it is the command's whole flag list and the check of every flag
+// before any work, one short block per flag; the study itself is studies::RunLinearisationStudy.
 int RunLinearisationStudy(const Args& args) {
   po::options_description options("options");
   std::string scenario_path, out_dir, amplitudes_arg, noise_arg = "1", policy_name, policy_file, allocation = "own",

@@ -180,6 +180,9 @@ class ScenarioParser {
   }
 
   // Resolves one plant from its entry (a plant map, or a generate map for plant g.index).
+  // Long (about 170 lines) because it reads one plant's keys in the order docs/scenario-format.md
+  // lists them, each a few lines that record where the value was written; splitting it would pass
+  // the entry, the generate context and the locations to every piece.
   void AddPlant(const MapView& entry, const Src& item, const Gen& g, rl::ScenarioSpec& spec, LoadedScenario& out) {
     // Name.
     const Src name_src = L_.Require(entry, "name", g.active ? "a name pattern such as \"p{i}\"" : "the plant's name");

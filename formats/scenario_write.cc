@@ -31,6 +31,8 @@ void EmitNumber(YAML::Emitter& out, const char* key, double v) {
 }
 }  // namespace
 
+// Long (about 120 lines) because it writes every key of the format in the order of
+// docs/scenario-format.md, one emitter statement each, mirroring the reader.
 std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   YAML::Emitter out;
   out.SetIndent(2);

@@ -109,6 +109,8 @@ class SweepReader {
     out->push_back({text, Where(n, where_path)});
   }
 
+  // Long (about 200 lines) because it reads the sweep file's keys in the order docs/sweeps.md
+  // documents them, each block checking one key with its own message.
   SweepSpec Read(const std::vector<std::string>& extra) const {
     const std::optional<std::string> file_text = formats::TryReadTextFile(path_);
     if (!file_text) throw InputError(path_ + ": cannot open the sweep file");

@@ -213,6 +213,10 @@ void Environment::CheckLeader(bool stepped) const {
             "FollowDraws: the leader is not at the same episodes and step");
 }
 
+// Long (about 150 lines) on purpose: the hot path of every simulation. The stages of one sample
+// period (commands, packets, dynamics by mode, process noise, cost, divergence) share the batch
+// buffers and run over all episodes in turn; keeping them in one function keeps that order and
+// the buffer reuse visible. The all-scalar linear case takes StepScalarDiscrete instead.
 void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   const int m = sys_.m(), nx = sys_.state_dim();
   WCS_CHECK(p.rows() == m && p.cols() == n_, "allocation must be " << m << "x" << n_ << ", got " << p.rows() << "x" << p.cols());

@@ -203,6 +203,10 @@ PretrainStats Trainer::Prepare() {
   return st;
 }
 
+// Long (about 190 lines) on purpose: one REINFORCE iteration is a rollout, returns and baselines,
+// the gradient over the stored batch and the Adam step, sharing the workspaces of the batch (the
+// stored activations, per-chunk environments and policy workspaces); its phases are commented
+// in order below.
 IterationStats Trainer::Iterate(int it) {
   const auto start = std::chrono::steady_clock::now();
   const int m = sys_.m(), k = policy_.k(), N = N_, T = T_;
