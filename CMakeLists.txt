@@ -12,6 +12,29 @@ option(WCS_BUILD_TESTS "Build the GoogleTest suite" ON)
 find_package(benchmark QUIET)
 option(WCS_BUILD_BENCH "Build the Google Benchmark suite bench/wcs_benchmarks (needs libbenchmark-dev)" ${benchmark_FOUND})
 option(WCS_FUZZ "Build the libFuzzer target fuzz/scenario_loader_fuzz (clang; implies ASan + UBSan)" OFF)
+# The Python package (python/, docs/python.md): on when pybind11 is found, except in sanitizer
+# builds (the interpreter is not built with the sanitizers). Debian's python3 is preferred over
+# whatever python3 comes first on PATH: it is the one with python3-numpy and python3-pybind11.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the package is built for")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(pybind11_FOUND AND NOT WCS_SANITIZE AND NOT WCS_FUZZ)
+  set(WCS_PYTHON_DEFAULT ON)
+else()
+  set(WCS_PYTHON_DEFAULT OFF)
+endif()
+option(WCS_PYTHON "Build the Python package wcs (needs pybind11-dev, python3-dev, python3-numpy)" ${WCS_PYTHON_DEFAULT})
+if(WCS_PYTHON)
+  # The static libraries are linked into the extension module, a shared object. Without semantic
+  # interposition GCC inlines as it does without -fPIC, so the numbers stay those of the
+  # non-PIC build.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -171,4 +194,8 @@ endif()
 if(WCS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(WCS_PYTHON)
+  add_subdirectory(python)
 endif()
