@@ -135,4 +135,21 @@ if int(sys.argv[1]) != 2 or err.count("\n") != 1 or \
 
 print("check_install: %s" % ", ".join("%s %.1f" % (n, mean[n]) for n in names))
 PY
+# The Python package from the prefix alone (not the user's site-packages, not the build), from a
+# folder outside the trees: the same control-aware statistics as the installed wcs.
+if grep -q "^WCS_PYTHON:BOOL=ON" "$build_abs/CMakeCache.txt"; then
+  site=$(dirname "$(find "$prefix" -path "*/site-packages/wcs/__init__.py" -print -quit)")
+  [[ -d $site ]] || fail "the Python package wcs was not installed under $prefix"
+  PYTHONPATH=$(dirname "$site") PYTHONNOUSERSITE=1 /usr/bin/python3 - "$scenario" "$site" <<'PY'
+import json, sys
+import wcs
+if not wcs.__file__.startswith(sys.argv[2]):
+    sys.exit("check_install: import wcs found %s, not the installed package" % wcs.__file__)
+r = wcs.simulate(wcs.load_scenario(sys.argv[1]), policies=["control-aware"], episodes=200)
+w = json.load(open("wcs-simulate.json"))
+if r["policies"][0]["mean"] != w["mean"]:
+    sys.exit("check_install: Python's control-aware mean %r, the installed wcs's %r" % (r["policies"][0]["mean"], w["mean"]))
+print("check_install: Python package %s from %s" % (wcs.__version__, wcs.__file__))
+PY
+fi
 echo "check_install: installed package, examples/ and its programs OK"

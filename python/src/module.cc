@@ -130,6 +130,9 @@ class PythonPolicy : public policy::AllocationPolicy {
       d["step"] = obs.step;
       d["episode"] = episode;
       py::object r = fn_(d);
+      // float32 powers (PyTorch's default) may exceed the budget by a few roundings of float32
+      const bool single = py::isinstance<py::array>(r) && py::reinterpret_borrow<py::array>(r).dtype().itemsize() < 8;
+      const double rel_tol = single ? 4.0 * sys_.m() * 0x1p-24 : 1e-9;
       CArray a = CArray::ensure(r);
       if (!a || a.ndim() != 2 || a.shape(0) != N || a.shape(1) != sys_.m())
         throw py::value_error("policy '" + name_ + "': expected powers of shape (" + std::to_string(N) + ", " +
@@ -145,7 +148,7 @@ class PythonPolicy : public policy::AllocationPolicy {
                                   ShortestNumber(v) + " for plant " + std::to_string(i));
           sum += v;
         }
-        if (sum > budget * (1.0 + 1e-9))
+        if (sum > budget * (1.0 + rel_tol))
           throw py::value_error("policy '" + name_ + "': episode " + std::to_string(obs.first_episode + e) + ", step " +
                                 std::to_string(obs.step) + ": expected powers summing to at most the budget " +
                                 ShortestNumber(budget) + ", got a sum of " + Readable(sum));
