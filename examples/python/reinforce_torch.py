@@ -3,13 +3,14 @@
 experiment (10 plants, budget 3, observation noise 0.4) and compares it with the baselines on
 2000 common-random-number test episodes (docs/python.md).
 
-The policy is one small network shared by all plants (so its size does not grow with m): plant
-i's features (its observed state and fading, and which plant it is) give a logit z_i, and the
-powers are p = p_max softmax(z + sigma eps), eps ~ N(0, I), a Gaussian-softmax policy as in the
-paper. The gradient is REINFORCE's, with the cost-to-go of each step minus its batch mean as the
-advantage, normalised.
+The policy is one small network shared by all plants: plant i's features (its observed state
+and fading) and a learned offset of plant i give a logit z_i, and the powers are
+p = p_max softmax(z + sigma eps), eps ~ N(0, I), a Gaussian-softmax policy as in the paper, with
+the exploration sigma annealed from 1 to 0.1. The gradient is REINFORCE's: the advantage of a
+step is the log of its discounted cost-to-go (gamma 0.9) minus a baseline fitted to the state by
+least squares, normalised.
 
-    /usr/bin/python3 examples/python/reinforce_torch.py --iterations 300 --out runs/torch
+    /usr/bin/python3 examples/python/reinforce_torch.py --out runs/torch
 """
 
 import argparse
@@ -45,9 +46,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default=os.path.join(os.path.dirname(__file__), "..", "..", "scenarios",
                                                         "paper-noisy.yaml"))
-    ap.add_argument("--iterations", type=int, default=300)
-    ap.add_argument("--envs", type=int, default=512, help="episodes per iteration")
+    ap.add_argument("--iterations", type=int, default=200)
+    ap.add_argument("--envs", type=int, default=256, help="episodes per iteration")
     ap.add_argument("--horizon", type=int, default=None, help="training horizon (default: the test horizon)")
+    ap.add_argument("--gamma", type=float, default=0.9, help="discount of the cost-to-go")
     ap.add_argument("--test-episodes", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=1, help="threads of PyTorch and of the environment")
     ap.add_argument("--seed", type=int, default=1)
@@ -67,9 +69,10 @@ def main():
     for it in range(args.iterations):
         sigma = 1.0 * (0.1 / 1.0) ** (it / max(1, args.iterations - 1))  # exploration 1 -> 0.1
         obs, _ = env.reset()
-        logps, costs = [], []
+        logps, costs, xs = [], [], []
         for _ in range(T):
             x = torch.from_numpy(obs["x"]).float()
+            xs.append(x)
             h = torch.from_numpy(obs["h"]).float()
             mu = net(x, h)
             z = (mu + sigma * torch.randn_like(mu)).detach()
@@ -77,10 +80,21 @@ def main():
             p = p_max * torch.softmax(z, dim=1)
             obs, rewards, _, _, _ = env.step(p.numpy())
             costs.append(-rewards)
-        c = torch.from_numpy(np.stack(costs)).float()   # (T, N) stage costs
-        c = torch.log1p(c)                              # tame the heavy tail of the costs
-        togo = torch.flip(torch.cumsum(torch.flip(c, [0]), 0), [0])
-        adv = togo - togo.mean(dim=1, keepdim=True)
+        c = torch.from_numpy(np.stack(costs)).float()   # (T, N) stage costs r_{t+1}
+        # Discounted cost-to-go of every step, on a log scale (the costs are heavy-tailed: this
+        # makes the gradient follow relative improvements), minus a baseline fitted to the state
+        # by least squares (log x^2 of every plant and the step), normalised.
+        togo = torch.zeros_like(c)
+        acc = torch.zeros(c.shape[1])
+        for t in reversed(range(T)):
+            acc = c[t] + args.gamma * acc
+            togo[t] = acc
+        g = torch.log(togo + 1e-6).reshape(-1)
+        feats = torch.cat([torch.log1p(torch.stack(xs) ** 2),
+                           torch.linspace(0, 1, T).reshape(T, 1, 1).expand(T, c.shape[1], 1),
+                           torch.ones(T, c.shape[1], 1)], dim=-1).reshape(T * c.shape[1], -1)
+        w = torch.linalg.lstsq(feats, g.unsqueeze(1)).solution
+        adv = (g - (feats @ w).squeeze(1)).reshape(T, -1)
         adv = adv / (adv.std() + 1e-8)
         loss = (adv * torch.stack(logps)).mean()        # minimise the cost
         opt.zero_grad()

@@ -301,21 +301,50 @@ py::dict Evaluate(const Scenario& sc, const std::vector<std::pair<std::string, p
   return out;
 }
 
-// The vector environment: a thin layer over rl::VectorEnv that allocates the result arrays and
+// Result arrays of one kind (say, the observed states) of a vector environment. A step fills an
+// array the caller no longer holds (reference count 1: only the pool's) in place, else a new
+// one: arrays a caller keeps are never overwritten, and a loop that drops them touches no new
+// memory (freshly allocated arrays of this size would page-fault on every step).
+template <class T>
+class ArrayPool {
+ public:
+  ArrayPool(py::ssize_t rows, py::ssize_t cols) : rows_(rows), cols_(cols) {}
+  py::array_t<T> Take() {
+    for (py::array_t<T>& a : arrays_)
+      if (a.ref_count() == 1) return a;
+    py::array_t<T> a = cols_ > 0 ? py::array_t<T>({rows_, cols_}) : py::array_t<T>(rows_);
+    if (arrays_.size() < kKept) arrays_.push_back(a);
+    return a;
+  }
+
+ private:
+  static constexpr std::size_t kKept = 3;  // the last step's, the one before, and one spare
+  py::ssize_t rows_, cols_;
+  std::vector<py::array_t<T>> arrays_;
+};
+
+// The vector environment: a thin layer over rl::VectorEnv that provides the result arrays and
 // lets the library fill them.
 class VectorEnvCore {
  public:
   VectorEnvCore(Scenario sc, int num_envs, std::optional<std::uint64_t> seed, std::optional<int> horizon, int threads)
       : sc_(std::move(sc)),
         env_(*sc_.system, {num_envs, seed.value_or(sc_.system->spec().seed),
-                           horizon.value_or(sc_.system->spec().test_horizon), threads}) {}
+                           horizon.value_or(sc_.system->spec().test_horizon), threads}),
+        x_obs_(num_envs, sc_.system->state_dim()),
+        h_obs_(num_envs, sc_.system->m()),
+        x_(num_envs, sc_.system->state_dim()),
+        h_(num_envs, sc_.system->m()),
+        success_(num_envs, sc_.system->m()),
+        u_(num_envs, sc_.system->input_dim()),
+        reward_(num_envs, 0),
+        terminated_(num_envs, 0),
+        truncated_(num_envs, 0),
+        episode_(num_envs, 0) {}
 
   py::tuple Reset(std::optional<std::uint64_t> seed) {
-    const rl::System& s = *sc_.system;
-    const py::ssize_t N = env_.num_envs();
-    py::array_t<double> x_obs = NewArray(N, s.state_dim()), h_obs = NewArray(N, s.m()), x = NewArray(N, s.state_dim()),
-                        h = NewArray(N, s.m());
-    py::array_t<std::int64_t> episode(N);
+    py::array_t<double> x_obs = x_obs_.Take(), h_obs = h_obs_.Take(), x = x_.Take(), h = h_.Take();
+    py::array_t<std::int64_t> episode = episode_.Take();
     rl::VectorEnvOutput o;
     o.x_obs = x_obs.mutable_data();
     o.h_obs = h_obs.mutable_data();
@@ -348,11 +377,10 @@ class VectorEnvCore {
     } catch (const InputError& e) {
       throw py::value_error(e.what());
     }
-    py::array_t<double> x_obs = NewArray(N, s.state_dim()), h_obs = NewArray(N, s.m()), x = NewArray(N, s.state_dim()),
-                        h = NewArray(N, s.m()), success = NewArray(N, s.m()), u = NewArray(N, s.input_dim());
-    py::array_t<double> reward(N);
-    py::array_t<bool> terminated(N), truncated(N);
-    py::array_t<std::int64_t> episode(N);
+    py::array_t<double> x_obs = x_obs_.Take(), h_obs = h_obs_.Take(), x = x_.Take(), h = h_.Take(),
+                        success = success_.Take(), u = u_.Take(), reward = reward_.Take();
+    py::array_t<bool> terminated = terminated_.Take(), truncated = truncated_.Take();
+    py::array_t<std::int64_t> episode = episode_.Take();
     const bool last = env_.step() + 1 == env_.horizon();
     py::object final_x_obs = py::none(), final_h_obs = py::none(), final_x = py::none(), final_h = py::none();
     rl::VectorEnvOutput o;
@@ -366,7 +394,7 @@ class VectorEnvCore {
     o.terminated = terminated.mutable_data();
     o.truncated = truncated.mutable_data();
     o.episode = episode.mutable_data();
-    if (last) {
+    if (last) {  // once per horizon: new arrays
       py::array_t<double> fxo = NewArray(N, s.state_dim()), fho = NewArray(N, s.m()), fx = NewArray(N, s.state_dim()),
                           fh = NewArray(N, s.m());
       o.final_x_obs = fxo.mutable_data();
@@ -393,6 +421,9 @@ class VectorEnvCore {
   Scenario sc_;
   rl::VectorEnv env_;
   bool started_ = false;
+  ArrayPool<double> x_obs_, h_obs_, x_, h_, success_, u_, reward_;
+  ArrayPool<bool> terminated_, truncated_;
+  ArrayPool<std::int64_t> episode_;
 };
 
 py::list Discretise(const Scenario& sc) {

@@ -226,3 +226,22 @@ def test_a_long_loop_does_not_grow_memory(noisy):
     grown = rss_kib() - before
     # one leaked array of 8 x 10 doubles per step would be 60 MiB
     assert grown < 4 * 1024, f"resident memory grew by {grown} KiB over 10^5 steps"
+
+
+def test_arrays_a_caller_keeps_are_never_overwritten(noisy):
+    env = wcs.VectorEnv(noisy, num_envs=16, seed=1, horizon=5)
+    obs, infos = env.reset()
+    kept = [(obs, infos)]
+    copies = [({k: v.copy() for k, v in obs.items()}, infos["x"].copy())]
+    for t in range(12):
+        obs, rewards, _, _, infos = env.step(np.full((16, 10), 0.3))
+        if t % 3 == 0:
+            kept.append((obs, infos))
+            copies.append(({k: v.copy() for k, v in obs.items()}, infos["x"].copy()))
+        else:
+            del obs, infos  # dropped arrays may be reused
+    for (o, i), (oc, xc) in zip(kept, copies):
+        for k in o:
+            np.testing.assert_array_equal(o[k], oc[k])
+        np.testing.assert_array_equal(i["x"], xc)
+    assert len({id(o["x"]) for o, _ in kept}) == len(kept)
