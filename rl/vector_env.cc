@@ -52,8 +52,11 @@ VectorEnv::VectorEnv(const System& system, const VectorEnvOptions& options) : sy
 template <class F>
 void VectorEnv::ForEachBlock(const F& f) {
   const int blocks = static_cast<int>(envs_.size());
+  const int threads = std::min(options_.threads, blocks);
   std::exception_ptr failure;
-#pragma omp parallel for num_threads(std::min(options_.threads, blocks)) schedule(dynamic, 1)
+  // Static: each thread takes a contiguous run of blocks (the blocks cost the same), with no
+  // dispatch per block; one thread runs without a parallel region at all.
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (int b = 0; b < blocks; ++b) {
     try {
       f(b);

@@ -343,6 +343,7 @@ class VectorEnvCore {
         episode_(num_envs, 0) {}
 
   py::tuple Reset(std::optional<std::uint64_t> seed) {
+    std::unique_lock<std::mutex> lock = Lock();
     py::array_t<double> x_obs = x_obs_.Take(), h_obs = h_obs_.Take(), x = x_.Take(), h = h_.Take();
     py::array_t<std::int64_t> episode = episode_.Take();
     rl::VectorEnvOutput o;
@@ -356,10 +357,11 @@ class VectorEnvCore {
       env_.Reset(seed ? &*seed : nullptr, o);
     }
     started_ = true;
-    return py::make_tuple(x_obs, h_obs, x, h, episode);
+    return py::make_tuple(x_obs, h_obs, x, h, episode, env_.seed());
   }
 
   py::tuple Step(const py::handle& actions) {
+    std::unique_lock<std::mutex> lock = Lock();
     if (!started_) throw py::value_error("step: call reset() first");
     const rl::System& s = *sc_.system;
     const py::ssize_t N = env_.num_envs();
@@ -411,15 +413,25 @@ class VectorEnvCore {
       env_.Step(a.data(), o, rel_tol);
     }
     return py::make_tuple(x_obs, h_obs, reward, terminated, truncated, x, h, success, u, episode,
-                          py::make_tuple(final_x_obs, final_h_obs, final_x, final_h));
+                          py::make_tuple(final_x_obs, final_h_obs, final_x, final_h), env_.step(), env_.seed());
   }
 
   const rl::VectorEnv& env() const { return env_; }
   const Scenario& scenario() const { return sc_; }
 
  private:
+  // One reset or step at a time, should several Python threads share the environment: the lock
+  // is taken without the GIL (a thread waiting for it holds no GIL, so no deadlock) and held to
+  // the end of the call.
+  std::unique_lock<std::mutex> Lock() {
+    std::unique_lock<std::mutex> lock(mutex_, std::defer_lock);
+    py::gil_scoped_release release;
+    lock.lock();
+    return lock;
+  }
   Scenario sc_;
   rl::VectorEnv env_;
+  std::mutex mutex_;
   bool started_ = false;
   ArrayPool<double> x_obs_, h_obs_, x_, h_, success_, u_, reward_;
   ArrayPool<bool> terminated_, truncated_;

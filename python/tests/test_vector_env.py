@@ -245,3 +245,22 @@ def test_arrays_a_caller_keeps_are_never_overwritten(noisy):
             np.testing.assert_array_equal(o[k], oc[k])
         np.testing.assert_array_equal(i["x"], xc)
     assert len({id(o["x"]) for o, _ in kept}) == len(kept)
+
+
+def test_threads_sharing_an_environment_step_it_one_at_a_time(noisy):
+    import threading
+    env = wcs.VectorEnv(noisy, num_envs=64, seed=1, horizon=1000)
+    env.reset()
+    steps = []
+
+    def work():
+        for _ in range(50):
+            _, _, _, _, infos = env.step(np.full((64, 10), 0.3))
+            steps.append(infos["step"])
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(steps) == list(range(1, 201))

@@ -329,16 +329,15 @@ class VectorEnv:
         without, the next num_envs episodes of the current seed. Returns (obs, infos)."""
         if options:
             raise ValueError("reset: options are not supported (got %r)" % (options,))
-        x_obs, h_obs, x, h, episode = self._core.reset(_count("seed", seed))
-        return {"x": x_obs, "h": h_obs}, {"x": x, "h": h, "episode": episode, "step": 0, "seed": self._core.seed}
+        x_obs, h_obs, x, h, episode, used_seed = self._core.reset(_count("seed", seed))
+        return {"x": x_obs, "h": h_obs}, {"x": x, "h": h, "episode": episode, "step": 0, "seed": used_seed}
 
     def step(self, actions):
         """Applies the powers and advances one sample period. Returns (obs, rewards,
         terminations, truncations, infos)."""
         (x_obs, h_obs, rewards, terminated, truncated, x, h, success, u, episode,
-         final) = self._core.step(actions)
-        infos = {"x": x, "h": h, "success": success, "u": u, "episode": episode,
-                 "step": self._core.step_index, "seed": self._core.seed}
+         final, step, seed) = self._core.step(actions)
+        infos = {"x": x, "h": h, "success": success, "u": u, "episode": episode, "step": step, "seed": seed}
         if final[0] is not None:
             infos["final_observation"] = {"x": final[0], "h": final[1]}
             infos["final_info"] = {"x": final[2], "h": final[3], "episode": episode - self.num_envs}
