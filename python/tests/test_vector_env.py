@@ -173,12 +173,14 @@ def test_the_same_seed_and_allocations_give_exactly_the_costs_of_wcs_simulate(no
     assert mine.name == "control-aware"
 
 
-def test_nonlinear_cvode_dynamics_give_exactly_the_costs_of_wcs_simulate(tmp_path):
+@pytest.mark.parametrize("dynamics", ["nonlinear", "linearised"])
+def test_every_dynamics_mode_gives_exactly_the_costs_of_wcs_simulate(tmp_path, dynamics):
     path = SCENARIOS / "pendulum-nonlinear.yaml"
-    sc = wcs.load_scenario(path)
+    sc = wcs.load_scenario(path, overrides={"dynamics": dynamics})
+    assert sc.dynamics == dynamics
     n, seed, horizon = 20, 3, 15
-    run_wcs("simulate", path, "--policy", "equal", "--episodes", n, "--seed", seed, "--horizon", horizon,
-            "--out", tmp_path / "cli")
+    run_wcs("simulate", path, "--set", f"dynamics={dynamics}", "--policy", "equal", "--episodes", n, "--seed", seed,
+            "--horizon", horizon, "--out", tmp_path / "cli")
     cli = read_costs(tmp_path / "cli" / "costs.csv", "equal")
     env = wcs.VectorEnv(sc, num_envs=n, seed=seed, horizon=horizon, threads=2)
     env.reset()
