@@ -50,6 +50,7 @@ def main():
     ap.add_argument("--envs", type=int, default=256, help="episodes per iteration")
     ap.add_argument("--horizon", type=int, default=None, help="training horizon (default: the test horizon)")
     ap.add_argument("--gamma", type=float, default=0.9, help="discount of the cost-to-go")
+    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (cosine-annealed to 1e-4)")
     ap.add_argument("--test-episodes", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=1, help="threads of PyTorch and of the environment")
     ap.add_argument("--seed", type=int, default=1)
@@ -63,7 +64,7 @@ def main():
     env = wcs.VectorEnv(sc, num_envs=args.envs, seed=args.seed + 1000, horizon=args.horizon, threads=args.threads)
     T = env.horizon
     net = SharedPlantNet(m)  # float32, PyTorch's default: the environment takes float32 powers
-    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.iterations, eta_min=1e-4)
     t0 = time.time()
     for it in range(args.iterations):
