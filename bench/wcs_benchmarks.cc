@@ -5,7 +5,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdint>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "wcs/common/random.h"
 #include "wcs/policy/myopic_optimal.h"
 #include "wcs/rl/presets.h"
+#include "wcs/rl/vector_env.h"
 
 namespace {
 
@@ -63,6 +66,36 @@ BENCHMARK(BM_EnvStepLinear)->ArgsProduct({{1, 16, 128, 1024}, {10}})->ArgsProduc
 BENCHMARK(BM_EnvStepLinearised)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
 BENCHMARK(BM_EnvStepNonlinear)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
 BENCHMARK(BM_EnvStepNonlinearAdams)->ArgsProduct({{1, 16, 128}, {10}})->Args({300, 10});
+
+// rl::VectorEnv (the environment behind the Python wcs.VectorEnv) on paper-noisy: one step of
+// every environment with the equal allocation, writing every output the Python layer returns;
+// arg: environments. The Python benchmark bench/python/vector_env_bench.py measures the binding
+// on the same work.
+void BM_VectorEnvStep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const wcs::rl::System sys(wcs::rl::PaperScenario(wcs::rl::PaperExperiment::kNoisy));
+  wcs::rl::VectorEnv env(sys, {n, 1, 1 << 30, Threads()});
+  const int m = sys.m(), nx = sys.state_dim();
+  std::vector<double> x_obs(nx * n), h_obs(m * n), x(nx * n), h(m * n), success(m * n), u(m * n), reward(n);
+  std::vector<std::int64_t> episode(n);
+  std::unique_ptr<bool[]> terminated(new bool[n]), truncated(new bool[n]);
+  wcs::rl::VectorEnvOutput o;
+  o.x_obs = x_obs.data();
+  o.h_obs = h_obs.data();
+  o.x = x.data();
+  o.h = h.data();
+  o.success = success.data();
+  o.u = u.data();
+  o.reward = reward.data();
+  o.episode = episode.data();
+  o.terminated = terminated.get();
+  o.truncated = truncated.get();
+  const std::vector<double> p(static_cast<std::size_t>(m) * n, sys.spec().p_max / m);
+  env.Reset(nullptr, o);
+  for (auto _ : state) env.Step(p.data(), o);
+  Rates(state, static_cast<double>(n), m);
+}
+BENCHMARK(BM_VectorEnvStep)->Arg(512)->Arg(4096)->UseRealTime();
 
 void BM_MlpForward(benchmark::State& state) {
   MlpWorkload w(static_cast<int>(state.range(0)));
