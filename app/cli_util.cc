@@ -63,3 +63,31 @@ std::string PolicyNamesHelp() {
 }
 
 }  // namespace wcs::app
+
+namespace wcs::app {
+
+void AddStatisticsOptions(po::options_description& options, StatisticsFlags* flags) {
+  options.add_options()
+      ("reference", po::value(&flags->reference),
+       "policy the others are paired with (ratio and difference of means, win rate) [default: control-aware if evaluated, else the first]")
+      ("interval", po::value(&flags->interval)->default_value(flags->interval),
+       "bootstrap interval: percentile or bca")
+      ("resamples", po::value(&flags->resamples)->default_value(flags->resamples), "bootstrap resamples of the episodes")
+      ("level", po::value(&flags->level)->default_value(flags->level), "confidence level of every interval")
+      ("per-plant", "print the per-plant breakdown (mean cost, delivered packets, power, diverged) too");
+}
+
+rl::StatisticsOptions StatisticsFromFlags(const StatisticsFlags& flags) {
+  WCS_REQUIRE(flags.interval == "percentile" || flags.interval == "bca",
+              "--interval: expected percentile or bca, got '" << flags.interval << "'");
+  WCS_REQUIRE(flags.resamples >= 100 && flags.resamples <= 1000000,
+              "--resamples: expected an integer in [100, 1e6], got " << flags.resamples);
+  WCS_REQUIRE(flags.level >= 0.5 && flags.level < 1.0, "--level: expected a number in [0.5, 1), got " << flags.level);
+  rl::StatisticsOptions o;
+  o.method = flags.interval == "bca" ? rl::IntervalMethod::kBCa : rl::IntervalMethod::kPercentile;
+  o.resamples = flags.resamples;
+  o.level = flags.level;
+  return o;
+}
+
+}  // namespace wcs::app

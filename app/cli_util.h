@@ -7,6 +7,7 @@
 #include <boost/program_options.hpp>
 
 #include "app/commands.h"
+#include "wcs/rl/statistics.h"
 
 namespace wcs::app {
 
@@ -26,6 +27,19 @@ void AddSetOption(po::options_description& options, std::vector<std::string>* ov
 /// [1, 4096].
 std::vector<int> ParseSizes(const std::string& flag, const std::string& text);
 
+
+/// The flags of the statistics of simulate and evaluate (docs/statistics.md): --reference NAME,
+/// --interval percentile|bca, --resamples B, --level L, --per-plant. Values land in `*flags`,
+/// which must outlive the parse; StatisticsFromFlags checks and converts them.
+struct StatisticsFlags {
+  std::string reference;
+  std::string interval = "percentile";
+  int resamples = 2000;
+  double level = 0.95;
+};
+void AddStatisticsOptions(po::options_description& options, StatisticsFlags* flags);
+/// Throws wcs::InputError naming the flag for a value out of range.
+rl::StatisticsOptions StatisticsFromFlags(const StatisticsFlags& flags);
 
 /// The registered policies, "equal, control-aware, myopic-optimal, ...", for help texts.
 std::string PolicyNamesHelp();

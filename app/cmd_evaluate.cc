@@ -37,6 +37,8 @@ int RunEvaluate(const Args& args) {
       ("json", "print the summary as JSON");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
+  StatisticsFlags stats_flags;
+  AddStatisticsOptions(options, &stats_flags);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
@@ -52,6 +54,7 @@ int RunEvaluate(const Args& args) {
       vm.count("policy") ? rl::ParsePolicyList("--policy", policies_arg) : rl::BuiltinPolicyNames();
   WCS_REQUIRE(trained || names.size() >= 2 || vm.count("policy") == 0,
               "--policy: expected at least two policies to compare (or a --policy-file), got '" << policies_arg << "'");
+  const rl::StatisticsOptions stats = StatisticsFromFlags(stats_flags);
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, studies::kEvaluationFiles, vm.count("force") > 0);
 
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
@@ -65,7 +68,13 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
-  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so);
+  if (!stats_flags.reference.empty()) {  // checked before any work
+    std::vector<std::string> all = names;
+    if (learned) all.insert(all.begin(), learned->name());
+    rl::ReferenceIndex(all, stats_flags.reference);
+  }
+  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so, rl::PolicyRegistry::Global(),
+                                                      stats_flags.reference, stats);
   if (vm.count("out")) studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
   if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";
@@ -73,6 +82,7 @@ int RunEvaluate(const Args& args) {
     std::printf("scenario %s: %d test episodes x %d steps, seed %llu, common random numbers\n", system.spec().name.c_str(),
                 so.episodes, so.horizon, static_cast<unsigned long long>(so.seed));
     std::cout << formats::EvaluationTable(ev, "control-aware");
+    if (vm.count("per-plant")) std::cout << "per plant:\n" << formats::PlantBreakdownTable(ev);
   }
   return 0;
 }

@@ -32,10 +32,12 @@ int RunSimulate(const Args& args) {
       ("seed", po::value(&seed), "random seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("out", po::value(&out_dir), "write costs.csv, trajectory-POLICY.csv, summary.json and scenario.yaml here")
-      ("json", "print JSON (one object, or an array for several policies)")
+      ("json", "print the statistics as one JSON object with a \"policies\" list")
       ("force", "overwrite the results of an earlier run in --out");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
+  StatisticsFlags stats_flags;
+  AddStatisticsOptions(options, &stats_flags);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
@@ -50,6 +52,8 @@ int RunSimulate(const Args& args) {
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   const std::vector<std::string> names = rl::ParsePolicyList("--policy", policies_arg);
+  const rl::StatisticsOptions stats = StatisticsFromFlags(stats_flags);
+  if (!stats_flags.reference.empty()) rl::ReferenceIndex(names, stats_flags.reference);  // checked before any work
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
@@ -61,13 +65,15 @@ int RunSimulate(const Args& args) {
   so.seed = system.spec().seed;
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
-  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, nullptr, names, so);
+  const rl::Evaluation ev =
+      rl::EvaluateNamedPolicies(system, nullptr, names, so, rl::PolicyRegistry::Global(), stats_flags.reference, stats);
   if (vm.count("out")) studies::WriteSimulationOutputs(out_dir, system, ev);
 
   if (vm.count("json")) {
     std::cout << formats::SimulationJson(ev) << "\n";
   } else {
     std::cout << formats::SimulationTable(system, ev);
+    if (vm.count("per-plant")) std::cout << "per plant:\n" << formats::PlantBreakdownTable(ev);
     if (vm.count("out")) std::printf("results written to %s\n", out_dir.c_str());
   }
   return 0;

@@ -1,5 +1,6 @@
 #include "wcs/formats/results.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -20,14 +21,81 @@ std::string EvaluationCsv(const rl::Evaluation& ev) {
   return os.str();
 }
 
+namespace {
+
+// The statistics of an evaluation: its own when computed for its policies (EvaluatePolicies),
+// else computed here (an Evaluation assembled by hand).
+rl::Statistics StatisticsOf(const rl::Evaluation& ev) {
+  if (ev.statistics.policies.size() == ev.policies.size()) return ev.statistics;
+  std::vector<std::string> names;
+  for (const auto& pe : ev.policies) names.push_back(pe.name);
+  rl::StatisticsOptions o;
+  o.seed = ev.options.seed;
+  return rl::EvaluationStatistics(ev, rl::ReferenceIndex(names, ""), o);
+}
+
+Json IntervalJson(const rl::Interval& i) { return Json::array({JsonValue(i.lower), JsonValue(i.upper)}); }
+
+Json IntervalMethodJson(const rl::Statistics& st, const std::string& reference) {
+  Json j;
+  j["method"] = rl::ToString(st.options.method);
+  j["level"] = st.options.level;
+  j["resamples"] = st.options.resamples;
+  j["seed"] = st.options.seed;
+  j["reference"] = reference;
+  return j;
+}
+
+// The heavy-tail statistics, the paired comparison and the per-plant breakdown of policy k,
+// added to p.
+void AddStatistics(const rl::Evaluation& ev, const rl::Statistics& st, std::size_t k, Json& p) {
+  const rl::CostStatistics& c = st.policies[k];
+  p["mean_ci"] = IntervalJson(c.mean_ci);
+  p["quantile_90"] = JsonValue(c.quantile_90);
+  p["quantile_99"] = JsonValue(c.quantile_99);
+  p["mean_log_cost"] = JsonValue(c.mean_log);
+  p["worst_1pct_share"] = JsonValue(c.worst_1pct_share);
+  const rl::PairedStatistics& ps = st.paired[k];
+  Json paired;
+  paired["reference"] = ev.policies[static_cast<std::size_t>(st.reference)].name;
+  paired["pairs"] = ps.pairs;
+  paired["difference"] = JsonValue(ps.difference);
+  paired["difference_ci"] = IntervalJson(ps.difference_ci);
+  paired["ratio"] = JsonValue(ps.ratio);
+  paired["ratio_ci"] = IntervalJson(ps.ratio_ci);
+  paired["win_rate"] = JsonValue(ps.win_rate);
+  p["paired"] = std::move(paired);
+  if (ev.policies[k].result.plants) p["plants"] = Json::parse(PlantBreakdownJson(ev, k));
+}
+
+}  // namespace
+
+std::string PlantBreakdownJson(const rl::Evaluation& ev, std::size_t k) {
+  Json plants = Json::array();
+  const auto& pb = ev.policies[k].result.plants;
+  if (!pb) return plants.dump();
+  for (Eigen::Index i = 0; i < pb->cost.size(); ++i) {
+    Json j;
+    j["plant"] = i < static_cast<Eigen::Index>(ev.plant_names.size()) ? ev.plant_names[i] : "plant" + std::to_string(i);
+    j["mean_cost"] = JsonValue(pb->cost[i]);
+    j["delivered"] = JsonValue(pb->delivered[i]);
+    j["power"] = JsonValue(pb->power[i]);
+    j["diverged"] = pb->diverged[i];
+    plants.push_back(std::move(j));
+  }
+  return plants.dump();
+}
+
 std::string EvaluationJson(const rl::Evaluation& ev, const std::string& ratio_to) {
   const rl::PolicyEvaluation* ref = ev.Find(ratio_to);
+  const rl::Statistics st = StatisticsOf(ev);
   Json j;
   j["episodes"] = ev.options.episodes;
   j["horizon"] = ev.options.horizon;
   j["seed"] = ev.options.seed;
   j["compared"] = ev.policies.front().name;
   j["ratio_to"] = ratio_to;
+  j["interval"] = IntervalMethodJson(st, ev.policies[static_cast<std::size_t>(st.reference)].name);
   Json policies = Json::array();
   for (std::size_t k = 0; k < ev.policies.size(); ++k) {
     const auto& s = ev.policies[k].summary;
@@ -41,29 +109,121 @@ std::string EvaluationJson(const rl::Evaluation& ev, const std::string& ratio_to
     p["finite_episodes"] = s.episodes - s.diverged;
     if (ref) p["ratio"] = JsonValue(s.mean / ref->summary.mean);
     p["win_rate_of_" + ev.policies.front().name] = JsonValue(ev.wins[k]);
+    AddStatistics(ev, st, k, p);
     policies.push_back(std::move(p));
   }
   j["policies"] = std::move(policies);
   return j.dump();
 }
 
-std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_to) {
-  const rl::PolicyEvaluation* ref = ev.Find(ratio_to);
-  std::ostringstream os;
-  char line[256];
-  std::snprintf(line, sizeof line, "%-16s %13s %11s %13s %10s %12s %9s\n", "policy", "mean cost", "std error", "median",
-                ("/" + ratio_to).substr(0, 10).c_str(), ("wins of " + ev.policies.front().name).substr(0, 12).c_str(),
-                "diverged");
-  os << line;
-  for (std::size_t j = 0; j < ev.policies.size(); ++j) {
-    const auto& s = ev.policies[j].summary;
-    std::snprintf(line, sizeof line, "%-16s %13.2f %11.2f %13.2f %10.3f %12.3f %9d\n", ev.policies[j].name.c_str(), s.mean,
-                  s.std_error, s.median, ref ? s.mean / ref->summary.mean : NAN, ev.wins[j], s.diverged);
-    os << line;
+namespace {
+
+// A table whose columns are as wide as their widest cell, header included: no header is cut.
+// The first column is left-aligned, the others right-aligned.
+class Table {
+ public:
+  explicit Table(std::vector<std::string> header) : rows_{std::move(header)} {}
+  void Add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
+  std::string str() const {
+    std::vector<std::size_t> w(rows_[0].size(), 0);
+    for (const auto& r : rows_)
+      for (std::size_t c = 0; c < r.size() && c < w.size(); ++c) w[c] = std::max(w[c], r[c].size());
+    std::ostringstream os;
+    for (const auto& r : rows_) {
+      for (std::size_t c = 0; c < w.size(); ++c) {
+        const std::string cell = c < r.size() ? r[c] : "";
+        if (c == 0) os << cell << std::string(w[c] - cell.size(), ' ');
+        else os << "  " << std::string(w[c] - cell.size(), ' ') << cell;
+      }
+      os << "\n";
+    }
+    return os.str();
   }
+
+ private:
+  std::vector<std::vector<std::string>> rows_;
+};
+
+std::string Fixed(double v, int digits) {
+  if (std::isnan(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string IntervalText(const rl::Interval& i, int digits) {
+  if (std::isnan(i.lower) || std::isnan(i.upper)) return "-";
+  return "[" + Fixed(i.lower, digits) + ", " + Fixed(i.upper, digits) + "]";
+}
+
+std::string LevelText(const rl::Statistics& st) { return Fixed(100 * st.options.level, 0) + "%"; }
+
+// The footnote under every statistics table: how the intervals were computed.
+std::string IntervalNote(const rl::Evaluation& ev, const rl::Statistics& st) {
+  std::ostringstream os;
+  os << LevelText(st) << " intervals: " << rl::ToString(st.options.method) << ", " << st.options.resamples
+     << " resamples of the episodes; paired against " << ev.policies[static_cast<std::size_t>(st.reference)].name
+     << " on common random numbers\n";
   return os.str();
 }
 
+}  // namespace
+
+std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_to) {
+  const rl::PolicyEvaluation* ref = ev.Find(ratio_to);
+  const rl::Statistics st = StatisticsOf(ev);
+  const std::string& reference = ev.policies[static_cast<std::size_t>(st.reference)].name;
+  const std::string level = LevelText(st);
+  Table t({"policy", "mean cost", level + " CI of mean", "std error", "median", "99% quantile", "worst 1% share",
+           "/" + ratio_to, "paired /" + reference + " (" + level + " CI)", "wins of " + ev.policies.front().name,
+           "diverged"});
+  for (std::size_t j = 0; j < ev.policies.size(); ++j) {
+    const auto& s = ev.policies[j].summary;
+    const rl::CostStatistics& c = st.policies[j];
+    const rl::PairedStatistics& p = st.paired[j];
+    t.Add({ev.policies[j].name, Fixed(s.mean, 2), IntervalText(c.mean_ci, 2), Fixed(s.std_error, 2), Fixed(s.median, 2),
+           Fixed(c.quantile_99, 2), Fixed(c.worst_1pct_share, 3), ref ? Fixed(s.mean / ref->summary.mean, 3) : "-",
+           Fixed(p.ratio, 3) + " " + IntervalText(p.ratio_ci, 3), Fixed(ev.wins[j], 3), std::to_string(s.diverged)});
+  }
+  return t.str() + IntervalNote(ev, st);
+}
+
+std::string PairedTable(const rl::Evaluation& ev) {
+  const rl::Statistics st = StatisticsOf(ev);
+  const std::string level = LevelText(st);
+  const std::string& reference = ev.policies[static_cast<std::size_t>(st.reference)].name;
+  Table t({"policy", "ratio of means /" + reference, level + " CI", "mean difference", level + " CI ",
+           "win rate vs " + reference, "pairs"});
+  for (std::size_t j = 0; j < ev.policies.size(); ++j) {
+    const rl::PairedStatistics& p = st.paired[j];
+    t.Add({ev.policies[j].name, Fixed(p.ratio, 4), IntervalText(p.ratio_ci, 4), Fixed(p.difference, 2),
+           IntervalText(p.difference_ci, 2), Fixed(p.win_rate, 3), std::to_string(p.pairs)});
+  }
+  return t.str();
+}
+
+std::string PlantBreakdownTable(const rl::Evaluation& ev) {
+  std::vector<std::string> header = {"plant"};
+  for (const auto& pe : ev.policies) {
+    if (!pe.result.plants) return "";
+    header.push_back(pe.name + " cost");
+  }
+  for (const auto& pe : ev.policies) header.push_back(pe.name + " delivered");
+  for (const auto& pe : ev.policies) header.push_back(pe.name + " power");
+  for (const auto& pe : ev.policies) header.push_back(pe.name + " diverged");
+  Table t(header);
+  const Eigen::Index m = ev.policies.front().result.plants->cost.size();
+  for (Eigen::Index i = 0; i < m; ++i) {
+    std::vector<std::string> row = {i < static_cast<Eigen::Index>(ev.plant_names.size()) ? ev.plant_names[i]
+                                                                                        : "plant" + std::to_string(i)};
+    for (const auto& pe : ev.policies) row.push_back(Fixed(pe.result.plants->cost[i], 2));
+    for (const auto& pe : ev.policies) row.push_back(Fixed(pe.result.plants->delivered[i], 3));
+    for (const auto& pe : ev.policies) row.push_back(Fixed(pe.result.plants->power[i], 3));
+    for (const auto& pe : ev.policies) row.push_back(std::to_string(pe.result.plants->diverged[i]));
+    t.Add(std::move(row));
+  }
+  return t.str();
+}
 
 namespace {
 
@@ -84,28 +244,44 @@ Json SummaryJson(const std::string& policy, const rl::SimulationOptions& o, cons
 }  // namespace
 
 std::string SimulationJson(const rl::Evaluation& ev) {
-  if (ev.policies.size() == 1) return SummaryJson(ev.policies[0].name, ev.options, ev.policies[0].summary).dump();
+  const rl::Statistics st = StatisticsOf(ev);
+  Json j;
+  j["episodes"] = ev.options.episodes;
+  j["horizon"] = ev.options.horizon;
+  j["seed"] = ev.options.seed;
+  j["interval"] = IntervalMethodJson(st, ev.policies[static_cast<std::size_t>(st.reference)].name);
   Json all = Json::array();
-  for (const rl::PolicyEvaluation& pe : ev.policies) all.push_back(SummaryJson(pe.name, ev.options, pe.summary));
-  return all.dump();
+  for (std::size_t k = 0; k < ev.policies.size(); ++k) {
+    Json p = SummaryJson(ev.policies[k].name, ev.options, ev.policies[k].summary);
+    AddStatistics(ev, st, k, p);
+    all.push_back(std::move(p));
+  }
+  j["policies"] = std::move(all);
+  return j.dump();
 }
 
 std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev) {
   const rl::SimulationOptions& so = ev.options;
+  const rl::Statistics st = StatisticsOf(ev);
   char line[512];
   std::ostringstream os;
   std::snprintf(line, sizeof line, "scenario %s: %d plants, %s dynamics, p_max = %g; %d episodes x %d steps, seed %llu\n",
                 system.spec().name.c_str(), system.m(), rl::ToString(system.spec().dynamics), system.spec().p_max,
                 so.episodes, so.horizon, static_cast<unsigned long long>(so.seed));
   os << line;
-  std::snprintf(line, sizeof line, "%-16s %14s %12s %14s %9s\n", "policy", "mean cost", "std error", "median", "diverged");
-  os << line;
-  for (const rl::PolicyEvaluation& pe : ev.policies) {
-    const rl::CostSummary& s = pe.summary;
-    std::snprintf(line, sizeof line, "%-16s %14.2f %12.2f %14.2f %9d\n", pe.name.c_str(), s.mean, s.std_error, s.median,
-                  s.diverged);
-    os << line;
+  const std::string level = LevelText(st);
+  Table t({"policy", "mean cost", level + " CI of mean", "std error", "median", "90% quantile", "99% quantile",
+           "mean log cost", "worst 1% share", "diverged"});
+  for (std::size_t k = 0; k < ev.policies.size(); ++k) {
+    const rl::CostSummary& s = ev.policies[k].summary;
+    const rl::CostStatistics& c = st.policies[k];
+    t.Add({ev.policies[k].name, Fixed(s.mean, 2), IntervalText(c.mean_ci, 2), Fixed(s.std_error, 2), Fixed(s.median, 2),
+           Fixed(c.quantile_90, 2), Fixed(c.quantile_99, 2), Fixed(c.mean_log, 3), Fixed(c.worst_1pct_share, 3),
+           std::to_string(s.diverged)});
   }
+  os << t.str();
+  if (ev.policies.size() > 1) os << PairedTable(ev);
+  os << IntervalNote(ev, st);
   return os.str();
 }
 

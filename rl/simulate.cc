@@ -11,7 +11,41 @@ namespace wcs::rl {
 
 namespace {
 constexpr int kChunk = 128;  // episodes per work item; fixed so results never depend on threads
+
+// After env.Step(p): adds each live episode's per-plant stage cost, packet outcome and power to
+// pc, pd, pw (m x n), and counts in row 3 of sums the plants of the episodes that diverged at this
+// step (a plant counts when its state is non-finite or beyond the bound, or its cost non-finite).
+void AccumulatePlants(const System& system, const Environment& env, const Eigen::Ref<const Matrix>& p, Matrix* pc,
+                      Matrix* pd, Matrix* pw, std::vector<unsigned char>* live, Matrix* sums) {
+  const int n = env.size();
+  const auto x = env.x();
+  const auto success = env.success();
+  for (int e = 0; e < n; ++e) {
+    if (!(*live)[e]) continue;
+    const bool diverged_now = env.diverged(e);
+    for (int i = 0; i < system.m(); ++i) {
+      const PlantModel& pm = system.plants()[i];
+      double cost;
+      bool bad;
+      if (pm.n == 1) {
+        const double v = x(pm.offset, e), d = v - pm.x_op[0];
+        cost = d * (pm.cost_Q(0, 0) * d);
+        bad = !std::isfinite(v) || std::abs(v) > Environment::kDivergenceBound;
+      } else {
+        const Vector d = x.col(e).segment(pm.offset, pm.n) - pm.x_op;
+        cost = d.dot(pm.cost_Q * d);
+        const auto xs = x.col(e).segment(pm.offset, pm.n);
+        bad = !xs.allFinite() || xs.cwiseAbs().maxCoeff() > Environment::kDivergenceBound;
+      }
+      (*pc)(i, e) += cost;
+      (*pd)(i, e) += success(i, e);
+      (*pw)(i, e) += p(i, e);
+      if (diverged_now && (bad || !std::isfinite(cost))) (*sums)(3, i) += 1.0;
+    }
+    if (diverged_now) (*live)[e] = 0;
+  }
 }
+}  // namespace
 
 SimulationResult Simulate(const System& system, const policy::AllocationPolicy& policy,
                           const SimulationOptions& options) {
@@ -48,6 +82,9 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   const int chunks = (N + kChunk - 1) / kChunk;
   std::exception_ptr failure;
   std::vector<std::vector<plants::IntegratorStats>> stats(P, std::vector<plants::IntegratorStats>(chunks));
+  // Per-plant sums of each chunk (added in chunk order at the end, so independent of threads):
+  // rows cost, delivered, power, diverged, and column m holds the chunk's non-diverged episodes.
+  std::vector<std::vector<Matrix>> plant_sums(options.per_plant ? P : 0, std::vector<Matrix>(chunks));
 
 #pragma omp parallel num_threads(options.threads)
   {
@@ -58,6 +95,9 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
     for (int k = 0; k < P; ++k) envs.emplace_back(system, std::min(kChunk, N));
     for (int k = 1; k < P; ++k) envs[k].FollowDraws(&envs[0]);
     Matrix p(m, std::min(kChunk, N));
+    // Per-plant accumulators of the chunk's episodes: cost, delivered packets, power (m x n each).
+    std::vector<Matrix> pc(P), pd(P), pw(P);
+    std::vector<std::vector<unsigned char>> live(P);
 #pragma omp for schedule(dynamic, 1)
     for (int c = 0; c < chunks; ++c) {
       try {
@@ -68,6 +108,13 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
           before[k] = envs[k].integrator_stats();
           envs[k].Reset(options.seed, options.first_episode + first, n);
           if (results[k].trajectory && c == 0) results[k].trajectory->x.col(0) = envs[k].x().col(0);
+          if (options.per_plant) {
+            pc[k].setZero(m, n);
+            pd[k].setZero(m, n);
+            pw[k].setZero(m, n);
+            live[k].assign(n, 1);
+            plant_sums[k][c].setZero(4, m + 1);
+          }
         }
         double discount = 1.0;
         for (int t = 0; t < T; ++t) {
@@ -78,6 +125,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
             auto pb = p.leftCols(n);
             policies[k]->Allocate(env.observation(), pb);
             env.Step(pb);
+            if (options.per_plant) AccumulatePlants(system, env, pb, &pc[k], &pd[k], &pw[k], &live[k], &plant_sums[k][c]);
             result.cost.segment(first, n) += env.stage_cost();
             result.discounted_cost.segment(first, n) += discount * env.stage_cost();
             if (result.trajectory && c == 0) {
@@ -96,6 +144,16 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
         }
         for (int k = 0; k < P; ++k) {
           for (int e = 0; e < n; ++e) results[k].diverged[first + e] = envs[k].diverged(e) ? 1 : 0;
+          if (options.per_plant) {
+            Matrix& sums = plant_sums[k][c];
+            for (int e = 0; e < n; ++e) {
+              if (envs[k].diverged(e)) continue;
+              sums.block(0, 0, 1, m) += pc[k].col(e).transpose();
+              sums.block(1, 0, 1, m) += pd[k].col(e).transpose();
+              sums.block(2, 0, 1, m) += pw[k].col(e).transpose();
+              sums(0, m) += 1.0;
+            }
+          }
           const plants::IntegratorStats after = envs[k].integrator_stats();
           stats[k][c].steps = after.steps - before[k].steps;
           stats[k][c].rhs_evals = after.rhs_evals - before[k].rhs_evals;
@@ -117,6 +175,18 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
       results[k].integrator.jac_evals += s.jac_evals;
       results[k].integrator.error_test_fails += s.error_test_fails;
       results[k].integrator.nonlinear_fails += s.nonlinear_fails;
+    }
+    if (options.per_plant) {
+      Matrix total = Matrix::Zero(4, m + 1);
+      for (const Matrix& s : plant_sums[k]) total += s;
+      PlantBreakdown pb;
+      const double kept = total(0, m);
+      pb.episodes = static_cast<int>(kept);
+      pb.cost = total.block(0, 0, 1, m).transpose() / kept;
+      pb.delivered = total.block(1, 0, 1, m).transpose() / (kept * T);
+      pb.power = total.block(2, 0, 1, m).transpose() / (kept * T);
+      for (int i = 0; i < m; ++i) pb.diverged.push_back(static_cast<int>(total(3, i)));
+      results[k].plants = std::move(pb);
     }
   }
   return results;

@@ -55,4 +55,4 @@ observation:
 
 integrator: {method: bdf, rtol: 1.0e-8, atol: 1.0e-10}
 train: {episodes: 300, horizon: 20}
-test: {episodes: 500, horizon: 60}
+test: {episodes: 2000, horizon: 60}

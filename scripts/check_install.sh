@@ -103,20 +103,21 @@ if abs(P["control-aware"]["ratio"] - 1.0) > 0:
 if len(set(mean.values())) != len(names):
     fail("two policies have the same mean: %s" % mean)
 
-# The table: one header line, the column titles, a row per policy in order.
+# The table: two header lines, the column titles, a row per policy in order, the line on the
+# intervals.
 rows = open("compare.txt").read().splitlines()
-if len(rows) != 3 + len(names) or not rows[0].startswith("scenario paper-noisy: 10 plants") \
-   or [r.split()[0] for r in rows[3:]] != names:
+if len(rows) != 4 + len(names) or not rows[0].startswith("scenario paper-noisy: 10 plants") \
+   or [r.split()[0] for r in rows[3:3 + len(names)]] != names or "intervals" not in rows[-1]:
     fail("unexpected table:\n" + "\n".join(rows))
 
 # wcs-with-my-policies simulate: the policies of our own by name; every one's statistics equal
 # those of the same policy in compare_policies (same episodes and seed: common random numbers),
 # control-aware's those of the installed wcs.
-s = json.load(open("simulate.json"))
+s = json.load(open("simulate.json"))["policies"]
 if [p["policy"] for p in s] != ["round-robin", "max-weight", "control-aware"]:
     fail("simulate lists %s" % [p.get("policy") for p in s])
 c200 = {p["policy"]: p for p in json.load(open("compare200.json"))["policies"]}
-w = json.load(open("wcs-simulate.json"))
+w = json.load(open("wcs-simulate.json"))["policies"][0]
 for p in s:
     if p["episodes"] != 200 or p["diverged"] != 0 or not math.isfinite(p["mean"]):
         fail("simulate: %s" % p)

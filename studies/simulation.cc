@@ -21,9 +21,10 @@ void WriteSimulationOutputs(const std::string& dir, const rl::System& system, co
   summary["seed"] = so.seed;
   summary["episodes"] = so.episodes;
   summary["horizon"] = so.horizon;
-  formats::Json results = formats::Json::parse(formats::SimulationJson(ev));
-  if (!results.is_array()) results = formats::Json::array({std::move(results)});
-  summary["results"] = std::move(results);
+  formats::Json stats = formats::Json::parse(formats::SimulationJson(ev));
+  summary["interval"] = stats["interval"];
+  summary["policies"] = stats["policies"];
+  summary["results"] = stats["policies"];  // the name before 0.2.0, kept for old readers
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/costs.csv", formats::CostsCsv(ev));

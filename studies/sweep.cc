@@ -128,7 +128,13 @@ rl::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& 
   return formats::ParseLearner(sc, paper ? rl::PaperLearner(false) : rl::TunedLearner(), !paper);
 }
 
-std::vector<std::string> StatColumns() { return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware"}; }
+// Per policy; the first five as before 0.2.0, then the statistics of rl/statistics.h (paired:
+// against control-aware when the sweep evaluates it, else the first policy; docs/sweeps.md).
+std::vector<std::string> StatColumns() {
+  return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware", "mean_ci_lower", "mean_ci_upper",
+          "quantile_99", "worst_1pct_share", "paired_ratio", "paired_ratio_ci_lower", "paired_ratio_ci_upper",
+          "win_rate_vs_reference"};
+}
 
 const char* kCrashHook = "WCS_SWEEP_TEST_KILL_BEFORE_DONE";
 
@@ -295,16 +301,21 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
   std::vector<std::string> row = {std::to_string(run.index), std::to_string(run.point), std::to_string(run.seed)};
   for (const SweepValue& v : p.values) row.push_back(CsvField(v.value));
   for (const std::string& name : plan.policy_columns) {
-    const rl::PolicyEvaluation* pe = nullptr;
-    for (const auto& e : ev.policies)
-      if (e.name == name) pe = &e;
-    WCS_CHECK(pe != nullptr, "policy " << name << " missing from the evaluation");
-    const rl::CostSummary& c = pe->summary;
+    std::size_t k = ev.policies.size();
+    for (std::size_t e = 0; e < ev.policies.size(); ++e)
+      if (ev.policies[e].name == name) k = e;
+    WCS_CHECK(k < ev.policies.size(), "policy " << name << " missing from the evaluation");
+    const rl::CostSummary& c = ev.policies[k].summary;
+    const rl::CostStatistics& st = ev.statistics.policies[k];
+    const rl::PairedStatistics& ps = ev.statistics.paired[k];
     row.push_back(formats::FormatDouble(c.mean));
     row.push_back(formats::FormatDouble(c.std_error));
     row.push_back(formats::FormatDouble(c.median));
     row.push_back(std::to_string(c.diverged));
     row.push_back(ca ? formats::FormatDouble(c.mean / ca->mean) : "");
+    for (double v : {st.mean_ci.lower, st.mean_ci.upper, st.quantile_99, st.worst_1pct_share, ps.ratio, ps.ratio_ci.lower,
+                     ps.ratio_ci.upper, ps.win_rate})
+      row.push_back(formats::FormatDouble(v));
   }
   row.push_back(s.kind == SweepKind::kTrain ? formats::FormatDouble(train_seconds) : "");
   row.push_back(formats::FormatDouble(seconds));

@@ -48,7 +48,7 @@ TEST(Cli, NoCommandOrAnUnknownOneExitsTwoWithOneLine) {
 TEST(Cli, SimulateJsonHasTheDocumentedFields) {
   const CommandResult r = RunWcs("simulate " + Scenario("paper-noisy") + " --policy control-aware --episodes 200 --horizon 40 --seed 7 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json j = json::parse(r.out);
+  const json j = json::parse(r.out)["policies"][0];
   EXPECT_EQ(j["policy"], "control-aware");
   EXPECT_EQ(j["episodes"], 200);
   EXPECT_EQ(j["horizon"], 40);

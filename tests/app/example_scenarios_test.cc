@@ -40,7 +40,7 @@ TEST(ExampleScenarios, EveryScenarioSimulatesAndDiscretises) {
     const CommandResult sim =
         RunWcs("simulate " + Quoted(f) + " --episodes 20 --horizon 5 --policy equal,control-aware --json");
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
-    const json j = json::parse(sim.out);
+    const json j = json::parse(sim.out)["policies"];
     ASSERT_TRUE(j.is_array());
     ASSERT_EQ(j.size(), 2u);
     for (const json& p : j) {
@@ -71,7 +71,7 @@ double MeanCost(const std::string& file, const std::string& policy) {
       RunWcs("simulate " + Quoted(file) + " --episodes 64 --horizon 20 --seed 3 --policy " + policy + " --json");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   if (r.exit_code != 0) return NAN;
-  return json::parse(r.out)["mean"].get<double>();
+  return json::parse(r.out)["policies"][0]["mean"].get<double>();
 }
 
 constexpr const char* kHead = R"yaml(sample_period: 0.05

@@ -140,7 +140,7 @@ TEST(Extension, SimulateOffersThePolicyByNameAndMatchesTheBuiltInOnTheSameSeed) 
   const MainResult both = RunMain({"simulate", kNoisy, "--policy", "mine,control-aware", "--episodes", "400", "--seed", "3",
                                    "--threads", "2", "--json"});
   ASSERT_EQ(both.exit_code, 0) << both.err;
-  const json j = json::parse(both.out);
+  const json j = json::parse(both.out)["policies"];
   ASSERT_EQ(j.size(), 2u);
   EXPECT_EQ(j[0]["policy"], "mine");
   EXPECT_EQ(j[1]["policy"], "control-aware");
@@ -155,13 +155,15 @@ TEST(Extension, SimulateOffersThePolicyByNameAndMatchesTheBuiltInOnTheSameSeed) 
   const MainResult ca = RunMain({"simulate", kNoisy, "--policy", "control-aware", "--episodes", "400", "--seed", "3", "--json"});
   ASSERT_EQ(mine.exit_code, 0) << mine.err;
   ASSERT_EQ(ca.exit_code, 0) << ca.err;
-  json jm = json::parse(mine.out), jc = json::parse(ca.out);
+  const json jm = json::parse(mine.out)["policies"][0], jc = json::parse(ca.out)["policies"][0];
   EXPECT_EQ(jm["policy"], "mine");
-  jm.erase("policy");
-  jc.erase("policy");
-  EXPECT_EQ(jm, jc);
-  jc["policy"] = "control-aware";
-  EXPECT_EQ(jc, j[1]);
+  // Alone, each is its own reference; side by side both are paired with control-aware.
+  for (const char* k : {"episodes", "horizon", "seed", "mean", "std_error", "median", "std_dev", "diverged", "mean_ci",
+                        "quantile_90", "quantile_99", "mean_log_cost", "worst_1pct_share", "plants"}) {
+    EXPECT_EQ(jm[k], jc[k]) << k;
+    EXPECT_EQ(jc[k], j[1][k]) << k;
+  }
+  EXPECT_EQ(j[0]["paired"]["ratio"].get<double>(), 1.0);
 }
 
 TEST(Extension, EvaluateGivesWinRatesOfThePolicyOfOneOwn) {

@@ -253,7 +253,7 @@ TEST(Divergence, OverflowingEpisodesAreCountedInSimulateAndEvaluateInsteadOfAver
                                    " --json --out '" + out + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const json j = json::parse(r.out);  // valid JSON: no bare inf/nan
-    for (const json& p : j) {
+    for (const json& p : j["policies"]) {
       EXPECT_EQ(p["diverged"], diverged) << p.dump();
       if (diverged == 30) EXPECT_TRUE(p["mean"].is_null()) << "no mean over zero finite episodes: " << p.dump();
       else EXPECT_GT(p["mean"].get<double>(), 1e80);  // sum of e^{10 k} x_0^2 terms, still finite

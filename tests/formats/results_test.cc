@@ -105,20 +105,64 @@ TEST(EvaluationJson, HoldsTheStatisticsRatiosAndWinRatesWithNullForNonFinite) {
   EXPECT_FALSE(json::parse(EvaluationJson(TwoPolicies(), "absent"))["policies"][0].contains("ratio"));
 }
 
-TEST(SimulationJson, IsAnObjectForOnePolicyAndAnArrayForSeveral) {
+TEST(SimulationJson, IsOneObjectWithAPoliciesListForAnyNumberOfPolicies) {
   rl::Evaluation ev = TwoPolicies();
   const json many = json::parse(SimulationJson(ev));
-  ASSERT_TRUE(many.is_array());
-  ASSERT_EQ(many.size(), 2u);
-  EXPECT_EQ(many[1]["policy"], "control-aware");
-  EXPECT_EQ(many[1]["mean"], 5.0);
-  EXPECT_EQ(many[0]["seed"], 9);
-  EXPECT_TRUE(many[0]["std_dev"].is_null());
+  ASSERT_TRUE(many.is_object());
+  EXPECT_EQ(many["seed"], 9);
+  ASSERT_EQ(many["policies"].size(), 2u);
+  EXPECT_EQ(many["policies"][1]["policy"], "control-aware");
+  EXPECT_EQ(many["policies"][1]["mean"], 5.0);
+  EXPECT_EQ(many["policies"][0]["seed"], 9);
+  EXPECT_TRUE(many["policies"][0]["std_dev"].is_null());
   ev.policies.resize(1);
+  ev.wins.resize(1);
   const json one = json::parse(SimulationJson(ev));
   ASSERT_TRUE(one.is_object());
-  for (const char* k : {"policy", "episodes", "horizon", "seed", "mean", "std_error", "median", "std_dev", "diverged"})
-    EXPECT_TRUE(one.contains(k)) << k;
+  ASSERT_EQ(one["policies"].size(), 1u);
+  for (const char* k : {"policy", "episodes", "horizon", "seed", "mean", "std_error", "median", "std_dev", "diverged",
+                        "mean_ci", "quantile_90", "quantile_99", "mean_log_cost", "worst_1pct_share", "paired"})
+    EXPECT_TRUE(one["policies"][0].contains(k)) << k;
+}
+
+// An evaluation with costs: the statistics fields of both JSON shapes come from ev.statistics.
+rl::Evaluation WithCosts() {
+  rl::Evaluation ev;
+  ev.options.episodes = 4;
+  ev.options.seed = 3;
+  const std::vector<std::vector<double>> costs = {{1, 2, 3, 10}, {2, 2, 6, 20}};
+  for (std::size_t k = 0; k < 2; ++k) {
+    rl::PolicyEvaluation pe;
+    pe.name = k ? "control-aware" : "mine";
+    pe.result.cost = Eigen::Map<const rl::Vector>(costs[k].data(), 4);
+    pe.result.diverged.assign(4, 0);
+    pe.summary = rl::Summarise(pe.result.cost, pe.result.diverged);
+    ev.policies.push_back(pe);
+  }
+  ev.wins = {0.5, 0.875};
+  return ev;
+}
+
+TEST(EvaluationJson, HoldsThePairedRatioAgainstTheReferenceAndTheTailStatistics) {
+  const json j = json::parse(EvaluationJson(WithCosts(), "control-aware"));
+  EXPECT_EQ(j["interval"]["method"], "percentile bootstrap");
+  EXPECT_EQ(j["interval"]["reference"], "control-aware");
+  const json& p = j["policies"][0];
+  EXPECT_EQ(p["paired"]["reference"], "control-aware");
+  EXPECT_DOUBLE_EQ(p["paired"]["ratio"].get<double>(), 16.0 / 30.0);
+  EXPECT_DOUBLE_EQ(p["paired"]["difference"].get<double>(), -14.0 / 4);
+  EXPECT_DOUBLE_EQ(p["paired"]["win_rate"].get<double>(), 0.875);
+  EXPECT_DOUBLE_EQ(p["worst_1pct_share"].get<double>(), 10.0 / 16);
+  EXPECT_EQ(p["mean_ci"].size(), 2u);
+}
+
+TEST(EvaluationTable, NeverCutsAHeader) {
+  rl::Evaluation ev = WithCosts();
+  ev.policies[0].name = "a-rather-long-policy-name";
+  const std::string table = EvaluationTable(ev, "control-aware");
+  for (const char* h : {"/control-aware", "wins of a-rather-long-policy-name", "paired /control-aware (95% CI)",
+                        "worst 1% share", "diverged"})
+    EXPECT_NE(table.find(h), std::string::npos) << h << "\n" << table;
 }
 
 }  // namespace

@@ -116,10 +116,14 @@ TEST(Sweep, PointsMatchSimulateOfTheSameScenarioAndSeed) {
                             " --json");
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
     const auto j = nlohmann::json::parse(sim.out);
-    for (const auto& p : j) {
+    for (const auto& p : j.at("policies")) {
       const std::string name = p.at("policy");
       EXPECT_DOUBLE_EQ(std::stod(r[col(name + ".mean")]), p.at("mean").get<double>()) << name;
       EXPECT_DOUBLE_EQ(std::stod(r[col(name + ".std_error")]), p.at("std_error").get<double>()) << name;
+      // The statistics columns are those of simulate (same episodes, seed and reference).
+      EXPECT_DOUBLE_EQ(std::stod(r[col(name + ".mean_ci_lower")]), p.at("mean_ci").at(0).get<double>()) << name;
+      EXPECT_DOUBLE_EQ(std::stod(r[col(name + ".paired_ratio_ci_upper")]), p.at("paired").at("ratio_ci").at(1).get<double>())
+          << name;
     }
     EXPECT_DOUBLE_EQ(std::stod(r[col("control-aware.ratio_to_control_aware")]), 1.0);
   }

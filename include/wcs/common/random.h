@@ -22,6 +22,7 @@ enum class Purpose : std::uint32_t {
   kPolicy = 7,      ///< exploration noise of a stochastic policy
   kTraining = 8,    ///< anything else the learner draws (initial-state scales, shuffles)
   kTest = 9,        ///< reserved for test code
+  kBootstrap = 10,  ///< episode resampling of the bootstrap intervals (rl/statistics.h)
 };
 
 /// SplitMix64 finaliser (Steele, Lea and Flood, 2014): a bijective 64-bit mixer.

@@ -11,16 +11,31 @@ namespace wcs::formats {
 
 /// eval.csv: one row per test episode and policy (episode, policy, cost, discounted_cost, diverged).
 std::string EvaluationCsv(const rl::Evaluation& ev);
-/// The statistics as JSON: per policy mean, std_error, median, diverged, ratio to the reference
-/// policy `ratio_to` (by name, if present) and the win rate of the first policy against it.
+/// The statistics as JSON (docs/statistics.md): {"episodes", "horizon", "seed", "compared",
+/// "ratio_to", "interval": {"method", "level", "resamples", "seed", "reference"}, "policies": [...]}
+/// with per policy mean, std_error, median, std_dev, diverged, finite_episodes, ratio to
+/// `ratio_to` (by name, if present), the win rate of the first policy against it, and the
+/// statistics of ev.statistics: mean_ci, quantile_90, quantile_99, mean_log_cost,
+/// worst_1pct_share, paired {reference, pairs, difference, difference_ci, ratio, ratio_ci,
+/// win_rate}, plants [{plant, mean_cost, delivered, power, diverged}].
 std::string EvaluationJson(const rl::Evaluation& ev, const std::string& ratio_to);
-/// A small table for the terminal.
+/// A table for the terminal: columns as wide as their headers and cells, never cut.
 std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_to);
+/// The paired comparisons against the reference: one row per policy (ratio of means, its
+/// interval, mean difference, its interval, win rate against the reference, pairs).
+std::string PairedTable(const rl::Evaluation& ev);
+/// One row per plant: every policy's mean cost, delivered share, power and diverged episodes of
+/// that plant; empty when the simulation kept no breakdown.
+std::string PlantBreakdownTable(const rl::Evaluation& ev);
+/// Policy k's breakdown as a JSON array [{plant, mean_cost, delivered, power, diverged}].
+std::string PlantBreakdownJson(const rl::Evaluation& ev, std::size_t k);
 
-/// wcs simulate's statistics as JSON: one object per policy (policy, episodes, horizon, seed,
-/// mean, std_error, median, std_dev, diverged); an array of them for several policies.
+/// wcs simulate's statistics as JSON, the same shape as EvaluationJson's: {"episodes", "horizon",
+/// "seed", "interval", "policies": [...]}, per policy policy, episodes, horizon, seed, mean,
+/// std_error, median, std_dev, diverged and the statistics fields of EvaluationJson.
 std::string SimulationJson(const rl::Evaluation& ev);
-/// wcs simulate's table for the terminal: a line on the scenario, one row per policy.
+/// wcs simulate's table for the terminal: a line on the scenario, one row per policy, the paired
+/// table for several policies, the line on the intervals.
 std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev);
 /// costs.csv: one row per episode, for every policy its cost, discounted cost and diverged flag.
 std::string CostsCsv(const rl::Evaluation& ev);

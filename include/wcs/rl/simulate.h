@@ -17,6 +17,17 @@ struct SimulationOptions {
   std::uint64_t first_episode = 0;
   int threads = 1;                ///< results are identical for any value
   bool record_trajectory = false; ///< keep the first episode's trajectory
+  bool per_plant = true;          ///< fill SimulationResult::plants (costs a few % of the run)
+};
+
+/// Per-plant breakdown of a simulation, m entries each. Sums over the episodes that did not
+/// diverge (all T steps of each), except `diverged`.
+struct PlantBreakdown {
+  Vector cost;       ///< mean over those episodes of sum_{t=1}^T (x_i - x*_i)' Q_i (x_i - x*_i): plant i's part of the mean test cost
+  Vector delivered;  ///< share of plant i's T packets per episode that arrived
+  Vector power;      ///< mean power p_i per step
+  std::vector<int> diverged;  ///< episodes that diverged with plant i's state non-finite or beyond the bound (or its cost non-finite) at that step
+  int episodes = 0;  ///< the episodes the sums are over
 };
 
 /// One episode's full trajectory, step k = 0..T-1 (states also at k = T).
@@ -37,6 +48,7 @@ struct SimulationResult {
   std::vector<unsigned char> diverged;  ///< per episode
   std::optional<Trajectory> trajectory; ///< episode first_episode, if recorded
   plants::IntegratorStats integrator;   ///< summed over threads (nonlinear mode)
+  std::optional<PlantBreakdown> plants; ///< if options.per_plant
 };
 
 /// Runs `options.episodes` episodes of `options.horizon` steps under `policy`. Episodes are cut
