@@ -91,3 +91,22 @@ rl::StatisticsOptions StatisticsFromFlags(const StatisticsFlags& flags) {
 }
 
 }  // namespace wcs::app
+
+namespace wcs::app {
+
+std::string CommandLine(const std::string& command, const Args& args) {
+  std::string out = "wcs " + command;
+  for (const std::string& a : args) {
+    const bool plain = !a.empty() && a.find_first_of(" \t'\"$\\") == std::string::npos;
+    if (plain) {
+      out += " " + a;
+      continue;
+    }
+    out += " '";
+    for (char c : a) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    out += "'";
+  }
+  return out;
+}
+
+}  // namespace wcs::app

@@ -41,6 +41,9 @@ void AddStatisticsOptions(po::options_description& options, StatisticsFlags* fla
 /// Throws wcs::InputError naming the flag for a value out of range.
 rl::StatisticsOptions StatisticsFromFlags(const StatisticsFlags& flags);
 
+/// "wcs COMMAND ARG ...", arguments with spaces or quotes single-quoted, for reports.
+std::string CommandLine(const std::string& command, const Args& args);
+
 /// The registered policies, "equal, control-aware, myopic-optimal, ...", for help texts.
 std::string PolicyNamesHelp();
 

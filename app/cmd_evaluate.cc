@@ -1,6 +1,7 @@
 // wcs evaluate: policies compared on common random numbers, with the win rate of the first
 // (a trained policy from --policy-file, else the first of --policy) against every other.
 
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 
@@ -12,6 +13,7 @@
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/studies/report.h"
 #include "wcs/studies/simulation.h"
 
 namespace wcs::app {
@@ -31,9 +33,10 @@ int RunEvaluate(const Args& args) {
       ("horizon", po::value(&horizon), "test horizon [default: the scenario's test.horizon]")
       ("seed", po::value(&seed), "evaluation seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
-      ("out", po::value(&out_dir), "write eval.csv, summary.json and scenario.yaml here")
+      ("out", po::value(&out_dir), "write eval.csv, summary.json, scenario.yaml, figures and report.html here")
       ("allow-other-scenario", "evaluate a policy trained on another scenario of the same shape")
       ("force", "overwrite the results of an earlier run in --out")
+      ("no-figures", "with --out: write report.html without figures (no gnuplot run)")
       ("json", "print the summary as JSON");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
@@ -73,9 +76,15 @@ int RunEvaluate(const Args& args) {
     if (learned) all.insert(all.begin(), learned->name());
     rl::ReferenceIndex(all, stats_flags.reference);
   }
+  const auto t0 = std::chrono::steady_clock::now();
   const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so, rl::PolicyRegistry::Global(),
                                                       stats_flags.reference, stats);
-  if (vm.count("out")) studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
+  if (vm.count("out")) {
+    studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
+    studies::RunInfo info{"evaluate", CommandLine("evaluate", args),
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+    studies::WriteRunReport(out_dir, system, ev, info, vm.count("no-figures") == 0);
+  }
   if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";
   } else {

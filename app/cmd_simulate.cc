@@ -2,6 +2,7 @@
 // numbers, with the test cost of docs/model.md: sum_{t=1}^T r_t, r_t the stage cost of the state
 // after the allocation of step t-1.
 
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/studies/report.h"
 #include "wcs/studies/simulation.h"
 
 namespace wcs::app {
@@ -31,9 +33,10 @@ int RunSimulate(const Args& args) {
       ("horizon", po::value(&horizon), "steps per episode T [default: the scenario's test.horizon]")
       ("seed", po::value(&seed), "random seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
-      ("out", po::value(&out_dir), "write costs.csv, trajectory-POLICY.csv, summary.json and scenario.yaml here")
+      ("out", po::value(&out_dir), "write costs.csv, trajectory-POLICY.csv, summary.json, scenario.yaml, figures and report.html here")
       ("json", "print the statistics as one JSON object with a \"policies\" list")
-      ("force", "overwrite the results of an earlier run in --out");
+      ("force", "overwrite the results of an earlier run in --out")
+      ("no-figures", "with --out: write report.html without figures (no gnuplot run)");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
   StatisticsFlags stats_flags;
@@ -65,9 +68,15 @@ int RunSimulate(const Args& args) {
   so.seed = system.spec().seed;
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
+  const auto t0 = std::chrono::steady_clock::now();
   const rl::Evaluation ev =
       rl::EvaluateNamedPolicies(system, nullptr, names, so, rl::PolicyRegistry::Global(), stats_flags.reference, stats);
-  if (vm.count("out")) studies::WriteSimulationOutputs(out_dir, system, ev);
+  if (vm.count("out")) {
+    studies::WriteSimulationOutputs(out_dir, system, ev);
+    studies::RunInfo info{"simulate", CommandLine("simulate", args),
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+    studies::WriteRunReport(out_dir, system, ev, info, vm.count("no-figures") == 0);
+  }
 
   if (vm.count("json")) {
     std::cout << formats::SimulationJson(ev) << "\n";

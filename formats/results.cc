@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <set>
 #include <sstream>
 
 #include "formats/json.h"
 #include "wcs/formats/output.h"
+#include "wcs/plants/expression_plant.h"
 
 namespace wcs::formats {
 
@@ -300,6 +302,39 @@ std::string CostsCsv(const rl::Evaluation& ev) {
   return costs.str();
 }
 
+namespace {
+
+// The trajectory columns of a plant's states, observed states and inputs: an expression plant's
+// names from its states: and inputs: (x_obs as NAME_obs), x0.., x_obs0.., u0.. otherwise and when
+// a name would repeat another column of the plant.
+struct PlantNames {
+  std::vector<std::string> states, observed, inputs;
+};
+
+PlantNames NamesOf(const rl::PlantModel& pm) {
+  PlantNames n;
+  for (int j = 0; j < pm.n; ++j) {
+    n.states.push_back("x" + std::to_string(j));
+    n.observed.push_back("x_obs" + std::to_string(j));
+  }
+  for (int j = 0; j < pm.q; ++j) n.inputs.push_back("u" + std::to_string(j));
+  const auto* ex = dynamic_cast<const plants::ExpressionPlant*>(pm.plant.get());
+  if (!ex) return n;
+  PlantNames named;
+  std::set<std::string> seen = {"h", "h_obs", "p", "success"};
+  bool unique = true;
+  auto add = [&](std::vector<std::string>& to, const std::string& name) {
+    unique = unique && seen.insert(name).second;
+    to.push_back(name);
+  };
+  for (const std::string& s : ex->expressions().states) add(named.states, s);
+  for (const std::string& s : ex->expressions().states) add(named.observed, s + "_obs");
+  for (const std::string& u : ex->expressions().inputs) add(named.inputs, u);
+  return unique ? named : n;
+}
+
+}  // namespace
+
 // Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
 // state) components, fading, observed fading, power, packet outcome and applied input. The row of
 // k = T holds the final state only.
@@ -307,10 +342,11 @@ std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
   std::ostringstream os;
   os << "step,time";
   for (const rl::PlantModel& pm : system.plants()) {
-    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << ".x" << j;
-    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << ".x_obs" << j;
+    const PlantNames names = NamesOf(pm);
+    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << "." << names.states[j];
+    for (int j = 0; j < pm.n; ++j) os << "," << pm.name << "." << names.observed[j];
     os << "," << pm.name << ".h," << pm.name << ".h_obs," << pm.name << ".p," << pm.name << ".success";
-    for (int j = 0; j < pm.q; ++j) os << "," << pm.name << ".u" << j;
+    for (int j = 0; j < pm.q; ++j) os << "," << pm.name << "." << names.inputs[j];
   }
   os << ",stage_cost\n";
   const int T = static_cast<int>(tr.p.cols());
@@ -344,6 +380,9 @@ std::string DiscretisationJson(const rl::System& system) {
     Json p;
     p["name"] = pm.name;
     p["model"] = pm.plant->model();
+    const PlantNames names = NamesOf(pm);
+    p["states"] = names.states;
+    p["inputs"] = names.inputs;
     p["x_star"] = JsonArray(pm.x_op);
     p["u_star"] = JsonArray(pm.u_op);
     p["Ac"] = JsonMatrix(pm.linearisation.Ac);

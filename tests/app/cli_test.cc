@@ -79,14 +79,15 @@ TEST(Cli, DiscretiseJsonMatchesTheScalarClosedForms) {
   }
 }
 
-// Every file of --out, byte for byte, for 1 and 2 threads: linear and nonlinear (CVODE) modes.
+// Every file of --out, byte for byte, for 1 and 2 threads: linear and nonlinear (CVODE) modes;
+// report.html, which records the run's time and thread count, only exists in both.
 TEST(Cli, SimulateOutputFilesAreByteIdenticalForOneAndTwoThreads) {
   for (const auto& [scenario, episodes] : {std::pair<std::string, int>{"paper-noisy", 400}, {"pendulum-nonlinear", 150}}) {
     TempDir tmp;
     for (int threads : {1, 2}) {
       const CommandResult r = RunWcs("simulate " + Scenario(scenario) + " --policy equal,control-aware,myopic-optimal --episodes " +
                                      std::to_string(episodes) + " --horizon 30 --seed 3 --threads " + std::to_string(threads) +
-                                     " --out '" + tmp / ("t" + std::to_string(threads)) + "'");
+                                     " --no-figures --out '" + tmp / ("t" + std::to_string(threads)) + "'");
       ASSERT_EQ(r.exit_code, 0) << r.err;
     }
     int files = 0;
@@ -94,10 +95,11 @@ TEST(Cli, SimulateOutputFilesAreByteIdenticalForOneAndTwoThreads) {
       const std::string name = f.path().filename().string();
       const std::string a = ReadFile(f.path().string()), b = ReadFile(tmp / ("t2/" + name));
       EXPECT_FALSE(a.empty()) << name;
-      EXPECT_TRUE(a == b) << scenario << ": " << name << " differs between 1 and 2 threads";
       ++files;
+      if (name == "report.html") continue;
+      EXPECT_TRUE(a == b) << scenario << ": " << name << " differs between 1 and 2 threads";
     }
-    EXPECT_EQ(files, 6) << "scenario.yaml, costs.csv, summary.json and one trajectory per policy";
+    EXPECT_EQ(files, 10) << "scenario.yaml, costs.csv, summary.json, one trajectory per policy, three figure data files, report.html";
   }
 }
 

@@ -129,6 +129,43 @@ TEST(Simulate, RecordedTrajectoryIsConsistentWithTheCostDefinition) {
   EXPECT_LT(r.discounted_cost[0], r.cost[0]);
 }
 
+// ----- Per-plant breakdown ----------------------------------------------------------------------
+
+// The per-plant costs add up to the mean test cost, the power to p_max (the equal policy spends
+// it all), and an episode's delivered share is that of its packets: checked from the trajectory
+// of a one-episode run.
+TEST(SimulateAll, PerPlantBreakdownAddsUpToTheMeanAndMatchesTheTrajectory) {
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
+  const policy::EqualPolicy eq(sys.layout());
+  SimulationOptions o;
+  o.episodes = 300;
+  o.horizon = 20;
+  o.seed = 4;
+  const SimulationResult r = Simulate(sys, eq, o);
+  ASSERT_TRUE(r.plants.has_value());
+  const CostSummary s = Summarise(r.cost, r.diverged);
+  EXPECT_NEAR(r.plants->cost.sum(), s.mean, 1e-12 * s.mean);
+  EXPECT_NEAR(r.plants->power.sum(), sys.spec().p_max, 1e-12);
+  EXPECT_EQ(r.plants->episodes, 300);
+  for (int i = 0; i < sys.m(); ++i) {
+    EXPECT_GT(r.plants->delivered[i], 0.0);
+    EXPECT_LT(r.plants->delivered[i], 1.0);
+    EXPECT_EQ(r.plants->diverged[i], 0);
+  }
+  o.episodes = 1;
+  o.record_trajectory = true;
+  const SimulationResult one = Simulate(sys, eq, o);
+  for (int i = 0; i < sys.m(); ++i) {
+    EXPECT_DOUBLE_EQ(one.plants->delivered[i], one.trajectory->success.row(i).sum() / o.horizon);
+    double cost = 0.0;
+    for (int t = 1; t <= o.horizon; ++t) {
+      const double d = one.trajectory->x(i, t) - sys.plants()[i].x_op[0];
+      cost += d * sys.plants()[i].cost_Q(0, 0) * d;
+    }
+    EXPECT_NEAR(one.plants->cost[i], cost, 1e-12 * cost);
+  }
+}
+
 // ----- Independent Monte Carlo of the paper-noisy experiment ---------------------------------------
 
 

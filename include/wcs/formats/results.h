@@ -42,10 +42,13 @@ std::string CostsCsv(const rl::Evaluation& ev);
 
 /// Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
 /// state) components, fading, observed fading, power, packet outcome and applied input, and the
-/// stage cost r_k. The row of k = T holds the final state only.
+/// stage cost r_k. The row of k = T holds the final state only. Columns PLANT.x0.., PLANT.x_obs0..,
+/// PLANT.u0..; an expression plant's are named by its states: and inputs: (PLANT.NAME,
+/// PLANT.NAME_obs, PLANT.INPUT) unless a name would repeat a column of the plant.
 std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr);
 
-/// wcs discretise --json: one line, {"sample_period", "plants": [{"name", "model", "x_star",
+/// wcs discretise --json: one line, {"sample_period", "plants": [{"name", "model", "states",
+/// "inputs" (the trajectory column names of TrajectoryCsv), "x_star",
 /// "u_star", "Ac", "Bc", "A", "B", "K"}]}, matrices as arrays of rows (x_star: n, u_star: q,
 /// Ac, A: n x n, Bc, B: n x q, K: q x n); non-finite numbers null.
 std::string DiscretisationJson(const rl::System& system);
