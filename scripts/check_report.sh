@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CI-only (needs Debian's chromium, installed by .ci/run; not part of the README test command):
-# `wcs simulate --out` and `wcs evaluate --out` on scenarios/heterogeneous-mix.yaml write
-# report.html; headless Chromium loads each with no console message (errors, failed loads) and
+# `wcs simulate --out` and `wcs evaluate --out` on scenarios/heterogeneous-mix.yaml (6 plants)
+# and scenarios/mix-12.yaml (12 plants of three kinds) write report.html; headless Chromium loads each with no console message (errors, failed loads) and
 # takes a screenshot; the DOM holds the run table, the statistics table, every figure embedded
 # as a data URI and no external resource. Screenshots land in $SHOTS (default: a temporary dir).
 #   BUILD_DIR=build SHOTS=docs/figures bash scripts/check_report.sh
@@ -17,11 +17,13 @@ shots=${SHOTS:-$tmp}
 mkdir -p "$shots"
 fail() { echo "check_report: $*" >&2; exit 1; }
 
-"$wcs" simulate scenarios/heterogeneous-mix.yaml --policy equal,control-aware,myopic-optimal --episodes 200 \
-       --out "$tmp/simulate" >/dev/null
-"$wcs" evaluate scenarios/heterogeneous-mix.yaml --episodes 200 --out "$tmp/evaluate" >/dev/null
+for spec in heterogeneous-mix:200 mix-12:2000; do
+scen=${spec%%:*} episodes=${spec##*:}
+"$wcs" simulate "scenarios/$scen.yaml" --policy equal,control-aware,myopic-optimal --episodes "$episodes" \
+       --out "$tmp/$scen-simulate" >/dev/null
+"$wcs" evaluate "scenarios/$scen.yaml" --episodes "$episodes" --out "$tmp/$scen-evaluate" >/dev/null
 
-for run in simulate evaluate; do
+for run in "$scen-simulate" "$scen-evaluate"; do
   report="$tmp/$run/report.html"
   [[ -s "$report" ]] || fail "$run wrote no report.html"
   # No resource outside the file: every src is a data URI, no http(s) link.
@@ -40,4 +42,5 @@ for run in simulate evaluate; do
   figures=$(grep -o 'src="data:image/png;base64,' "$dom" | wc -l)
   ((figures == 3)) || fail "$run: $figures embedded figures, expected 3"
   echo "check_report: $run report.html loads without console messages, 3 figures, screenshot $shots/report-$run.png"
+done
 done
