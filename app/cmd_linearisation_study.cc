@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -78,7 +79,8 @@ int RunLinearisationStudy(const Args& args) {
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("out", po::value(&out_dir)->required(), "write study.csv, crosscheck.csv, summary.json, scenario.yaml and the figure here")
       ("force", "overwrite the results of an earlier run in --out")
-      ("no-crosscheck", "skip the learning cross-check (no training)")
+      ("crosscheck", "also run the learning cross-check: two trainings (minutes; the expected time is printed), written after the study's results")
+      ("no-crosscheck", "no learning cross-check (the default since 0.2.0; kept for old command lines)")
       ("train-episodes", po::value(&train_episodes), "cross-check: episodes per training iteration [default: learner.episodes, else train.episodes]")
       ("train-horizon", po::value(&train_horizon), "cross-check: training horizon [default: learner.horizon]")
       ("train-amplitudes", po::value(&train_amplitudes_arg),
@@ -92,12 +94,13 @@ int RunLinearisationStudy(const Args& args) {
   po::variables_map vm;
   if (!ParseCommandLine("linearisation-study",
                         "SCENARIO --amplitudes A1,A2,... --out DIR [--noise-scale S1,...] [--policy P | --policy-file F] "
-                        "[--validity SPEC] [--set KEY=VALUE] [--episodes N] [--horizon T] [--seed S] [--threads K] [--iterations N] [--no-crosscheck]",
+                        "[--validity SPEC] [--set KEY=VALUE] [--episodes N] [--horizon T] [--seed S] [--threads K] [--crosscheck [--iterations N ...]]",
                         args, options, positional, vm))
     return 0;
 
   // Every flag is checked before any work or output.
-  const bool quiet = vm.count("quiet") > 0, crosscheck = vm.count("no-crosscheck") == 0;
+  WCS_REQUIRE(!(vm.count("crosscheck") && vm.count("no-crosscheck")), "--crosscheck and --no-crosscheck: give one of them");
+  const bool quiet = vm.count("quiet") > 0, crosscheck = vm.count("crosscheck") > 0;
   // LearnerFlags reads --episodes and --horizon as training flags when present; here they are the
   // study's, so it sees the variables without them (--train-episodes/--train-horizon set those).
   po::variables_map learner_vm = vm;
@@ -197,11 +200,22 @@ int RunLinearisationStudy(const Args& args) {
   config.sigma_ref = sigma_ref;
   config.crosscheck = crosscheck;
 
-  studies::LinearisationStudyResult result = studies::RunLinearisationStudy(config, [quiet](const std::string& line) {
+  const auto progress = [quiet](const std::string& line) {
     if (!quiet) std::fprintf(stderr, "%s\n", line.c_str());
-  });
-  // Outputs, only now that everything succeeded.
-  studies::WriteLinearisationStudy(out_dir, config, &result);
+  };
+  // The study first, written as soon as it is done, so that stopping the cross-check keeps it;
+  // then the cross-check, and everything rewritten with it.
+  studies::LinearisationStudyConfig study_only = config;
+  study_only.crosscheck = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  studies::LinearisationStudyResult result = studies::RunLinearisationStudy(study_only, progress);
+  const double study_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  studies::WriteLinearisationStudy(out_dir, study_only, &result);
+  if (crosscheck) {
+    progress("linearisation-study: study results written to " + out_dir);
+    studies::RunCrossCheck(config, study_seconds, &result, progress);
+    studies::WriteLinearisationStudy(out_dir, config, &result);
+  }
   if (!result.figure)
     std::fprintf(stderr, "linearisation-study: gnuplot (pngcairo) not found, figure skipped; its data is in %s\n", out_dir.c_str());
   std::cout << studies::LinearisationStudyReport(out_dir, config, result);

@@ -106,8 +106,31 @@ LinearisationStudyResult RunLinearisationStudy(const LinearisationStudyConfig& c
                  a, s, r.points.back().rms_error, r.points.back().relative_gap));
     }
   }
-  if (!config.crosscheck) return r;
+  if (config.crosscheck) RunCrossCheck(config, 0.0, &r, progress);
+  return r;
+}
 
+void RunCrossCheck(const LinearisationStudyConfig& config, double study_seconds, LinearisationStudyResult* result,
+                   const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
+  const rl::System& system = *config.system;
+  const StudyOptions& so = config.options;
+  LinearisationStudyResult& r = *result;
+  const rl::TrainOptions& tl = config.train_linearised.learner.train;
+  const rl::TrainOptions& tn = config.train_nonlinear.learner.train;
+  // Episode-steps of the study (each point simulates both models) and of the cross-check (two
+  // trainings, then every amplitude evaluated for three policies on the nonlinear plant).
+  const double study_steps = 2.0 * static_cast<double>(r.points.size()) * so.episodes * so.horizon;
+  const double cross_steps = static_cast<double>(tl.iterations) * tl.episodes * tl.horizon +
+                             static_cast<double>(tn.iterations) * tn.episodes * tn.horizon +
+                             3.0 * static_cast<double>(so.amplitudes.size()) * so.episodes * so.horizon;
+  if (study_seconds > 0 && study_steps > 0)
+    say(Printf("cross-check: 2 trainings of %d iterations x %d episodes x %d steps, then %zu evaluations; expected about "
+               "%.0f s (the study's %.1f s scaled by episode-steps, pre-training not counted)",
+               tl.iterations, tl.episodes, tl.horizon, so.amplitudes.size(), study_seconds * cross_steps / study_steps,
+               study_seconds));
   // The cross-check: a policy trained on each model, both evaluated on the nonlinear plant.
   auto trace = [&](const char* what, int total) {
     return [what, total, &say](const rl::IterationStats& s) {
@@ -116,9 +139,8 @@ LinearisationStudyResult RunLinearisationStudy(const LinearisationStudyConfig& c
         say(Printf("  training on the %s model: iteration %d/%d, mean cost %.4g", what, done, total, s.mean_cost));
     };
   };
-  const int iterations = config.train_linearised.learner.train.iterations;
-  r.trained_linearised = RunTrainJob(config.train_linearised, trace("linearised", iterations));
-  r.trained_nonlinear = RunTrainJob(config.train_nonlinear, trace("nonlinear", config.train_nonlinear.learner.train.iterations));
+  r.trained_linearised = RunTrainJob(config.train_linearised, trace("linearised", tl.iterations));
+  r.trained_nonlinear = RunTrainJob(config.train_nonlinear, trace("nonlinear", tn.iterations));
   const auto heuristic = rl::MakePolicy("control-aware", system);
   r.rows = CrossCheck(system,
                       {{"trained-linearised", r.trained_linearised.policy.get()},
@@ -126,7 +148,6 @@ LinearisationStudyResult RunLinearisationStudy(const LinearisationStudyConfig& c
                        {"control-aware", heuristic.get()}},
                       /*heuristic=*/2, /*trained_nonlinear=*/1, config.region, so,
                       [&](double a) { say(Printf("  cross-check evaluated at amplitude %g", a)); });
-  return r;
 }
 
 std::string LinearisationStudyJson(const LinearisationStudyConfig& config, const LinearisationStudyResult& r) {

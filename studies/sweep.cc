@@ -369,7 +369,7 @@ std::string Quote(const std::string& s) {
 std::string SweepFigureScript(const std::string& output, const std::string& title, const std::string& xlabel,
                               const std::string& series_label, const std::vector<std::string>& policies,
                               const std::vector<std::string>& series, bool ratio, bool logx,
-                              const std::vector<int>& policy_index) {
+                              const std::vector<int>& policy_index, const std::vector<double>& xs) {
   std::ostringstream os;
   const bool panels = !series.empty();
   const int n = static_cast<int>(policy_index.size());
@@ -378,7 +378,18 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
      << "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\nset output " << Quote(output) << "\n"
      << "set xlabel " << Quote(xlabel) << "\n"
      << "set ylabel " << Quote(ratio ? "mean test cost / control-aware" : "mean test cost") << "\n";
-  if (logx) os << "set logscale x\n";
+  // A log axis labelled at the swept values (at most 16), else at every factor of 2: gnuplot's
+  // default labels only the powers of ten, one tick over 1..12.
+  if (logx) {
+    os << "set logscale x\nset format x '%g'\n";
+    if (!xs.empty() && xs.size() <= 16) {
+      os << "set xtics (";
+      for (std::size_t i = 0; i < xs.size(); ++i) os << (i ? ", " : "") << formats::FormatDouble(xs[i]);
+      os << ")\n";
+    } else {
+      os << "set xtics 2\nset mxtics 2\n";
+    }
+  }
   if (panels) os << "set multiplot layout 1," << n << " title " << Quote(title) << "\n";
   else os << "set title " << Quote(title) << "\n";
   for (int k = 0; k < n; ++k) {
@@ -505,13 +516,18 @@ int MergeSweep(const std::string& dir, bool figures) {
         if (l.series == blocks[b]) data << l.text << "\n";
     }
     formats::WriteFileAtomic(dir + "/figure-data.csv", data.str());
+    std::vector<double> xs;
+    for (const Line& l : lines)
+      if (xs.empty() || xs.back() != l.x) xs.push_back(l.x);
+    std::sort(xs.begin(), xs.end());
+    xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
     RunGnuplot(dir, "sweep-cost",
                SweepFigureScript("sweep-cost.png", name + ": mean test cost (" + std::to_string(done) + " runs)", xlabel,
-                                 slabel, policies, series, false, logx, all));
+                                 slabel, policies, series, false, logx, all, xs));
     if (!not_ca.empty())
       RunGnuplot(dir, "sweep-ratio",
                  SweepFigureScript("sweep-ratio.png", name + ": cost relative to control-aware", xlabel, slabel, policies,
-                                   series, true, logx, not_ca));
+                                   series, true, logx, not_ca, xs));
   }
   return done;
 }

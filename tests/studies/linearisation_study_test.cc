@@ -333,7 +333,7 @@ TEST(LinearisationStudyCommand, WritesTheStudyTheCrossCheckAndTheFigure) {
   }
   const auto r = RunWcs("linearisation-study '" + scenario +
                         "' --amplitudes 0.1,0.4 --noise-scale 0,1 --episodes 16 --horizon 10 --iterations 2 "
-                        "--train-episodes 8 --train-horizon 5 --hidden 8 --threads 2 --quiet --out '" + out + "'");
+                        "--train-episodes 8 --train-horizon 5 --hidden 8 --threads 2 --crosscheck --quiet --out '" + out + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string study = wcs::testing::ReadFile(out + "/study.csv");
   int lines = 0;

@@ -67,11 +67,17 @@ struct LinearisationStudyResult {
   bool figure = false;                ///< fig-linearisation.png drawn
 };
 
-/// Runs the study point by point and the cross-check (training on the linearised, then the
-/// nonlinear model; policies trained-linearised, trained-nonlinear, control-aware). `progress`
-/// (may be empty) receives one-line messages.
+/// Runs the study point by point and, when config.crosscheck, RunCrossCheck. `progress` (may be
+/// empty) receives one-line messages.
 LinearisationStudyResult RunLinearisationStudy(const LinearisationStudyConfig& config,
                                                const std::function<void(const std::string&)>& progress);
+
+/// The cross-check alone, into result->rows and the trainings (training on the linearised, then
+/// the nonlinear model; policies trained-linearised, trained-nonlinear, control-aware), for a
+/// result whose study points are done. Its first progress line gives the expected duration,
+/// extrapolated from `study_seconds` (the study's wall time) by episode-steps.
+void RunCrossCheck(const LinearisationStudyConfig& config, double study_seconds, LinearisationStudyResult* result,
+                   const std::function<void(const std::string&)>& progress);
 
 /// summary.json: the inputs, the slopes per noise scale, the cross-check's training and the
 /// resolved scenario.
