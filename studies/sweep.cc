@@ -128,7 +128,13 @@ rl::LearnerSpec PointLearner(const SweepSpec& s, const formats::LoadedScenario& 
   return formats::ParseLearner(sc, paper ? rl::PaperLearner(false) : rl::TunedLearner(), !paper);
 }
 
-std::vector<std::string> StatColumns() { return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware"}; }
+// Per policy; the first five as before 0.2.0, then the statistics of rl/statistics.h (paired:
+// against control-aware when the sweep evaluates it, else the first policy; docs/sweeps.md).
+std::vector<std::string> StatColumns() {
+  return {"mean", "std_error", "median", "diverged", "ratio_to_control_aware", "mean_ci_lower", "mean_ci_upper",
+          "quantile_99", "worst_1pct_share", "paired_ratio", "paired_ratio_ci_lower", "paired_ratio_ci_upper",
+          "win_rate_vs_reference"};
+}
 
 const char* kCrashHook = "WCS_SWEEP_TEST_KILL_BEFORE_DONE";
 
@@ -295,16 +301,21 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
   std::vector<std::string> row = {std::to_string(run.index), std::to_string(run.point), std::to_string(run.seed)};
   for (const SweepValue& v : p.values) row.push_back(CsvField(v.value));
   for (const std::string& name : plan.policy_columns) {
-    const rl::PolicyEvaluation* pe = nullptr;
-    for (const auto& e : ev.policies)
-      if (e.name == name) pe = &e;
-    WCS_CHECK(pe != nullptr, "policy " << name << " missing from the evaluation");
-    const rl::CostSummary& c = pe->summary;
+    std::size_t k = ev.policies.size();
+    for (std::size_t e = 0; e < ev.policies.size(); ++e)
+      if (ev.policies[e].name == name) k = e;
+    WCS_CHECK(k < ev.policies.size(), "policy " << name << " missing from the evaluation");
+    const rl::CostSummary& c = ev.policies[k].summary;
+    const rl::CostStatistics& st = ev.statistics.policies[k];
+    const rl::PairedStatistics& ps = ev.statistics.paired[k];
     row.push_back(formats::FormatDouble(c.mean));
     row.push_back(formats::FormatDouble(c.std_error));
     row.push_back(formats::FormatDouble(c.median));
     row.push_back(std::to_string(c.diverged));
     row.push_back(ca ? formats::FormatDouble(c.mean / ca->mean) : "");
+    for (double v : {st.mean_ci.lower, st.mean_ci.upper, st.quantile_99, st.worst_1pct_share, ps.ratio, ps.ratio_ci.lower,
+                     ps.ratio_ci.upper, ps.win_rate})
+      row.push_back(formats::FormatDouble(v));
   }
   row.push_back(s.kind == SweepKind::kTrain ? formats::FormatDouble(train_seconds) : "");
   row.push_back(formats::FormatDouble(seconds));
@@ -358,7 +369,7 @@ std::string Quote(const std::string& s) {
 std::string SweepFigureScript(const std::string& output, const std::string& title, const std::string& xlabel,
                               const std::string& series_label, const std::vector<std::string>& policies,
                               const std::vector<std::string>& series, bool ratio, bool logx,
-                              const std::vector<int>& policy_index) {
+                              const std::vector<int>& policy_index, const std::vector<double>& xs) {
   std::ostringstream os;
   const bool panels = !series.empty();
   const int n = static_cast<int>(policy_index.size());
@@ -367,7 +378,18 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
      << "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\nset output " << Quote(output) << "\n"
      << "set xlabel " << Quote(xlabel) << "\n"
      << "set ylabel " << Quote(ratio ? "mean test cost / control-aware" : "mean test cost") << "\n";
-  if (logx) os << "set logscale x\n";
+  // A log axis labelled at the swept values (at most 16), else at every factor of 2: gnuplot's
+  // default labels only the powers of ten, one tick over 1..12.
+  if (logx) {
+    os << "set logscale x\nset format x '%g'\n";
+    if (!xs.empty() && xs.size() <= 16) {
+      os << "set xtics (";
+      for (std::size_t i = 0; i < xs.size(); ++i) os << (i ? ", " : "") << formats::FormatDouble(xs[i]);
+      os << ")\n";
+    } else {
+      os << "set xtics 2\nset mxtics 2\n";
+    }
+  }
   if (panels) os << "set multiplot layout 1," << n << " title " << Quote(title) << "\n";
   else os << "set title " << Quote(title) << "\n";
   for (int k = 0; k < n; ++k) {
@@ -494,13 +516,18 @@ int MergeSweep(const std::string& dir, bool figures) {
         if (l.series == blocks[b]) data << l.text << "\n";
     }
     formats::WriteFileAtomic(dir + "/figure-data.csv", data.str());
+    std::vector<double> xs;
+    for (const Line& l : lines)
+      if (xs.empty() || xs.back() != l.x) xs.push_back(l.x);
+    std::sort(xs.begin(), xs.end());
+    xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
     RunGnuplot(dir, "sweep-cost",
                SweepFigureScript("sweep-cost.png", name + ": mean test cost (" + std::to_string(done) + " runs)", xlabel,
-                                 slabel, policies, series, false, logx, all));
+                                 slabel, policies, series, false, logx, all, xs));
     if (!not_ca.empty())
       RunGnuplot(dir, "sweep-ratio",
                  SweepFigureScript("sweep-ratio.png", name + ": cost relative to control-aware", xlabel, slabel, policies,
-                                   series, true, logx, not_ca));
+                                   series, true, logx, not_ca, xs));
   }
   return done;
 }

@@ -272,19 +272,30 @@ py::dict TrajectoryDict(const rl::Trajectory& tr) {
 // as a dict) with the per-episode costs as arrays.
 py::dict Evaluate(const Scenario& sc, const std::vector<std::pair<std::string, py::object>>& entries,
                   std::optional<int> episodes, std::optional<int> horizon, std::optional<std::uint64_t> seed,
-                  int threads, const std::string& ratio_to, bool trajectory) {
+                  int threads, const std::string& ratio_to, bool trajectory, bool simulation, const std::string& reference,
+                  const std::string& interval, int resamples, double level) {
   PolicySet set = MakePolicies(sc, entries);
   rl::SimulationOptions so = Options(sc, episodes, horizon, seed, threads);
   so.record_trajectory = trajectory;
+  rl::StatisticsOptions stats;
+  if (interval != "percentile" && interval != "bca")
+    throw py::value_error("interval: expected 'percentile' or 'bca', got '" + interval + "'");
+  stats.method = interval == "bca" ? rl::IntervalMethod::kBca : rl::IntervalMethod::kPercentile;
+  if (resamples < 1) throw py::value_error("resamples: expected a positive number, got " + std::to_string(resamples));
+  if (!(level > 0.0 && level < 1.0)) throw py::value_error("level: expected a number in (0, 1), got " + ShortestNumber(level));
+  stats.resamples = resamples;
+  stats.level = level;
+  if (!reference.empty()) rl::ReferenceIndex(set.names, reference);  // checked before any work
   rl::Evaluation ev;
   try {
     py::gil_scoped_release release;
-    ev = rl::EvaluatePolicies(*sc.system, set.list, so);
+    ev = rl::EvaluatePolicies(*sc.system, set.list, so, reference, stats);
   } catch (const PythonPolicy::Stopped&) {
     for (const PythonPolicy* p : set.python) p->RaiseIfFailed();
     throw;
   }
-  py::dict out = py::module_::import("json").attr("loads")(formats::EvaluationJson(ev, ratio_to));
+  py::dict out = py::module_::import("json").attr("loads")(simulation ? formats::SimulationJson(ev)
+                                                                      : formats::EvaluationJson(ev, ratio_to));
   py::dict costs, discounted, diverged, trajectories;
   for (const rl::PolicyEvaluation& pe : ev.policies) {
     costs[py::str(pe.name)] = py::array_t<double>(py::cast(pe.result.cost));
@@ -667,7 +678,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("policy_names", [] { return rl::PolicyRegistry::Global().Names(); });
 
   m.def("evaluate", &Evaluate, py::arg("scenario"), py::arg("policies"), py::arg("episodes"), py::arg("horizon"),
-        py::arg("seed"), py::arg("threads"), py::arg("ratio_to"), py::arg("trajectory"));
+        py::arg("seed"), py::arg("threads"), py::arg("ratio_to"), py::arg("trajectory"), py::arg("simulation"),
+        py::arg("reference"), py::arg("interval"), py::arg("resamples"), py::arg("level"));
   m.def("train", &Train, py::arg("scenario"), py::arg("iterations"), py::arg("episodes"), py::arg("threads"),
         py::arg("seed"), py::arg("preset"), py::arg("out"), py::arg("force"), py::arg("progress"));
 

@@ -222,7 +222,8 @@ def _count(name, v):
 
 
 def evaluate(scenario, policies=None, episodes=None, seed=None, horizon=None, threads=1,
-             baselines=BUILTIN_POLICIES, ratio_to="control-aware", trajectories=False):
+             baselines=BUILTIN_POLICIES, ratio_to="control-aware", trajectories=False, reference=None,
+             interval="percentile", resamples=2000, level=0.95):
     """Evaluates policies on common random numbers, as `wcs evaluate` does: every policy runs the
     same episodes with the same draws.
 
@@ -233,10 +234,16 @@ def evaluate(scenario, policies=None, episodes=None, seed=None, horizon=None, th
     baselines: registered policies appended after `policies` (those not already given).
     episodes, horizon, seed: default to the scenario's test episodes, test horizon and seed.
 
+    reference, interval, resamples, level: the heavy-tail statistics, as the command line's
+      --reference, --interval (percentile or bca), --resamples and --level (docs/statistics.md):
+      bootstrap intervals of every mean, and the paired difference and ratio of means of every
+      policy against the reference (default: control-aware when evaluated, else the first).
+
     Returns the statistics of `wcs evaluate --json` as a dict ("policies": one entry per policy
-    with mean, std_error, median, ratio to `ratio_to`, win rate of the first), plus "costs",
-    "discounted_costs" and "diverged_episodes": {name: (episodes,) array}, and "trajectories"
-    (episode 0 of each policy) when asked.
+    with mean, std_error, median, the intervals, quantiles, the paired comparison with the
+    reference, ratio to `ratio_to`, win rate of the first), plus "costs", "discounted_costs" and
+    "diverged_episodes": {name: (episodes,) array}, and "trajectories" (episode 0 of each policy)
+    when asked.
     """
     sc = _scenario(scenario)
     entries = _entries(policies)
@@ -245,17 +252,20 @@ def evaluate(scenario, policies=None, episodes=None, seed=None, horizon=None, th
         if b not in names:
             entries.append((b, b))
     return _core.evaluate(sc, entries, _count("episodes", episodes), _count("horizon", horizon),
-                          _count("seed", seed), int(threads), str(ratio_to), bool(trajectories))
+                          _count("seed", seed), int(threads), str(ratio_to), bool(trajectories), False,
+                          reference or "", str(interval), int(resamples), float(level))
 
 
 def simulate(scenario, policies=("equal", "control-aware"), episodes=None, seed=None, horizon=None,
-             threads=1, trajectories=False):
+             threads=1, trajectories=False, reference=None, interval="percentile", resamples=2000, level=0.95):
     """Runs the closed loops under each policy on common random numbers, as `wcs simulate`
-    does. Same arguments and result as evaluate() without baselines; "trajectories" holds episode
-    0 of each policy (rows are steps: x has T + 1 rows, the others T)."""
+    does: the statistics of `wcs simulate --json` (the shape of evaluate's) with the arrays of
+    evaluate() and no baselines; "trajectories" holds episode 0 of each policy (rows are steps: x
+    has T + 1 rows, the others T)."""
     sc = _scenario(scenario)
     return _core.evaluate(sc, _entries(policies), _count("episodes", episodes), _count("horizon", horizon),
-                          _count("seed", seed), int(threads), "", bool(trajectories))
+                          _count("seed", seed), int(threads), "", bool(trajectories), True,
+                          reference or "", str(interval), int(resamples), float(level))
 
 
 def train(scenario, iterations=None, episodes=None, threads=1, seed=None, preset="tuned", out=None,
