@@ -280,7 +280,7 @@ py::dict Evaluate(const Scenario& sc, const std::vector<std::pair<std::string, p
   rl::StatisticsOptions stats;
   if (interval != "percentile" && interval != "bca")
     throw py::value_error("interval: expected 'percentile' or 'bca', got '" + interval + "'");
-  stats.method = interval == "bca" ? rl::IntervalMethod::kBca : rl::IntervalMethod::kPercentile;
+  stats.method = interval == "bca" ? rl::IntervalMethod::kBCa : rl::IntervalMethod::kPercentile;
   if (resamples < 1) throw py::value_error("resamples: expected a positive number, got " + std::to_string(resamples));
   if (!(level > 0.0 && level < 1.0)) throw py::value_error("level: expected a number in (0, 1), got " + ShortestNumber(level));
   stats.resamples = resamples;
