@@ -25,6 +25,24 @@ void PrintHelp() {
   std::cout << "\nScenario files are described in docs/scenario-format.md.\n";
 }
 
+// Every message is one line of bounded length (docs/reliability.md): newlines are escaped and a
+// message longer than kMaxMessage characters (an echoed expression of hundreds of KB) is cut.
+constexpr std::size_t kMaxMessage = 1000;
+
+std::string Bounded(const std::string& msg) {
+  std::string out;
+  for (char c : msg) {
+    if (out.size() >= kMaxMessage) {
+      out += "... (" + std::to_string(msg.size()) + " characters in all, cut)";
+      break;
+    }
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else out += c;
+  }
+  return out;
+}
+
 }  // namespace
 
 namespace wcs::app {
@@ -44,13 +62,13 @@ int Main(int argc, char** argv) {
     try {
       return c.run(wcs::app::Args(argv + 2, argv + argc));
     } catch (const wcs::InputError& e) {
-      std::cerr << "wcs " << c.name << ": error: " << e.what() << "\n";
+      std::cerr << "wcs " << c.name << ": error: " << Bounded(e.what()) << "\n";
       return 2;
     } catch (const wcs::NumericalError& e) {
-      std::cerr << "wcs " << c.name << ": numerical failure: " << e.what() << "\n";
+      std::cerr << "wcs " << c.name << ": numerical failure: " << Bounded(e.what()) << "\n";
       return 1;
     } catch (const std::exception& e) {
-      std::cerr << "wcs " << c.name << ": failure: " << e.what() << "\n";
+      std::cerr << "wcs " << c.name << ": failure: " << Bounded(e.what()) << "\n";
       return 1;
     }
   }

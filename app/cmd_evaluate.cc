@@ -3,15 +3,18 @@
 
 #include <cstdio>
 #include <iostream>
+#include <string>
 
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/simulation.h"
 
 namespace wcs::app {
@@ -55,6 +58,8 @@ int RunEvaluate(const Args& args) {
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, studies::kEvaluationFiles, vm.count("force") > 0);
 
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  // The learner: section is not used here, but a bad one is an error like anywhere else.
+  formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
   formats::PolicyFileInfo policy_info;
@@ -65,7 +70,16 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
-  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so);
+  rl::Evaluation ev;
+  try {
+    ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so);
+  } catch (const NumericalError& e) {
+    // Only the learned policy has a softmax: name its file and the likely cause.
+    if (!learned || std::string(e.what()).rfind("softmax:", 0) != 0) throw;
+    throw NumericalError(policy_file + ": params: the policy's outputs are not finite (" + e.what() +
+                         "): its weights overflow the network (largest |parameter| " +
+                         formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
+  }
   if (vm.count("out")) studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
   if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";

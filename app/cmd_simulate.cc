@@ -10,10 +10,12 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/simulation.h"
 
 namespace wcs::app {
@@ -51,6 +53,8 @@ int RunSimulate(const Args& args) {
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   const std::vector<std::string> names = rl::ParsePolicyList("--policy", policies_arg);
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  // The learner: section is not used here, but a bad one is an error like anywhere else.
+  formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, studies::kSimulationFiles, vm.count("force") > 0);

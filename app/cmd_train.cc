@@ -120,12 +120,19 @@ int RunTrain(const Args& args) {
   WCS_REQUIRE(checkpoint_every >= 0 && checkpoint_every <= 10000000, "--checkpoint-every must be in [0, 1e7], got " << checkpoint_every);
   WCS_REQUIRE(max_bad_steps >= 0 && max_bad_steps <= 10000000, "--max-bad-steps must be in [0, 1e7], got " << max_bad_steps);
   const bool resume = vm.count("resume") > 0;
+  bool from_start = false;  // --resume of a run that wrote no checkpoint yet
   formats::TrainCheckpoint checkpoint;
   if (resume) {
     WCS_REQUIRE(!vm.count("force"), "--resume and --force exclude each other (--force starts over)");
     WCS_REQUIRE(!vm.count("out") || out_dir == resume_dir, "--out: expected the --resume directory '" << resume_dir << "' or nothing, got '" << out_dir << "'");
     out_dir = resume_dir;
-    checkpoint = formats::ReadCheckpoint(resume_dir);
+    // A run killed before its first checkpoint left DIR/scenario.yaml (written first) and no
+    // checkpoint: it is started from the beginning, which gives the bytes of an uninterrupted run.
+    std::error_code ec;
+    from_start = !std::filesystem::exists(formats::CheckpointPath(resume_dir), ec) &&
+                 std::filesystem::exists(resume_dir + "/scenario.yaml", ec) &&
+                 !std::filesystem::exists(resume_dir + "/policy.json", ec);
+    if (!from_start) checkpoint = formats::ReadCheckpoint(resume_dir);
     if (scenario_path.empty()) scenario_path = resume_dir + "/scenario.yaml";
   } else {
     WCS_REQUIRE(vm.count("scenario"), "the option '--scenario' is required but missing");
@@ -146,7 +153,15 @@ int RunTrain(const Args& args) {
   job.checkpoint_every = static_cast<int>(checkpoint_every);
   job.max_bad_steps = static_cast<int>(max_bad_steps);
   job.stop_requested = [] { return g_stop_signal != 0; };
-  if (resume) {
+  studies::CheckTrainJob(job);  // sizes and memory, before anything is written
+  if (resume && from_start) {
+    const std::string written = formats::ReadTextFile(resume_dir + "/scenario.yaml");
+    const std::string diff = formats::FirstDifference(written, studies::TrainConfiguration(job));
+    WCS_REQUIRE(diff.empty(), "--resume: " << resume_dir << "/scenario.yaml (a run stopped before its first checkpoint) was made with "
+                                           "another scenario or other learner flags (first difference: "
+                                        << diff << "); resume with the original scenario and flags, or start over with --force");
+  }
+  if (resume && !from_start) {
     studies::CheckResumable(job, checkpoint, resume_dir);
     job.resume = &checkpoint;
     // A run killed while writing leaves its temporary files (NAME.tmp.PID) behind; the resumed

@@ -1,6 +1,7 @@
 #include "wcs/formats/checkpoint.h"
 
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -79,7 +80,7 @@ void WriteCheckpoint(const std::string& dir, const TrainCheckpoint& c) {
 
 TrainCheckpoint ReadCheckpoint(const std::string& dir) {
   const std::string path = CheckpointPath(dir);
-  const std::optional<std::string> text = TryReadTextFile(path);
+  const std::optional<std::string> text = TryReadTextFile(path, kMaxJsonFileBytes);
   WCS_REQUIRE(text, "--resume: " << path << ": no checkpoint to resume from (the run finished, or was not started with this --out)");
   json j;
   try {
@@ -93,6 +94,15 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
     WCS_REQUIRE(j.is_object() && j.contains(k), path << ": " << k << ": missing (is this a wcs checkpoint?)");
     return j.at(k);
   };
+  // A counter: an integer written as one, in [lo, hi] (nlohmann's get<int> would truncate 2.5
+  // and wrap 1e12).
+  auto counter = [&](const json& v, const std::string& what, long long lo, long long hi) -> long long {
+    WCS_REQUIRE(v.is_number_integer() && v.get<long long>() >= lo && v.get<long long>() <= hi,
+                path << ": " << what << ": expected an integer in [" << lo << ", " << hi << "], got "
+                     << (v.dump().size() > 40 ? v.dump().substr(0, 40) + "..." : v.dump()));
+    return v.get<long long>();
+  };
+  constexpr long long kIntMax = std::numeric_limits<int>::max();
   TrainCheckpoint c;
   try {
     WCS_REQUIRE(get("format") == kFormat, path << ": format: expected \"" << kFormat << "\", got " << get("format").dump());
@@ -101,11 +111,11 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
     c.scenario_name = get("scenario").get<std::string>();
     c.scenario_hash = get("scenario_hash").get<std::string>();
     c.seed = get("seed").get<std::uint64_t>();
-    c.next_iteration = get("next_iteration").get<int>();
+    c.next_iteration = static_cast<int>(counter(get("next_iteration"), "next_iteration", 0, kIntMax));
     c.configuration = get("configuration").get<std::string>();
     const json& pre = get("pretrain");
     key = "pretrain";
-    c.pretrain.iterations = pre.at("iterations").get<int>();
+    c.pretrain.iterations = static_cast<int>(counter(pre.at("iterations"), "pretrain.iterations", 0, kIntMax));
     c.pretrain.initial_loss = ToDouble(pre.at("initial_loss"));
     c.pretrain.final_loss = ToDouble(pre.at("final_loss"));
     const json& pol = get("policy");
@@ -115,7 +125,7 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
     c.norm_scale = JsonVector(pol.at("normalisation_scale"));
     const json& adam = get("adam");
     key = "adam";
-    c.adam_steps = adam.at("steps").get<long>();
+    c.adam_steps = static_cast<long>(counter(adam.at("steps"), "adam.steps", 0, std::numeric_limits<long>::max()));
     c.adam_m = JsonVector(adam.at("m"));
     c.adam_v = JsonVector(adam.at("v"));
     const json& rows = get("history");
@@ -127,14 +137,15 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
       const json& r = rows[i];
       WCS_REQUIRE(r.is_array() && r.size() == 9, path << ": history[" << i << "]: expected 9 columns");
       rl::IterationStats s;
-      s.iteration = r[0].get<int>();
+      const std::string row = "history[" + std::to_string(i) + "]";
+      s.iteration = static_cast<int>(counter(r[0], row + ".iteration", 0, kIntMax));
       s.mean_cost = ToDouble(r[1]);
       s.std_cost = ToDouble(r[2]);
       s.grad_norm = ToDouble(r[3]);
       s.exploration_std = ToDouble(r[4]);
       s.learning_rate = ToDouble(r[5]);
-      s.diverged = r[6].get<int>();
-      s.skipped = r[7].get<int>();
+      s.diverged = static_cast<int>(counter(r[6], row + ".diverged", 0, kIntMax));
+      s.skipped = static_cast<int>(counter(r[7], row + ".skipped", 0, 1));
       s.seconds = ToDouble(r[8]);
       WCS_REQUIRE(s.iteration == static_cast<int>(i), path << ": history[" << i << "]: iteration " << s.iteration << " out of order");
       c.history.push_back(s);
@@ -150,6 +161,12 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
               path << ": policy/adam: contains non-finite numbers");
   WCS_REQUIRE(c.adam_m.size() == c.params.size() && c.adam_v.size() == c.params.size(),
               path << ": adam: expected " << c.params.size() << " moments, got " << c.adam_m.size() << " and " << c.adam_v.size());
+  WCS_REQUIRE(c.norm_offset.size() == c.norm_scale.size(),
+              path << ": policy: expected as many normalisation offsets as scales, got " << c.norm_offset.size() << " and "
+                   << c.norm_scale.size());
+  WCS_REQUIRE(c.norm_offset.allFinite() && c.norm_scale.allFinite() && (c.norm_scale.array() > 0).all(),
+              path << ": policy: expected finite normalisation offsets and finite scales > 0");
+  WCS_REQUIRE((c.adam_v.array() >= 0).all(), path << ": adam.v: expected second moments >= 0");
   return c;
 }
 

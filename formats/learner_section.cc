@@ -36,15 +36,15 @@ class LearnerReader {
     for (const Entry& e : m.entries) {
       const Src v = R_.ValueOf(m, e);
       const std::string& key = e.key;
-      if (key == "iterations") s->train.iterations = Int(v);
-      else if (key == "episodes") s->train.episodes = Int(v);
+      if (key == "iterations") s->train.iterations = Int(v, 10000000);
+      else if (key == "episodes") s->train.episodes = Int(v, 10000000);
       else if (key == "horizon") {
         if (v.node.IsScalar() && (v.node.Scalar() == "test" || v.node.Scalar() == "train")) {
           s->horizon_is_test = v.node.Scalar() == "test";
           s->train.horizon = 0;
         } else {
           if (!v.node.IsScalar()) R_.Fail(v, "expected test, train or a positive integer, got " + Describe(v.node));
-          s->train.horizon = Int(v);
+          s->train.horizon = Int(v, 1000000);
           s->horizon_is_test = false;
           if (s->train.horizon <= 0) R_.Fail(v, "expected test, train or a positive integer, got " + v.node.Scalar());
         }
@@ -60,7 +60,7 @@ class LearnerReader {
       else if (key == "normalise_advantages") s->train.normalise_advantages = R_.Bool(v);
       else if (key == "discount_weighting") s->train.discount_weighting = R_.Bool(v);
       else if (key == "grad_clip") s->train.grad_clip = R_.Number(v);
-      else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v);
+      else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v, 10000000);
       else if (key == "pretrain_learning_rate") s->train.pretrain_learning_rate = R_.Number(v);
       else ParsePolicy(v, &s->policy);  // "policy": ReadMap allowed no other key
     }
@@ -68,13 +68,44 @@ class LearnerReader {
       s->train.Validate();
       s->policy.Validate();
     } catch (const InputError& e) {
-      R_.Fail(root, e.what());
+      R_.Fail(Culprit(m, e.what()), e.what());
     }
   }
 
  private:
-  int Int(const Src& v) const {
-    return static_cast<int>(R_.Integer(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+  // The entry a Validate message is about (the message names the option, e.g. "train.iterations
+  // must be >= 0"), so that the error names the line or the --set that wrote it; the section
+  // itself when the value was not written here (a default).
+  Src Culprit(const YamlReader::MapView& m, const std::string& message) const {
+    static const std::pair<const char*, const char*> kOptions[] = {
+        {"train.iterations", "iterations"}, {"train.episodes", "episodes"}, {"train.horizon", "horizon"},
+        {"learner.std_initial", "exploration_std"}, {"learner.learning_rate", "learning_rate"},
+        {"learner.grad_clip", "grad_clip"}, {"learner.initial_scale", "initial_scale"},
+        {"learner.pretrain_iterations", "pretrain_iterations"}, {"learner.pretrain_learning_rate", "pretrain_learning_rate"},
+        {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
+        {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.architecture", "policy.architecture"}};
+    for (const auto& [said, key] : kOptions) {
+      if (message.find(said) == std::string::npos) continue;
+      const std::string k = key;
+      if (k.rfind("policy.", 0) != 0) {
+        if (const Entry* e = m.Find(k)) return R_.ValueOf(m, *e);
+        break;
+      }
+      const Entry* pe = m.Find("policy");
+      if (!pe) break;
+      const Src pv = R_.ValueOf(m, *pe);
+      const YamlReader::MapView pm = R_.ReadMap(pv, nullptr);
+      if (const Entry* e = pm.Find(k.substr(7))) return R_.ValueOf(pm, *e);
+      return pv;
+    }
+    return Src{m.node, m.path, m.line};
+  }
+
+  // An int; `cap` (docs/reliability.md) bounds sizes that drive memory or time.
+  int Int(const Src& v, long long cap = std::numeric_limits<int>::max()) const {
+    const long long n = R_.Integer(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max());
+    if (n > cap) R_.Fail(v, "expected an integer <= " + std::to_string(cap) + " (the cap of " + v.path + "), got " + std::to_string(n));
+    return static_cast<int>(n);
   }
 
   // A number (initial = final) or a list [initial, final].

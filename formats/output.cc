@@ -1,5 +1,7 @@
 #include "wcs/formats/output.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -34,17 +36,61 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   }
 }
 
-std::optional<std::string> TryReadTextFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream os;
-  os << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return os.str();
+std::string FileKind(unsigned mode) {
+  switch (mode & S_IFMT) {
+    case S_IFREG: return "a regular file";
+    case S_IFDIR: return "a directory";
+    case S_IFIFO: return "a FIFO (named pipe)";
+    case S_IFCHR: return "a character device";
+    case S_IFBLK: return "a block device";
+    case S_IFSOCK: return "a socket";
+    default: return "a special file";
+  }
 }
 
-std::string ReadTextFile(const std::string& path, const std::string& what) {
-  std::optional<std::string> text = TryReadTextFile(path);
+std::optional<std::string> TryReadTextFile(const std::string& path, std::size_t max_bytes) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::nullopt;  // errno says why
+  const auto cap = [&] {
+    const std::size_t mib = max_bytes >> 20;
+    return mib > 0 ? std::to_string(mib) + " MiB" : std::to_string(max_bytes) + " bytes";
+  };
+  WCS_REQUIRE(S_ISREG(st.st_mode), path << ": expected a regular file, got " << FileKind(st.st_mode));
+  WCS_REQUIRE(static_cast<unsigned long long>(st.st_size) <= max_bytes,
+              path << ": expected a file of at most " << cap() << " (the cap for this kind of file), got "
+                   << (st.st_size >> 20) << " MiB");
+  // O_NONBLOCK: should the path have become a FIFO since stat, open does not wait for a writer.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return std::nullopt;
+  struct stat fst {};
+  if (::fstat(fd, &fst) != 0 || !S_ISREG(fst.st_mode)) {
+    ::close(fd);
+    throw InputError(path + ": expected a regular file, got " + FileKind(fst.st_mode));
+  }
+  std::string text;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int error = errno;
+      ::close(fd);
+      errno = error;
+      return std::nullopt;
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) {  // a file that grows while it is read
+      ::close(fd);
+      throw InputError(path + ": expected a file of at most " + cap() + " (the cap for this kind of file), got more");
+    }
+  }
+  ::close(fd);
+  return text;
+}
+
+std::string ReadTextFile(const std::string& path, const std::string& what, std::size_t max_bytes) {
+  std::optional<std::string> text = TryReadTextFile(path, max_bytes);
   if (!text) {
     const int error = errno;
     throw InputError(path + ": cannot open" + (what.empty() ? "" : " " + what) + ": " + std::strerror(error));

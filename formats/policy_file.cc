@@ -1,5 +1,6 @@
 #include "wcs/formats/policy_file.h"
 
+#include <limits>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +18,12 @@ using nlohmann::json;
 namespace {
 constexpr const char* kFormat = "wcs-policy";
 constexpr int kFormatVersion = 1;
+
+// A JSON value for a message: compact, cut after 60 characters.
+std::string OneLineJson(const json& v) {
+  std::string s = v.dump();
+  return s.size() > 60 ? s.substr(0, 60) + "..." : s;
+}
 
 json VectorJson(const Eigen::VectorXd& v) {
   json a = json::array();
@@ -64,7 +71,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
 
 std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const rl::System& system,
                                                   bool allow_other_scenario, PolicyFileInfo* info) {
-  const std::string text = ReadTextFile(path, "the policy file");
+  const std::string text = ReadTextFile(path, "the policy file", kMaxJsonFileBytes);
   json j;
   try {
     j = json::parse(text);
@@ -76,6 +83,13 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     current = key;
     WCS_REQUIRE(j.is_object() && j.contains(key), path << ": " << key << ": missing (is this a wcs policy file?)");
     return j.at(key);
+  };
+  // An integer written as one (9, not 9.5 or 9.0 or "9"), in [lo, hi].
+  auto integer = [&](const char* key, long long lo, long long hi) -> long long {
+    const json& v = get(key);
+    WCS_REQUIRE(v.is_number_integer() && v.get<long long>() >= lo && v.get<long long>() <= hi,
+                path << ": " << key << ": expected an integer in [" << lo << ", " << hi << "], got " << OneLineJson(v));
+    return v.get<long long>();
   };
   try {
     WCS_REQUIRE(get("format") == kFormat, path << ": format: expected \"" << kFormat << "\", got " << get("format").dump());
@@ -94,20 +108,35 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     const std::string feat = get("features").get<std::string>();
     WCS_REQUIRE(feat == "raw" || feat == "scale-invariant", path << ": features: expected raw or scale-invariant, got '" << feat << "'");
     c.features = feat == "raw" ? policy::InputFeatures::kRaw : policy::InputFeatures::kScaleInvariant;
-    c.hidden = get("hidden").get<std::vector<int>>();
-    c.embedding_dim = get("embedding_dim").get<int>();
+    {
+      const json& h = get("hidden");
+      WCS_REQUIRE(h.is_array() && !h.empty() && h.size() <= static_cast<std::size_t>(policy::kMaxHiddenLayers),
+                  path << ": hidden: expected a list of 1 to " << policy::kMaxHiddenLayers << " layer sizes, got " << OneLineJson(h));
+      for (const json& w : h)
+        WCS_REQUIRE(w.is_number_integer() && w.get<long long>() >= 1 && w.get<long long>() <= policy::kMaxLayerWidth,
+                    path << ": hidden: expected layer sizes (integers in [1, " << policy::kMaxLayerWidth << "]), got "
+                         << OneLineJson(w));
+      c.hidden = h.get<std::vector<int>>();
+    }
+    c.embedding_dim = static_cast<int>(integer("embedding_dim", 0, 64));
     c.unused_power_logit = get("unused_power_logit").get<bool>();
     if (j.contains("precision")) {  // absent in files written before the option existed: float64
       const std::string prec = get("precision").get<std::string>();
       WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");
       c.precision = prec == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
     }
-    WCS_REQUIRE(get("plants").get<int>() == system.m(),
-                path << ": plants: the policy is for " << get("plants").get<int>() << " plants, the scenario has " << system.m());
-    WCS_REQUIRE(get("state_dim").get<int>() == system.state_dim(),
-                path << ": state_dim: the policy expects " << get("state_dim").get<int>() << " state entries, the scenario has "
+    const long long plants = integer("plants", 1, 1000000000);
+    WCS_REQUIRE(plants == system.m(), path << ": plants: the policy is for " << plants << " plants, the scenario has " << system.m());
+    const long long state_dim = integer("state_dim", 1, 1000000000);
+    WCS_REQUIRE(state_dim == system.state_dim(),
+                path << ": state_dim: the policy expects " << state_dim << " state entries, the scenario has "
                      << system.state_dim());
-    auto pol = std::make_unique<policy::LearnedPolicy>(system.layout(), c);
+    std::unique_ptr<policy::LearnedPolicy> pol;
+    try {  // its sizes are checked (caps of docs/reliability.md) before anything is allocated
+      pol = std::make_unique<policy::LearnedPolicy>(system.layout(), c);
+    } catch (const InputError& e) {
+      throw InputError(path + ": " + e.what());
+    }
     WCS_REQUIRE(get("layer_sizes").get<std::vector<int>>() == pol->network().layer_sizes(),
                 path << ": layer_sizes: do not match the architecture and the scenario");
     const auto params = get("params").get<std::vector<double>>();
@@ -130,7 +159,7 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       info->scenario_name = get("scenario").get<std::string>();
       info->scenario_hash = hash;
       info->seed = get("seed").get<std::uint64_t>();
-      info->iterations = get("iterations").get<int>();
+      info->iterations = static_cast<int>(integer("iterations", 0, std::numeric_limits<int>::max()));
     }
     return pol;
   } catch (const json::exception& e) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
@@ -37,7 +38,8 @@ struct PathStep {
 };
 
 [[noreturn]] void FailOverride(const std::string& text, const std::string& path, const std::string& what) {
-  throw InputError(OneLine("--set " + text + ": " + (path.empty() ? "" : path + ": ") + what, 300));
+  // The --set is echoed cut to 120 characters, so that what is wrong stays in the line.
+  throw InputError(OneLine("--set " + OneLine(text, 120) + ": " + (path.empty() ? "" : path + ": ") + what, 600));
 }
 
 // "plants[2].alpha" (or "plants.2.alpha") -> plants, [2], alpha.
@@ -129,7 +131,7 @@ class Composer {
       }
       if (counter.documents > 1) second_document_line = counter.second_line;
     } catch (const YAML::ParserException& e) {
-      L.Fail(S_.GlobalLine(src, e.mark.line >= 0 ? e.mark.line + 1 : 0), "", "invalid YAML: " + e.msg);
+      L.Fail(S_.GlobalLine(src, e.mark.line >= 0 ? e.mark.line + 1 : 0), "", YamlProblem(e));
     }
     if (!root.IsDefined() || root.IsNull()) {
       // yaml-cpp reads some malformed text (e.g. "   , [0]]") as an empty document.
@@ -175,7 +177,12 @@ class Composer {
     std::filesystem::path resolved(written);
     if (resolved.is_relative()) resolved = std::filesystem::path(path).parent_path() / resolved;
     const std::string base_path = resolved.lexically_normal().string();
-    const std::optional<std::string> base_text = TryReadTextFile(base_path);
+    std::optional<std::string> base_text;
+    try {
+      base_text = TryReadTextFile(base_path);
+    } catch (const InputError& e) {  // a directory, a FIFO, a device, too large
+      L.Fail(line, "base", "'" + written + "': " + e.what());
+    }
     if (!base_text)
       L.Fail(line, "base", "cannot open '" + written + "' (" + base_path + "): " + std::strerror(errno));
     const std::string canon = Canonical(base_path);
@@ -205,12 +212,12 @@ class Composer {
                                  std::string(eq == 0 ? "no key before '='" : "no '='"));
     const std::string key = text.substr(0, eq), value_text = text.substr(eq + 1);
     const std::vector<PathStep> steps = ParseKeyPath(text, key);
-    const int src = S_.Add("--set " + text, true, value_text);
+    const int src = S_.Add("--set " + OneLine(text, 120), true, value_text);
     YAML::Node value;
     try {
       value = YAML::Load(value_text);
     } catch (const YAML::ParserException& e) {
-      FailOverride(text, key, "invalid YAML value: " + e.msg);
+      FailOverride(text, key, dynamic_cast<const YAML::DeepRecursion*>(&e) ? YamlProblem(e) : "invalid YAML value: " + e.msg);
     }
     S_.Register(value, src);
     return Apply(root, text, steps, 0, value, src);
@@ -322,16 +329,30 @@ class Composer {
 
 }  // namespace
 
+int SecondDocumentLine(const std::string& text) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentCounter counter;
+  for (int n = 0; n < 2 && parser.HandleNextDocument(counter); ++n) {
+  }
+  return counter.documents > 1 ? counter.second_line : 0;
+}
+
 void CheckOverrideSyntax(const std::string& text) {
   const std::size_t eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
     FailOverride(text, "", "expected KEY.PATH=VALUE, e.g. power_budget=8 or plants[2].alpha=1.5, got " +
                                std::string(eq == 0 ? "no key before '='" : "no '='"));
   ParseKeyPath(text, text.substr(0, eq));
+  const std::string value = text.substr(eq + 1);
   try {
-    YAML::Load(text.substr(eq + 1));
+    YAML::Load(value);
+    // A value is one YAML document: "8\n---\n9" would silently keep the first.
+    if (const int second = SecondDocumentLine(value); second > 0)
+      FailOverride(text, text.substr(0, eq), "expected one YAML value, got several YAML documents (a second starts at line " +
+                                                 std::to_string(second) + " of the value)");
   } catch (const YAML::ParserException& e) {
-    FailOverride(text, text.substr(0, eq), "invalid YAML value: " + e.msg);
+    FailOverride(text, text.substr(0, eq), dynamic_cast<const YAML::DeepRecursion*>(&e) ? YamlProblem(e) : "invalid YAML value: " + e.msg);
   }
 }
 

@@ -19,6 +19,10 @@ namespace wcs::formats {
 YAML::Node ComposeScenario(YamlSources& sources, const std::string& path, const std::string& text,
                            const std::vector<std::string>& overrides);
 
+/// The 1-based line where the second YAML document of `text` starts, or 0 for one document (or
+/// none). Counts with yaml-cpp's event parser; throws YAML::ParserException.
+int SecondDocumentLine(const std::string& text);
+
 /// Parses a composed scenario tree (`reader` knows its sources). Throws wcs::InputError.
 LoadedScenario ParseScenarioTree(const YAML::Node& root, const YamlReader& reader);
 

@@ -99,16 +99,21 @@ class ScenarioParser {
     static const std::vector<std::string> run_keys = {"episodes", "horizon"};
     // Integers of the int range (their lower bounds are ScenarioSpec::Validate's).
     constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-    auto integer = [&](const char* key, const Src& v) { return static_cast<int>(L_.Integer(Rec(key, v), kIntMin, kIntMax)); };
+    // Caps (docs/reliability.md), the same as those of the --episodes and --horizon flags.
+    auto integer = [&](const char* key, const Src& v, long long cap) {
+      const long long n = L_.Integer(Rec(key, v), kIntMin, kIntMax);
+      if (n > cap) L_.Fail(v, "expected an integer <= " + std::to_string(cap) + " (the cap of " + key + "), got " + std::to_string(n));
+      return static_cast<int>(n);
+    };
     if (auto s = L_.Get(top, "train")) {
       const MapView m = L_.ReadMap(*s, &run_keys);
-      if (auto v = L_.Get(m, "episodes")) spec.train_episodes = integer("train.episodes", *v);
-      if (auto v = L_.Get(m, "horizon")) spec.train_horizon = integer("train.horizon", *v);
+      if (auto v = L_.Get(m, "episodes")) spec.train_episodes = integer("train.episodes", *v, 10000000);
+      if (auto v = L_.Get(m, "horizon")) spec.train_horizon = integer("train.horizon", *v, 1000000);
     }
     if (auto s = L_.Get(top, "test")) {
       const MapView m = L_.ReadMap(*s, &run_keys);
-      if (auto v = L_.Get(m, "episodes")) spec.test_episodes = integer("test.episodes", *v);
-      if (auto v = L_.Get(m, "horizon")) spec.test_horizon = integer("test.horizon", *v);
+      if (auto v = L_.Get(m, "episodes")) spec.test_episodes = integer("test.episodes", *v, 100000000);
+      if (auto v = L_.Get(m, "horizon")) spec.test_horizon = integer("test.horizon", *v, 10000000);
     }
     if (auto s = L_.Get(top, "integrator")) {
       static const std::vector<std::string> keys = {"method", "rtol", "atol", "max_steps"};
@@ -135,7 +140,7 @@ class ScenarioParser {
     if (plants.node.size() == 0) L_.Fail(plants, "expected at least one plant, got an empty list");
     for (std::size_t k = 0; k < plants.node.size(); ++k) {
       Src item{plants.node[k], Index("plants", k), 0};
-      item.line = item.node.IsNull() ? plants.line : L_.Line(item.node, plants.line);
+      item.line = L_.Line(item.node, plants.line);  // a null from a --set names the --set
       ParsePlantItem(item, spec, out);
     }
 
@@ -205,6 +210,13 @@ class ScenarioParser {
         }
       }
     }
+    // A plant's name heads CSV columns (costs.csv, trajectory-*.csv): no separators, quotes or
+    // control characters, and a bounded length.
+    for (char c : name)
+      if (c == ',' || c == '"' || c == '\'' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+        L_.Fail(picked, "expected a plant name without commas, quotes or control characters (it heads CSV columns), got '" +
+                            OneLine(name, 40) + "'");
+    if (name.size() > 64) L_.Fail(picked, "expected a plant name of at most 64 characters, got " + std::to_string(name.size()));
     if (const auto it = plant_path_.find(name); it != plant_path_.end())
       L_.Fail(picked, "expected a unique plant name, got '" + OneLine(name, 40) + "' again (first used by " +
                             it->second + " at " + L_.LineRef(out.plant_line.at(name)) + ")");

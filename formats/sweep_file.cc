@@ -3,6 +3,7 @@
 #include "wcs/formats/sweep_file.h"
 
 #include <algorithm>
+#include <charconv>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -12,6 +13,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "formats/scenario_internal.h"
 #include "formats/yaml_reader.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
@@ -93,6 +95,41 @@ class SweepReader {
     }
   }
 
+  // Nodes of `n` with aliases expanded (each use counted), counting stops past `limit`.
+  static std::size_t ExpandedSize(const YAML::Node& n, std::size_t limit, std::size_t count = 0) {
+    ++count;
+    if (count > limit || !(n.IsMap() || n.IsSequence())) return count;
+    for (auto it = n.begin(); it != n.end() && count <= limit; ++it) {
+      if (n.IsMap()) {
+        count = ExpandedSize(it->first, limit, count);
+        count = ExpandedSize(it->second, limit, count);
+      } else {
+        count = ExpandedSize(*it, limit, count);
+      }
+    }
+    return count;
+  }
+
+  // A value of a set:, learner:, grid: or zip: as written is at most kMaxSweepNodes YAML nodes
+  // once its aliases are expanded (a few aliases can stand for billions of nodes).
+  static constexpr std::size_t kMaxSweepNodes = 100000;
+  void RequireSmall(const YAML::Node& n, const std::string& where) const {
+    if (ExpandedSize(n, kMaxSweepNodes) > kMaxSweepNodes)
+      Fail(n, where, "expected at most " + std::to_string(kMaxSweepNodes) +
+                         " YAML nodes once aliases are expanded, got more");
+  }
+
+  // The identity of a swept value: a plain decimal number by its value, anything else as written.
+  static std::string Canonical(const YAML::Node& n, const std::string& text) {
+    if (n.IsScalar() && n.Tag() != "!" && IsDecimalNumber(n.Scalar())) {
+      const std::string& t = n.Scalar();
+      double x = 0;
+      const auto r = std::from_chars(t.data() + (t[0] == '+' ? 1 : 0), t.data() + t.size(), x);
+      if (r.ec == std::errc()) return "number " + FormatNumber(x == 0 ? 0.0 : x);
+    }
+    return "text " + text;
+  }
+
   // A set:/learner: map as overrides, nested maps flattened into key paths.
   void Flatten(const YAML::Node& n, const std::string& key_path, const std::string& where_path,
                std::vector<SweepOverride>* out) const {
@@ -117,8 +154,10 @@ class SweepReader {
     YAML::Node root;
     try {
       root = YAML::Load(*file_text);
+      if (const int second = SecondDocumentLine(*file_text); second > 0)
+        Fail(second, "", "expected one YAML document, got more than one");
     } catch (const YAML::ParserException& e) {
-      Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "invalid YAML: " + e.msg);
+      Fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", YamlProblem(e));
     }
     if (!root.IsMap()) Fail(1, "", "expected a map with base, grid and/or zip, seeds and run, got " + Kind(root));
     SweepSpec s;
@@ -230,11 +269,16 @@ class SweepReader {
         if (!v.IsSequence() || v.size() == 0)
           Fail(v.IsNull() ? k : v, where, "expected a non-empty list of values, got " + Kind(v));
         std::vector<SweepValue> values;
+        std::vector<std::string> same;  // what makes two values equal: numbers by value (1, 1.0, 1e0)
         for (std::size_t i = 0; i < v.size(); ++i) {
+          const std::string at = where + "[" + std::to_string(i) + "]";
+          RequireSmall(v[i], at);
           const std::string text = FlowYaml(v[i]);
+          same.push_back(Canonical(v[i], text));
           for (std::size_t j = 0; j < i; ++j)
-            if (values[j].value == text)
-              Fail(v[i], where + "[" + std::to_string(i) + "]", "expected distinct values, got " + text + " again");
+            if (same[j] == same[i])
+              Fail(v[i], at, "expected distinct values, got " + OneLine(text, 60) +
+                                 (values[j].value == text ? " again" : " again (equal to " + OneLine(values[j].value, 40) + ", " + where + "[" + std::to_string(j) + "])"));
           values.push_back({key, text, Where(v[i], where + "[" + std::to_string(i) + "]")});
         }
         out->emplace_back(key, std::move(values));
@@ -266,12 +310,14 @@ class SweepReader {
     if (has("set")) {
       if (top["set"].IsNull()) Fail(key_nodes_["set"], "set", "expected a map of key path -> value, got nothing");
       if (!top["set"].IsMap()) Fail(top["set"], "set", "expected a map of key path -> value, got " + Kind(top["set"]));
+      RequireSmall(top["set"], "set");
       Flatten(top["set"], "", "set", &s.fixed);
     }
     if (has("learner")) {
       if (!top["learner"].IsMap() || top["learner"].size() == 0)
         Fail(top["learner"].IsNull() ? key_nodes_["learner"] : top["learner"], "learner",
              "expected a map of learner options (as in a scenario's learner: section)");
+      RequireSmall(top["learner"], "learner");
       Flatten(top["learner"], "learner", "learner", &s.fixed);
     }
     for (const std::string& e : extra) {

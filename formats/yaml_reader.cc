@@ -1,5 +1,7 @@
 #include "formats/yaml_reader.h"
 
+#include <yaml-cpp/depthguard.h>
+
 namespace wcs::formats {
 
 std::string FormatNumber(double v) {
@@ -97,6 +99,13 @@ bool IsNonFiniteLiteral(const std::string& s) {
   for (const char* l : kLiterals)
     if (s == l) return true;
   return false;
+}
+
+std::string YamlProblem(const YAML::ParserException& e) {
+  if (dynamic_cast<const YAML::DeepRecursion*>(&e) != nullptr)
+    return "expected lists and maps nested less deeply, got nesting beyond the YAML reader's limit "
+           "(recursion depth 2000, a few hundred levels)";
+  return "invalid YAML: " + e.msg;
 }
 
 bool IsRuleKey(const std::string& k) { return k == "linspace" || k == "logspace" || k == "list"; }

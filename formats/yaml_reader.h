@@ -56,6 +56,10 @@ bool IsDecimalNumber(const std::string& s);
 bool IsNonFiniteLiteral(const std::string& s);
 bool IsRuleKey(const std::string& k);
 bool IsRuleMap(const YAML::Node& n);
+// What is wrong with text yaml-cpp refused: "invalid YAML: MSG", or, for nesting beyond the
+// parser's recursion limit (yaml-cpp's DeepRecursion, whose own message is "bad file"), a
+// sentence saying so.
+std::string YamlProblem(const YAML::ParserException& e);
 
 // A value as a parser sees it: a node (for its text and line), the key path it is reported
 // under and, when a generate rule gave a number, that number.
@@ -95,6 +99,9 @@ class YamlSources {
   /// Records `tree` and everything under it (keys too) as written in source `source`.
   void Register(const YAML::Node& tree, int source) {
     const YAML::Mark m = tree.Mark();
+    // A null value has no mark: one given by a --set (plants[0]=null) is kept by identity, so
+    // that messages about it name the --set rather than the file.
+    if (m.line < 0 && sources_[static_cast<std::size_t>(source)].is_override) markless_.emplace_back(tree, source);
     if (m.line >= 0) {
       auto& candidates = nodes_[std::make_tuple(m.pos, m.line, m.column)];
       for (const auto& c : candidates)
@@ -114,7 +121,11 @@ class YamlSources {
   /// The global line of a recorded node, or -1 (no mark, or a node made while composing).
   int GlobalLine(const YAML::Node& n) const {
     const YAML::Mark m = n.Mark();
-    if (m.line < 0) return -1;
+    if (m.line < 0) {
+      for (const auto& c : markless_)
+        if (c.first.is(n)) return sources_[static_cast<std::size_t>(c.second)].first;
+      return -1;
+    }
     const auto it = nodes_.find(std::make_tuple(m.pos, m.line, m.column));
     if (it == nodes_.end()) return -1;
     for (const auto& c : it->second)
@@ -167,6 +178,7 @@ class YamlSources {
   std::vector<Source> sources_;
   int next_ = 1;
   std::map<std::tuple<std::size_t, int, int>, std::vector<std::pair<YAML::Node, int>>> nodes_;
+  std::vector<std::pair<YAML::Node, int>> markless_;  // mark-less nodes of --set values
 };
 
 // One entry of a map. Errors about its value name the key's line: a block value (a map, a list of

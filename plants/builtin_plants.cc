@@ -11,7 +11,7 @@ LinearPlant::LinearPlant(Matrix Ac, Matrix Bc) : Ac_(std::move(Ac)), Bc_(std::mo
   WCS_REQUIRE(Bc_.rows() == Ac_.rows(),
               "Bc must have as many rows as Ac (" << Ac_.rows() << "), got " << Bc_.rows());
   WCS_REQUIRE(Bc_.cols() > 0, "Bc must have at least one column (one input)");
-  WCS_REQUIRE(Ac_.allFinite() && Bc_.allFinite(), "Ac and Bc must be finite");
+  WCS_REQUIRE(Ac_.allFinite() && Bc_.allFinite(), "expected a finite linearisation (Ac, Bc) at the operating point, got a non-finite entry (e.g. a Jacobian that is NaN or infinite there)");
   SetOperatingPoint(Vector::Zero(Ac_.rows()), Vector::Zero(Bc_.cols()));
 }
 

@@ -19,7 +19,10 @@ const char* ToString(MlpPrecision p) { return p == MlpPrecision::kFloat32 ? "flo
 
 void LearnedPolicyConfig::Validate() const {
   WCS_REQUIRE(!hidden.empty(), "policy.hidden: at least one hidden layer is needed");
-  for (int h : hidden) WCS_REQUIRE(h > 0 && h <= 4096, "policy.hidden: layer sizes must be in [1, 4096], got " << h);
+  WCS_REQUIRE(hidden.size() <= static_cast<std::size_t>(kMaxHiddenLayers),
+              "policy.hidden: expected at most " << kMaxHiddenLayers << " hidden layers, got " << hidden.size());
+  for (int h : hidden)
+    WCS_REQUIRE(h > 0 && h <= kMaxLayerWidth, "policy.hidden: layer sizes must be in [1, " << kMaxLayerWidth << "], got " << h);
   WCS_REQUIRE(embedding_dim >= 0 && embedding_dim <= 64, "policy.embedding_dim must be in [0, 64], got " << embedding_dim);
   WCS_REQUIRE(!(architecture == Architecture::kPerPlant && unused_power_logit),
               "policy.unused_power_logit is only available with the central architecture");
@@ -54,6 +57,22 @@ std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyCon
   return Mlp::LayerSizes(f + c.embedding_dim, 1, c.hidden);
 }
 
+// NetworkSizes, checked against kMaxPolicyParams before the network is allocated.
+std::vector<int> CheckedNetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
+  const std::vector<int> sizes = NetworkSizes(layout, c, k);
+  long long n = c.architecture == Architecture::kPerPlant ? static_cast<long long>(layout.m()) * c.embedding_dim : 0;
+  for (std::size_t l = 1; l < sizes.size(); ++l) n += static_cast<long long>(sizes[l]) * (sizes[l - 1] + 1);
+  if (n > kMaxPolicyParams) {
+    std::string list;
+    for (std::size_t l = 0; l < sizes.size() && l < 6; ++l) list += (l ? ", " : "") + std::to_string(sizes[l]);
+    if (sizes.size() > 6) list += ", ...";
+    throw InputError("policy: expected a network of at most " + std::to_string(kMaxPolicyParams) +
+                     " parameters, got " + std::to_string(n) + " (layer sizes " + list + ", from " +
+                     std::to_string(layout.m()) + " plants and policy.hidden)");
+  }
+  return sizes;
+}
+
 }  // namespace
 
 LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig config)
@@ -66,7 +85,7 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
       p_max_(layout.p_max),
       mlp_((config_.architecture == Architecture::kPerPlant && PlantDim(layout) <= 0)
                ? throw InputError("policy.architecture per-plant needs every plant to have the same state dimension")
-               : NetworkSizes(layout, config_, head_.k())) {
+               : CheckedNetworkSizes(layout, config_, head_.k())) {
   const int feat = config_.architecture == Architecture::kCentral
                        ? mlp_.input_dim()
                        : mlp_.input_dim() - config_.embedding_dim;

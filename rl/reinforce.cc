@@ -5,8 +5,10 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <string>
 
 #include "wcs/common/check.h"
+#include "wcs/common/memory.h"
 #include "wcs/common/random.h"
 #include "wcs/policy/baselines.h"
 
@@ -73,6 +75,16 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   T_ = o_.horizon > 0 ? o_.horizon : sys_.spec().train_horizon;
   train_seed_ = TrainingSeed(o_.seed);
   WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim(), "policy does not fit the system");
+  // The stored batch of an iteration (Iterate): per step and episode the k head outputs, three
+  // returns/baselines and every layer's activations (per network column); checked before any of
+  // it is allocated.
+  double per_step = policy.k() + 3.0;
+  const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
+  for (int size : policy.network().layer_sizes()) per_step += per * size;
+  RequireMemory(8.0 * N_ * T_ * per_step, "training",
+                std::to_string(N_) + " episodes x " + std::to_string(T_) + " steps x " +
+                    std::to_string(static_cast<long long>(per_step)) + " stored values per step of 8 bytes",
+                "lower learner.episodes (--episodes), learner.horizon (--horizon) or the network size");
 }
 
 namespace {

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <string>
 
 #include "wcs/common/check.h"
+#include "wcs/common/memory.h"
 
 namespace wcs::rl {
 
@@ -27,6 +29,17 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   const int N = options.episodes, T = options.horizon, m = system.m();
   const int P = static_cast<int>(policies.size());
   const double gamma = system.spec().discount;
+  {
+    // Per policy: three values per episode, the recorded trajectory, and per thread one
+    // environment of kChunk episodes; checked before any of it is allocated.
+    const double sd = system.state_dim(), in = system.input_dim();
+    const double trajectory = options.record_trajectory ? 8.0 * (T + 1.0) * (2 * sd + 4.0 * m + in + 1) : 0.0;
+    const double per_policy = 17.0 * N + trajectory + options.threads * 8.0 * kChunk * (4 * sd + 4.0 * m + in);
+    RequireMemory(P * per_policy, "the simulation",
+                  std::to_string(P) + " policies x " + std::to_string(N) + " episodes" +
+                      (options.record_trajectory ? " and a trajectory of " + std::to_string(T) + " steps" : ""),
+                  "lower test.episodes (--episodes), test.horizon (--horizon) or the number of policies");
+  }
   std::vector<SimulationResult> results(P);
   for (SimulationResult& result : results) {
     result.cost.setZero(N);

@@ -156,7 +156,7 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
     try {
       sc = formats::LoadScenario(spec.base, PointOverrides(spec, p));
       formats::BuildSystem(sc);
-      if (spec.kind == SweepKind::kTrain) learner = PointLearner(spec, sc);
+      learner = PointLearner(spec, sc);  // checked for baselines too: a bad learner: section is an error anywhere
     } catch (const InputError& e) {
       throw InputError(Relocate(spec, p, e.what()));
     } catch (const NumericalError& e) {
@@ -190,7 +190,7 @@ bool InShard(const SweepRun& run, int shard, int shards) { return shards <= 1 ||
 
 void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool force) {
   const std::string plan_path = dir + "/plan.json";
-  const std::optional<std::string> old = formats::TryReadTextFile(plan_path);
+  const std::optional<std::string> old = formats::TryReadTextFile(plan_path, formats::kMaxSmallFileBytes);
   if (old) {
     std::string old_hash;
     try {
@@ -236,7 +236,7 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
 }
 
 bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
-  const std::optional<std::string> marker = formats::TryReadTextFile(dir + "/" + run_dir + "/done");
+  const std::optional<std::string> marker = formats::TryReadTextFile(dir + "/" + run_dir + "/done", formats::kMaxSmallFileBytes);
   return marker && *marker == hash + "\n";
 }
 
@@ -326,7 +326,7 @@ struct PlanFile {
 };
 
 PlanFile ReadPlan(const std::string& dir) {
-  const std::optional<std::string> text = formats::TryReadTextFile(dir + "/plan.json");
+  const std::optional<std::string> text = formats::TryReadTextFile(dir + "/plan.json", formats::kMaxSmallFileBytes);
   if (!text) throw InputError(dir + ": no plan.json (not a sweep output folder, or the sweep has not started)");
   PlanFile pf;
   try {
@@ -403,7 +403,7 @@ int MergeSweep(const std::string& dir, bool figures) {
   std::map<int, std::vector<std::vector<std::string>>> by_point;
   for (const SweepRun& r : pf.runs) {
     if (!RunIsDone(dir, r.dir, r.hash)) continue;
-    std::istringstream in(formats::TryReadTextFile(dir + "/" + r.dir + "/row.csv").value_or(""));
+    std::istringstream in(formats::TryReadTextFile(dir + "/" + r.dir + "/row.csv", formats::kMaxSmallFileBytes).value_or(""));
     std::string h, row;
     std::getline(in, h);
     std::getline(in, row);
@@ -545,7 +545,7 @@ std::string SweepStatus(const std::string& dir, int shards) {
     if (state[i] != 1) {
       os << "  " << (state[i] == 2 ? "failed  " : "pending ") << pf.runs[i].dir;
       if (state[i] == 2) {
-        std::string e = formats::TryReadTextFile(dir + "/" + pf.runs[i].dir + "/error.txt").value_or("");
+        std::string e = formats::TryReadTextFile(dir + "/" + pf.runs[i].dir + "/error.txt", formats::kMaxSmallFileBytes).value_or("");
         if (!e.empty() && e.back() == '\n') e.pop_back();
         os << ": " << e;
       }

@@ -44,6 +44,14 @@ void CheckResumable(const TrainJob& job, const formats::TrainCheckpoint& c, cons
               formats::CheckpointPath(dir) << ": next_iteration: expected 0.." << job.learner.train.iterations << ", got " << c.next_iteration);
 }
 
+void CheckTrainJob(const TrainJob& job) {
+  const rl::System system = formats::BuildSystem(job.scenario);
+  policy::LearnedPolicy policy(system.layout(), job.learner.policy);
+  rl::TrainOptions o = job.learner.train;
+  if (o.horizon <= 0 && job.learner.horizon_is_test) o.horizon = system.spec().test_horizon;
+  const rl::Trainer trainer(system, policy, o);  // checks the memory of an iteration's batch
+}
+
 TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::IterationStats&)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   TrainResult r;
@@ -56,9 +64,13 @@ TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::
   int first = 0;
   if (job.resume) {
     const formats::TrainCheckpoint& c = *job.resume;
-    WCS_REQUIRE(c.params.size() == r.policy->num_params() && c.norm_offset.size() == r.policy->normalisation_offset().size() &&
+    const std::string path = formats::CheckpointPath(job.checkpoint_dir);
+    WCS_REQUIRE(c.params.size() == r.policy->num_params(),
+                path << ": policy.params: expected " << r.policy->num_params() << " parameters, got " << c.params.size());
+    WCS_REQUIRE(c.norm_offset.size() == r.policy->normalisation_offset().size() &&
                     c.norm_scale.size() == r.policy->normalisation_scale().size(),
-                "checkpoint: policy: expected " << r.policy->num_params() << " parameters, got " << c.params.size());
+                path << ": policy.normalisation: expected " << r.policy->normalisation_offset().size()
+                     << " offsets and scales, got " << c.norm_offset.size() << " and " << c.norm_scale.size());
     r.policy->set_normalisation(c.norm_offset, c.norm_scale);
     r.policy->set_params(c.params);
     rl::Adam adam(r.policy->num_params());

@@ -1,6 +1,7 @@
 #pragma once
 // Files read and written whole: outputs written atomically, inputs read in one piece.
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,14 +12,29 @@ namespace wcs::formats {
 /// renamed over `path`, so a reader never sees a half-written file. Throws std::runtime_error.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+/// Size caps of the files wcs reads (docs/reliability.md), checked before and while reading.
+/// YAML files: scenario files, their base: files and sweep files.
+inline constexpr std::size_t kMaxYamlFileBytes = std::size_t{4} << 20;      // 4 MiB
+/// Policy files (policy.json) and training checkpoints (checkpoint.json).
+inline constexpr std::size_t kMaxJsonFileBytes = std::size_t{256} << 20;    // 256 MiB
+/// Small files of a results folder (a sweep's plan.json, row.csv, done, error.txt).
+inline constexpr std::size_t kMaxSmallFileBytes = std::size_t{16} << 20;    // 16 MiB
+
 /// The whole content of file `path`, byte for byte (no newline translation). std::nullopt, with
-/// errno telling why, when it cannot be opened or read: for files that may legitimately be absent.
-std::optional<std::string> TryReadTextFile(const std::string& path);
+/// errno telling why, when it does not exist or cannot be opened: for files that may legitimately
+/// be absent. Throws wcs::InputError "PATH: expected a regular file, got a directory" (a FIFO, a
+/// device, a socket: never opened, so never blocks) and "PATH: expected a file of at most N MiB,
+/// got more" when it holds more than `max_bytes` (read at most max_bytes + 1 bytes).
+std::optional<std::string> TryReadTextFile(const std::string& path, std::size_t max_bytes = kMaxYamlFileBytes);
 
 /// The whole content of file `path`, byte for byte. Throws wcs::InputError
 /// "PATH: cannot open: REASON", or with `what` (e.g. "the policy file")
-/// "PATH: cannot open WHAT: REASON", REASON the system's text for errno.
-std::string ReadTextFile(const std::string& path, const std::string& what = "");
+/// "PATH: cannot open WHAT: REASON", REASON the system's text for errno; and the errors of
+/// TryReadTextFile.
+std::string ReadTextFile(const std::string& path, const std::string& what = "", std::size_t max_bytes = kMaxYamlFileBytes);
+
+/// "a directory", "a FIFO (named pipe)", "a character device", ... for the file type of `mode`.
+std::string FileKind(unsigned mode);
 
 /// Creates directory `dir` (and parents) if missing. Throws wcs::InputError if it exists as a
 /// file or cannot be created.

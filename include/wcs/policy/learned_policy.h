@@ -39,6 +39,13 @@ const char* ToString(Architecture a);
 /// "float64" or "float32".
 const char* ToString(MlpPrecision p);
 
+/// Size caps of a policy network (docs/reliability.md), checked before anything is allocated:
+/// at most kMaxHiddenLayers hidden layers of at most kMaxLayerWidth units, and at most
+/// kMaxPolicyParams parameters in all (80 MB of doubles; a checkpoint holds three such vectors).
+inline constexpr int kMaxHiddenLayers = 16;
+inline constexpr int kMaxLayerWidth = 4096;
+inline constexpr long long kMaxPolicyParams = 10000000;
+
 struct LearnedPolicyConfig {
   Architecture architecture = Architecture::kCentral;
   InputFeatures features = InputFeatures::kScaleInvariant;
@@ -48,6 +55,7 @@ struct LearnedPolicyConfig {
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
+  /// Throws wcs::InputError "policy.hidden: ..." etc. for values out of range (and beyond the caps).
   void Validate() const;
 };
 

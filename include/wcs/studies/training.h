@@ -55,6 +55,11 @@ struct TrainResult {
 /// job.resume, restores the policy and optimiser and continues at the checkpoint's iteration.
 /// Writes checkpoints into job.checkpoint_dir every job.checkpoint_every iterations and when
 /// stopped (then throws TrainingStopped).
+/// Everything RunTrainJob checks before its first iteration, without training or writing: the
+/// system builds, the network's sizes and the run's memory are within their caps
+/// (docs/reliability.md). Throws wcs::InputError.
+void CheckTrainJob(const TrainJob& job);
+
 TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::IterationStats&)>& progress = {});
 
 /// Writes train.csv, timing.csv, policy.json, scenario.yaml (resolved, with the learner section)

@@ -1,0 +1,4 @@
+sample_period: 0.1
+power_budget: 3
+plants:
+  - generate: {count: 2, name: {list: [ok, "no\"pe"]}, model: scalar, alpha: 1}

@@ -1,0 +1,5 @@
+sample_period: 0.1
+power_budget: 3
+plants:
+  - {name: "a\tb", model: scalar, alpha: 1.2}
+  - {name: b, model: scalar, alpha: 0.8}

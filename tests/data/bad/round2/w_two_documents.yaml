@@ -1,0 +1,4 @@
+base: ../compose/good_base.yaml
+run: baselines
+---
+run: train
