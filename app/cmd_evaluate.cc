@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "app/cli_util.h"
@@ -70,6 +71,9 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
+  // Locked for the run; written into a staging folder beside --out, put in place at the end.
+  std::optional<formats::OutputDirectory> out;
+  if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
   rl::Evaluation ev;
   try {
     ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so);
@@ -80,7 +84,10 @@ int RunEvaluate(const Args& args) {
                          "): its weights overflow the network (largest |parameter| " +
                          formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
   }
-  if (vm.count("out")) studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
+  if (out) {
+    studies::WriteEvaluationOutputs(out->path(), system, ev, trained ? policy_file : "", policy_info);
+    out->Commit();
+  }
   if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";
   } else {

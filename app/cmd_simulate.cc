@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "app/cli_util.h"
@@ -65,8 +66,14 @@ int RunSimulate(const Args& args) {
   so.seed = system.spec().seed;
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
+  // Locked for the run; written into a staging folder beside --out, put in place at the end.
+  std::optional<formats::OutputDirectory> out;
+  if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
   const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, nullptr, names, so);
-  if (vm.count("out")) studies::WriteSimulationOutputs(out_dir, system, ev);
+  if (out) {
+    studies::WriteSimulationOutputs(out->path(), system, ev);
+    out->Commit();
+  }
 
   if (vm.count("json")) {
     std::cout << formats::SimulationJson(ev) << "\n";

@@ -154,6 +154,8 @@ int RunTrain(const Args& args) {
   job.max_bad_steps = static_cast<int>(max_bad_steps);
   job.stop_requested = [] { return g_stop_signal != 0; };
   studies::CheckTrainJob(job);  // sizes and memory, before anything is written
+  // One run per --out at a time: a second train into it is refused while this one runs.
+  const formats::OutputDirectory lock(out_dir, /*staged=*/false);
   if (resume && from_start) {
     const std::string written = formats::ReadTextFile(resume_dir + "/scenario.yaml");
     const std::string diff = formats::FirstDifference(written, studies::TrainConfiguration(job));

@@ -1,6 +1,7 @@
 #include "wcs/formats/output.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -8,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <stdio.h>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -124,6 +126,80 @@ void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>
   for (const std::string& f : files)
     WCS_REQUIRE(!std::filesystem::exists(dir + "/" + f, ec),
                 "--out: '" << dir << "' already holds " << f << " from an earlier run; pass --force to overwrite it");
+}
+
+OutputDirectory::OutputDirectory(std::string dir, bool staged) : dir_(std::move(dir)), staged_(staged) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path target(dir_);
+  while (!target.empty() && !target.has_filename()) target = target.parent_path();  // "out/" -> "out"
+  const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  const std::string name = target.filename().string();
+  fs::create_directories(parent, ec);
+  WCS_REQUIRE(!ec, "--out: cannot create directory '" << parent.string() << "': " << ec.message());
+  const std::string lock = (parent / ("." + name + ".lock")).string();
+  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  WCS_REQUIRE(lock_fd_ >= 0, "--out: cannot create the lock file " << lock << ": " << std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw InputError("--out: '" + dir_ + "' is in use by another wcs run (it holds the lock " + lock +
+                     "); wait for it to end or choose another --out");
+  }
+  if (!staged_) {
+    EnsureDirectory(dir_);
+    return;
+  }
+  staging_ = (parent / ("." + name + ".tmp-" + std::to_string(::getpid()))).string();
+  fs::remove_all(staging_, ec);  // a stale one of a killed run with this pid
+  if (fs::is_directory(dir_, ec)) {
+    fs::copy(dir_, staging_, fs::copy_options::recursive | fs::copy_options::create_hard_links, ec);
+    if (ec) {
+      fs::remove_all(staging_, ec);
+      fs::copy(dir_, staging_, fs::copy_options::recursive, ec);
+    }
+    WCS_REQUIRE(!ec, "--out: cannot stage the outputs beside '" << dir_ << "' in " << staging_ << ": " << ec.message());
+  } else {
+    fs::create_directory(staging_, ec);
+    WCS_REQUIRE(!ec, "--out: cannot create " << staging_ << ": " << ec.message());
+  }
+}
+
+OutputDirectory::~OutputDirectory() {
+  if (staged_ && !committed_) {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+  }
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+void OutputDirectory::Commit() {
+  if (!staged_ || committed_) return;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir_, ec)) {
+    // One step: dir_ becomes the new folder, staging_ the old one.
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, dir_.c_str(), RENAME_EXCHANGE) != 0) {
+      // A file system without RENAME_EXCHANGE: two renames, the old folder moved aside first.
+      const std::string aside = staging_ + ".old";
+      if (std::rename(dir_.c_str(), aside.c_str()) != 0)
+        throw std::runtime_error("cannot replace " + dir_ + ": " + std::strerror(errno));
+      if (std::rename(staging_.c_str(), dir_.c_str()) != 0) {
+        const int error = errno;
+        std::rename(aside.c_str(), dir_.c_str());
+        throw std::runtime_error("cannot rename " + staging_ + " to " + dir_ + ": " + std::strerror(error));
+      }
+      fs::remove_all(aside, ec);
+      committed_ = true;
+      return;
+    }
+    committed_ = true;
+    fs::remove_all(staging_, ec);  // the old contents
+    return;
+  }
+  if (std::rename(staging_.c_str(), dir_.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + staging_ + " to " + dir_ + ": " + std::strerror(errno));
+  committed_ = true;
 }
 
 std::string FormatDouble(double v) {

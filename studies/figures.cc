@@ -1,5 +1,6 @@
 #include "wcs/studies/figures.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
@@ -26,11 +27,13 @@ bool GnuplotAvailable() {
   return std::system("gnuplot -e \"set terminal pngcairo\" >/dev/null 2>&1") == 0;
 }
 
-void RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
+bool RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
   formats::WriteFileAtomic(dir + "/" + name + ".gp", script);
   const std::string cmd = "cd '" + dir + "' && gnuplot '" + name + ".gp' 2>'" + name + ".gp.log' && rm -f '" + name + ".gp.log'";
-  if (std::system(cmd.c_str()) != 0)
-    throw std::runtime_error("gnuplot failed on " + dir + "/" + name + ".gp (see " + name + ".gp.log)");
+  if (std::system(cmd.c_str()) == 0) return true;
+  std::fprintf(stderr, "wcs: warning: gnuplot could not draw %s/%s.png (see %s.gp.log); the results are written\n", dir.c_str(),
+               name.c_str(), name.c_str());
+  return false;
 }
 
 std::string TrainingCurveScript(const std::string& title, int window) {

@@ -237,7 +237,20 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
 
 bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
   const std::optional<std::string> marker = formats::TryReadTextFile(dir + "/" + run_dir + "/done", formats::kMaxSmallFileBytes);
-  return marker && *marker == hash + "\n";
+  if (!marker || *marker != hash + "\n") return false;
+  // The marker is written after row.csv; a damaged row.csv (truncated, edited, removed) makes the
+  // run not done, for --status and --merge alike, and a rerun redoes it.
+  std::optional<std::string> text;
+  try {
+    text = formats::TryReadTextFile(dir + "/" + run_dir + "/row.csv", formats::kMaxSmallFileBytes);
+  } catch (const InputError&) {
+    return false;
+  }
+  if (!text) return false;
+  std::istringstream in(*text);
+  std::string head, row, extra;
+  if (!std::getline(in, head) || !std::getline(in, row) || std::getline(in, extra) || row.empty()) return false;
+  return SplitCsvLine(head).size() == SplitCsvLine(row).size();
 }
 
 double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads) {

@@ -5,6 +5,8 @@
 // devices, directories, oversize files) and damaged checkpoints are made here.
 
 #include <signal.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -286,6 +289,114 @@ TEST(BadInputRoundTwo, ResumeOfARunKilledBeforeItsFirstCheckpointStartsOverToThe
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   for (const char* f : {"train.csv", "policy.json", "train-summary.json", "scenario.yaml"})
     EXPECT_TRUE(ReadFile(tmp / ("whole/" + std::string(f))) == ReadFile(dir + "/" + f)) << f << " differs from the uninterrupted run";
+}
+
+// --- Whole outputs and locks --------------------------------------------------------------------
+
+// The staging folders and lock of `out` beside it: PARENT/.NAME.tmp-PID must be gone after a run.
+int StagingFolders(const std::string& parent) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(parent)) n += e.path().filename().string().find(".tmp-") != std::string::npos;
+  return n;
+}
+
+// A failing run with --force over an earlier result leaves the whole old result (byte for byte,
+// other files too) and no staging folder; a successful one replaces the results and keeps the
+// other files of the folder.
+TEST(WholeOutputs, ForceOverAnEarlierResultThatThenFailsKeepsTheWholeOldResult) {
+  TempDir tmp;
+  const std::string out = tmp / "s";
+  const std::string ok = "simulate " + Quote(SourcePath("scenarios/paper-noisy.yaml")) + " --episodes 20 --horizon 5 --out " + Quote(out);
+  ASSERT_EQ(RunWcs(ok).exit_code, 0);
+  std::ofstream(out + "/notes.txt") << "mine\n";
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::directory_iterator(out)) before[e.path().filename().string()] = ReadFile(e.path().string());
+  // A pendulum whose integrator may take 2 steps: CVODE fails during the simulation (status 1).
+  std::string text = ReadFile(SourcePath("scenarios/pendulum-nonlinear.yaml"));
+  const std::string from = "integrator: {method: bdf, rtol: 1.0e-8, atol: 1.0e-10}";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "integrator: {method: bdf, rtol: 1.0e-8, atol: 1.0e-10, max_steps: 2}");
+  std::ofstream(tmp / "fails.yaml") << text;
+  const CommandResult failed = RunWcs("simulate " + Quote(tmp / "fails.yaml") + " --episodes 3 --horizon 5 --force --out " + Quote(out));
+  EXPECT_EQ(failed.exit_code, 1) << failed.err;
+  std::map<std::string, std::string> after;
+  for (const auto& e : fs::directory_iterator(out)) after[e.path().filename().string()] = ReadFile(e.path().string());
+  EXPECT_TRUE(after == before) << "the failed run changed --out";
+  EXPECT_EQ(StagingFolders(tmp.path()), 0) << "staging folder left behind";
+  // The same with evaluate.
+  const std::string ev = tmp / "e";
+  ASSERT_EQ(RunWcs("evaluate " + Quote(SourcePath("scenarios/paper-noisy.yaml")) + " --episodes 10 --horizon 5 --out " + Quote(ev)).exit_code, 0);
+  const std::string summary = ReadFile(ev + "/summary.json");
+  EXPECT_EQ(RunWcs("evaluate " + Quote(tmp / "fails.yaml") + " --episodes 3 --horizon 5 --force --out " + Quote(ev)).exit_code, 1);
+  EXPECT_EQ(ReadFile(ev + "/summary.json"), summary);
+  EXPECT_EQ(StagingFolders(tmp.path()), 0);
+  // A run that succeeds replaces the results and keeps notes.txt.
+  ASSERT_EQ(RunWcs(ok + " --seed 7 --force").exit_code, 0);
+  EXPECT_NE(ReadFile(out + "/costs.csv"), before["costs.csv"]);
+  EXPECT_EQ(ReadFile(out + "/notes.txt"), "mine\n");
+  EXPECT_EQ(StagingFolders(tmp.path()), 0);
+}
+
+// While one run holds --out (its lock PARENT/.NAME.lock, held here by the test), simulate,
+// evaluate and train into it are refused with one line; two trains started together: one runs,
+// the other is refused.
+TEST(Locks, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstHoldsIt) {
+  TempDir tmp;
+  const std::string out = tmp / "o", noisy = Quote(SourcePath("scenarios/paper-noisy.yaml"));
+  const int fd = ::open((tmp / ".o.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string held = "--out: '" + out + "' is in use by another wcs run (it holds the lock " + tmp / ".o.lock" + ")";
+  Check({"simulate " + noisy + " --episodes 5 --horizon 3 --out " + Quote(out), held}, out);
+  Check({"evaluate " + noisy + " --episodes 5 --horizon 3 --out " + Quote(out), held}, out);
+  Check({"train " + noisy + " --iterations 1 --episodes 5 --horizon 3 --quiet --out " + Quote(out), held}, out);
+  ::close(fd);
+  EXPECT_EQ(RunWcs("simulate " + noisy + " --episodes 5 --horizon 3 --out " + Quote(out)).exit_code, 0) << "free again";
+  // Two trainings into one new folder, the second started while the first runs.
+  const std::string scen = QuickScenario(tmp), both = tmp / "both";
+  std::vector<std::string> argv = {"train", scen, "--out", both};
+  argv.insert(argv.end(), std::begin(kTrain), std::end(kTrain));
+  const pid_t first = Spawn(argv);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline && ReadFile(both + "/scenario.yaml").empty())
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::string flags;
+  for (const char* a : kTrain) flags += std::string(" ") + a;
+  const CommandResult second = RunWcs("train " + Quote(scen) + flags + " --force --out " + Quote(both));
+  int status = 0;
+  ::waitpid(first, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_EQ(second.exit_code, 2) << second.err;
+  EXPECT_NE(second.err.find("is in use by another wcs run"), std::string::npos) << second.err;
+  EXPECT_FALSE(ReadFile(both + "/policy.json").empty());
+}
+
+// A sweep run whose row.csv is damaged after it was marked done is not done for --status and is
+// rerun (not silently dropped from sweep.csv).
+TEST(WholeOutputs, ASweepRunWithADamagedRowIsNotCountedDoneAndIsRerun) {
+  TempDir tmp;
+  const std::string sweep = tmp / "s.yaml", out = tmp / "o";
+  std::ofstream(sweep) << "base: " << SourcePath("scenarios/paper-noisy.yaml") << "\nrun: baselines\npolicies: [equal, control-aware]\n"
+                       << "grid:\n  power_budget: [2, 3]\nset:\n  test.episodes: 4\n  test.horizon: 3\n";
+  ASSERT_EQ(RunWcs("sweep " + Quote(sweep) + " --out " + Quote(out) + " --quiet --no-figures").exit_code, 0);
+  std::string row;
+  for (const auto& e : fs::recursive_directory_iterator(out + "/runs"))
+    if (e.path().filename() == "row.csv") {
+      row = e.path().string();
+      break;
+    }
+  ASSERT_FALSE(row.empty());
+  const std::string whole = ReadFile(row);
+  std::ofstream(row, std::ios::trunc) << whole.substr(0, whole.size() / 2);  // truncated
+  const CommandResult status = RunWcs("sweep --status " + Quote(out));
+  EXPECT_NE(status.out.find("done 1, failed 0, pending 1"), std::string::npos) << status.out;
+  ASSERT_EQ(RunWcs("sweep " + Quote(sweep) + " --out " + Quote(out) + " --quiet --no-figures").exit_code, 0);
+  const std::string redone = ReadFile(row);  // the same row but for its timing (the last column)
+  EXPECT_EQ(redone.substr(0, redone.rfind(',')), whole.substr(0, whole.rfind(','))) << "the damaged run was redone";
+  std::istringstream csv(ReadFile(out + "/sweep.csv"));
+  int rows = -1;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 2);
 }
 
 }  // namespace

@@ -48,6 +48,35 @@ void CheckOutputDirectory(const std::string& dir);
 /// `files` (results of an earlier run), naming it and --force. Throws wcs::InputError.
 void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>& files, bool force);
 
+/// The output folder of one run (docs/reliability.md, "Whole outputs" and "Locks").
+///
+/// Lock: an exclusive flock(2) on PARENT/.NAME.lock (created beside `dir` and kept: removing it
+/// would let two runs lock different files), taken at construction and held until destruction;
+/// a second run on the same folder is refused at once with wcs::InputError naming the lock.
+///
+/// Staging (`staged`): path() is a fresh folder PARENT/.NAME.tmp-PID that starts with hard links
+/// to the files `dir` holds now; the run writes there, and Commit() exchanges it with `dir` in
+/// one step (renameat2 RENAME_EXCHANGE; a plain rename when `dir` does not exist yet) and removes
+/// the old contents. A run that fails before Commit() leaves `dir` exactly as it was (the whole
+/// old result, or nothing) and its staging folder is removed. Unstaged, path() is `dir` itself.
+class OutputDirectory {
+ public:
+  OutputDirectory(std::string dir, bool staged);
+  ~OutputDirectory();
+  OutputDirectory(const OutputDirectory&) = delete;
+  OutputDirectory& operator=(const OutputDirectory&) = delete;
+
+  /// Where the run writes.
+  const std::string& path() const { return staged_ ? staging_ : dir_; }
+  /// Puts the staged outputs in place (no-op unstaged). Throws std::runtime_error.
+  void Commit();
+
+ private:
+  std::string dir_, staging_;
+  bool staged_ = false, committed_ = false;
+  int lock_fd_ = -1;
+};
+
 /// Formats a double so that it reads back exactly (shortest round-trip form, "inf"/"nan" kept).
 std::string FormatDouble(double v);
 

@@ -11,9 +11,11 @@ namespace wcs::studies {
 /// True when a `gnuplot` with the pngcairo terminal is on the PATH.
 bool GnuplotAvailable();
 
-/// Writes `dir/NAME.gp` and runs gnuplot on it from `dir`, producing `dir/NAME.png`. Throws
-/// std::runtime_error when gnuplot fails.
-void RunGnuplot(const std::string& dir, const std::string& name, const std::string& script);
+/// Writes `dir/NAME.gp` and runs gnuplot on it from `dir`, producing `dir/NAME.png`. A figure
+/// that gnuplot cannot draw (degenerate data: every episode diverged, one point, no finite
+/// value) is a warning on stderr, not a failure: the results are written already. Returns
+/// false then (dir/NAME.gp.log holds gnuplot's message).
+bool RunGnuplot(const std::string& dir, const std::string& name, const std::string& script);
 
 /// Training cost per iteration with a moving average (Figs. 3, 7), from training-curve.csv
 /// (iteration, batch mean, moving average over `window` iterations).
