@@ -4,15 +4,19 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
+#include <string>
 
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/report.h"
 #include "wcs/studies/simulation.h"
 
@@ -61,6 +65,8 @@ int RunEvaluate(const Args& args) {
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, studies::kEvaluationFiles, vm.count("force") > 0);
 
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  // The learner: section is not used here, but a bad one is an error like anywhere else.
+  formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
   formats::PolicyFileInfo policy_info;
@@ -76,14 +82,27 @@ int RunEvaluate(const Args& args) {
     if (learned) all.insert(all.begin(), learned->name());
     rl::ReferenceIndex(all, stats_flags.reference);
   }
+  // Locked for the run; written into a staging folder beside --out, put in place at the end.
+  std::optional<formats::OutputDirectory> out;
+  if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
   const auto t0 = std::chrono::steady_clock::now();
-  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so, rl::PolicyRegistry::Global(),
-                                                      stats_flags.reference, stats);
-  if (vm.count("out")) {
-    studies::WriteEvaluationOutputs(out_dir, system, ev, trained ? policy_file : "", policy_info);
+  rl::Evaluation ev;
+  try {
+    ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so, rl::PolicyRegistry::Global(), stats_flags.reference,
+                                   stats);
+  } catch (const NumericalError& e) {
+    // Only the learned policy has a softmax: name its file and the likely cause.
+    if (!learned || std::string(e.what()).rfind("softmax:", 0) != 0) throw;
+    throw NumericalError(policy_file + ": params: the policy's outputs are not finite (" + e.what() +
+                         "): its weights overflow the network (largest |parameter| " +
+                         formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
+  }
+  if (out) {
+    studies::WriteEvaluationOutputs(out->path(), system, ev, trained ? policy_file : "", policy_info);
     studies::RunInfo info{"evaluate", CommandLine("evaluate", args),
                           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
-    studies::WriteRunReport(out_dir, system, ev, info, vm.count("no-figures") == 0);
+    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0);
+    out->Commit();
   }
   if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";

@@ -6,15 +6,18 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/evaluate.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/report.h"
 #include "wcs/studies/simulation.h"
 
@@ -58,6 +61,8 @@ int RunSimulate(const Args& args) {
   const rl::StatisticsOptions stats = StatisticsFromFlags(stats_flags);
   if (!stats_flags.reference.empty()) rl::ReferenceIndex(names, stats_flags.reference);  // checked before any work
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
+  // The learner: section is not used here, but a bad one is an error like anywhere else.
+  formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, studies::kSimulationFiles, vm.count("force") > 0);
@@ -68,14 +73,18 @@ int RunSimulate(const Args& args) {
   so.seed = system.spec().seed;
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
+  // Locked for the run; written into a staging folder beside --out, put in place at the end.
+  std::optional<formats::OutputDirectory> out;
+  if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
   const auto t0 = std::chrono::steady_clock::now();
   const rl::Evaluation ev =
       rl::EvaluateNamedPolicies(system, nullptr, names, so, rl::PolicyRegistry::Global(), stats_flags.reference, stats);
-  if (vm.count("out")) {
-    studies::WriteSimulationOutputs(out_dir, system, ev);
+  if (out) {
+    studies::WriteSimulationOutputs(out->path(), system, ev);
     studies::RunInfo info{"simulate", CommandLine("simulate", args),
                           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
-    studies::WriteRunReport(out_dir, system, ev, info, vm.count("no-figures") == 0);
+    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0);
+    out->Commit();
   }
 
   if (vm.count("json")) {
