@@ -76,9 +76,10 @@ def main():
     peer.reset()
     numpy_rate = timed(lambda: peer.step(a), args.seconds) * n * m
 
-    # The C++ simulator on the same work: n episodes of the test horizon under the equal policy.
+    # The C++ simulator on the same work: n episodes of the test horizon under the equal policy
+    # (10 bootstrap resamples, the fewest allowed: the statistics are not the simulator's work).
     T = sc.test_horizon
-    sim_rate = timed(lambda: wcs.simulate(sc, policies=["equal"], episodes=n, threads=args.threads),
+    sim_rate = timed(lambda: wcs.simulate(sc, policies=["equal"], episodes=n, threads=args.threads, resamples=10),
                      args.seconds) * n * T * m
 
     model, ext = cpu()

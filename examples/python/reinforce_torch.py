@@ -47,10 +47,10 @@ def main():
     ap.add_argument("--scenario", default=os.path.join(os.path.dirname(__file__), "..", "..", "scenarios",
                                                         "paper-noisy.yaml"))
     ap.add_argument("--iterations", type=int, default=200)
-    ap.add_argument("--envs", type=int, default=256, help="episodes per iteration")
+    ap.add_argument("--envs", type=int, default=512, help="episodes per iteration")
     ap.add_argument("--horizon", type=int, default=None, help="training horizon (default: the test horizon)")
     ap.add_argument("--gamma", type=float, default=0.9, help="discount of the cost-to-go")
-    ap.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (cosine-annealed to 1e-4)")
+    ap.add_argument("--lr", type=float, default=2e-3, help="Adam learning rate (cosine-annealed to 1e-4)")
     ap.add_argument("--test-episodes", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=1, help="threads of PyTorch and of the environment")
     ap.add_argument("--seed", type=int, default=1)
