@@ -10,6 +10,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
@@ -285,7 +286,11 @@ py::dict Evaluate(const Scenario& sc, const std::vector<std::pair<std::string, p
   if (!(level > 0.0 && level < 1.0)) throw py::value_error("level: expected a number in (0, 1), got " + ShortestNumber(level));
   stats.resamples = resamples;
   stats.level = level;
-  if (!reference.empty()) rl::ReferenceIndex(set.names, reference);  // checked before any work
+  if (!reference.empty() && std::find(set.names.begin(), set.names.end(), reference) == set.names.end()) {
+    std::string names;
+    for (const std::string& n : set.names) names += (names.empty() ? "" : ", ") + n;
+    throw py::value_error("reference: expected one of the evaluated policies (" + names + "), got '" + reference + "'");
+  }
   rl::Evaluation ev;
   try {
     py::gil_scoped_release release;

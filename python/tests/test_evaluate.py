@@ -90,3 +90,19 @@ def test_the_baselines_agree_with_an_independent_numpy_monte_carlo(noisy, policy
         cost += c
     se = np.hypot(lib["std_error"], cost.std(ddof=1) / np.sqrt(n))
     assert abs(lib["mean"] - cost.mean()) < 4 * se, (lib["mean"], cost.mean(), se)
+
+
+def test_the_statistics_options_reach_the_paired_comparison(noisy):
+    r = wcs.evaluate(noisy, episodes=300, reference="equal", interval="bca", resamples=200)
+    assert r["interval"]["method"] == "BCa bootstrap" and r["interval"]["resamples"] == 200
+    ca = r["policies"][1]
+    assert ca["policy"] == "control-aware" and ca["paired"]["reference"] == "equal"
+    lo, hi = ca["mean_ci"]
+    assert lo < ca["mean"] < hi
+    # the paired difference is the mean of the per-episode differences on common random numbers
+    d = r["costs"]["control-aware"] - r["costs"]["equal"]
+    assert ca["paired"]["difference"] == pytest.approx(d.mean(), rel=1e-9)
+    with pytest.raises(ValueError, match=r"reference: expected one of the evaluated policies .*got 'nope'"):
+        wcs.evaluate(noisy, episodes=10, reference="nope")
+    with pytest.raises(ValueError, match="interval"):
+        wcs.evaluate(noisy, episodes=10, interval="normal")
