@@ -42,6 +42,11 @@ int RunEvaluate(const Args& args) {
       ("force", "overwrite the results of an earlier run in --out")
       ("no-figures", "with --out: write report.html without figures (no gnuplot run)")
       ("json", "print the summary as JSON");
+  std::string trajectories_arg = "0";
+  options.add_options()
+      ("trajectories", po::value(&trajectories_arg)->default_value(trajectories_arg),
+       "with --out: the test episodes whose trajectories (every policy, every plant) and trajectory figure are written: "
+       "comma-separated episode indices, best and worst (the reference policy's least and largest test cost)");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
   StatisticsFlags stats_flags;
@@ -49,7 +54,7 @@ int RunEvaluate(const Args& args) {
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("evaluate", "SCENARIO [--policy-file FILE] [--policy P1,P2,...] [--episodes N] [--seed S] [--out DIR] [--json] [--set KEY.PATH=VALUE ...]", args,
+  if (!ParseCommandLine("evaluate", "SCENARIO [--policy-file FILE] [--policy P1,P2,...] [--episodes N] [--seed S] [--out DIR [--trajectories LIST]] [--json] [--set KEY.PATH=VALUE ...]", args,
                         options, positional, vm))
     return 0;
   WCS_REQUIRE(!vm.count("episodes") || (episodes > 0 && episodes <= 100000000), "--episodes must be in [1, 1e8], got " << episodes);
@@ -77,6 +82,10 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
+  WCS_REQUIRE(vm["trajectories"].defaulted() || vm.count("out"),
+              "--trajectories: expected --out DIR to write the trajectories into, got '" << trajectories_arg << "' without --out");
+  const std::vector<studies::TrajectoryChoice> trajectory_choices =
+      studies::ParseTrajectoryList("--trajectories", trajectories_arg, so.episodes);
   if (!stats_flags.reference.empty()) {  // checked before any work
     std::vector<std::string> all = names;
     if (learned) all.insert(all.begin(), learned->name());
@@ -98,10 +107,13 @@ int RunEvaluate(const Args& args) {
                          formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
   }
   if (out) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::vector<studies::EpisodeTrajectories> trajectories = studies::RecordTrajectories(
+        system, learned.get(), names, ev, studies::ResolveTrajectories(trajectory_choices, ev));
     studies::WriteEvaluationOutputs(out->path(), system, ev, trained ? policy_file : "", policy_info);
-    studies::RunInfo info{"evaluate", CommandLine("evaluate", args),
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
-    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0);
+    studies::WriteTrajectories(out->path(), system, ev, trajectories);
+    studies::RunInfo info{"evaluate", CommandLine("evaluate", args), seconds};
+    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0, trajectories);
     out->Commit();
   }
   if (vm.count("json")) {

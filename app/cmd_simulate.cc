@@ -40,6 +40,11 @@ int RunSimulate(const Args& args) {
       ("json", "print the statistics as one JSON object with a \"policies\" list")
       ("force", "overwrite the results of an earlier run in --out")
       ("no-figures", "with --out: write report.html without figures (no gnuplot run)");
+  std::string trajectories_arg = "0";
+  options.add_options()
+      ("trajectories", po::value(&trajectories_arg)->default_value(trajectories_arg),
+       "with --out: the test episodes whose trajectories (every policy, every plant) and trajectory figure are written: "
+       "comma-separated episode indices, best and worst (the reference policy's least and largest test cost)");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
   StatisticsFlags stats_flags;
@@ -47,7 +52,7 @@ int RunSimulate(const Args& args) {
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!ParseCommandLine("simulate", "SCENARIO [--policy P] [--episodes N] [--horizon T] [--seed S] [--threads K] [--out DIR] [--json] [--set KEY.PATH=VALUE ...]",
+  if (!ParseCommandLine("simulate", "SCENARIO [--policy P] [--episodes N] [--horizon T] [--seed S] [--threads K] [--out DIR [--trajectories LIST]] [--json] [--set KEY.PATH=VALUE ...]",
                         args, options, positional, vm))
     return 0;
 
@@ -72,7 +77,12 @@ int RunSimulate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
-  so.record_trajectory = vm.count("out") > 0;
+  // The chosen episodes are rerun afterwards with their trajectories recorded (RecordTrajectories).
+  so.record_trajectory = false;
+  WCS_REQUIRE(vm["trajectories"].defaulted() || vm.count("out"),
+              "--trajectories: expected --out DIR to write the trajectories into, got '" << trajectories_arg << "' without --out");
+  const std::vector<studies::TrajectoryChoice> trajectory_choices =
+      studies::ParseTrajectoryList("--trajectories", trajectories_arg, so.episodes);
   // Locked for the run; written into a staging folder beside --out, put in place at the end.
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
@@ -80,10 +90,13 @@ int RunSimulate(const Args& args) {
   const rl::Evaluation ev =
       rl::EvaluateNamedPolicies(system, nullptr, names, so, rl::PolicyRegistry::Global(), stats_flags.reference, stats);
   if (out) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::vector<studies::EpisodeTrajectories> trajectories = studies::RecordTrajectories(
+        system, nullptr, names, ev, studies::ResolveTrajectories(trajectory_choices, ev));
     studies::WriteSimulationOutputs(out->path(), system, ev);
-    studies::RunInfo info{"simulate", CommandLine("simulate", args),
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
-    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0);
+    studies::WriteTrajectories(out->path(), system, ev, trajectories);
+    studies::RunInfo info{"simulate", CommandLine("simulate", args), seconds};
+    studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0, trajectories);
     out->Commit();
   }
 

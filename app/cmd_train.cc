@@ -17,6 +17,7 @@
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/scenario_file.h"
+#include "wcs/studies/report.h"
 #include "wcs/studies/training.h"
 
 namespace wcs::app {
@@ -95,7 +96,7 @@ int RunTrain(const Args& args) {
   int threads = 1;
   options.add_options()
       ("scenario", po::value(&scenario_path), "scenario file (YAML); its learner: section sets the options [with --resume: DIR/scenario.yaml]")
-      ("out", po::value(&out_dir), "output directory: train.csv, timing.csv, policy.json, scenario.yaml, train-summary.json")
+      ("out", po::value(&out_dir), "output directory: train.csv, timing.csv, policy.json, scenario.yaml, train-summary.json, fig-learning-curve.png, report.html")
       ("seed", po::value(&seed), "training seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("checkpoint-every", po::value(&checkpoint_every)->default_value(checkpoint_every),
@@ -104,6 +105,7 @@ int RunTrain(const Args& args) {
       ("force", "overwrite the results of an earlier run in --out")
       ("max-bad-steps", po::value(&max_bad_steps)->default_value(max_bad_steps),
        "stop after N consecutive skipped updates (non-finite gradient or every episode diverged); 0: never")
+      ("no-figures", "write report.html without the learning-curve figure (no gnuplot run)")
       ("quiet", "no progress output");
   learner_flags.Add(options, /*training_shape=*/true);
   std::vector<std::string> overrides;
@@ -195,6 +197,9 @@ int RunTrain(const Args& args) {
     }
   }
   studies::WriteTrainOutputs(out_dir, job, result);
+  // The learning curve against the built-in policies, evaluated on the training cost, and the report.
+  studies::WriteTrainReport(out_dir, job, result, studies::RunInfo{"train", CommandLine("train", args), result.seconds},
+                            vm.count("no-figures") == 0);
   std::error_code ec;
   std::filesystem::remove(formats::CheckpointPath(out_dir), ec);  // the run is complete: policy.json is its result
   if (!vm.count("quiet"))

@@ -1,5 +1,7 @@
 #include "wcs/studies/figures.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -21,7 +23,104 @@ std::string Quote(const std::string& s) {
   for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
   return out + "'";
 }
+// m * 10^d without the rounding of m * 0.1 * ... (2 / 10 is the double nearest 0.2).
+double Scaled(double m, int d) { return d >= 0 ? m * std::pow(10.0, d) : m / std::pow(10.0, -d); }
+
 }  // namespace
+
+const std::vector<std::string>& Palette() {
+  static const std::vector<std::string> kPalette = {
+      "#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
+      "#9c755f", "#bab0ac", "#0000ff", "#ff00dd", "#0055dd", "#00dd00", "#ff0000", "#770077",
+      "#ff3399", "#ff99ff", "#335533", "#9933dd", "#773300", "#777700", "#7799ff", "#77bb00"};
+  return kPalette;
+}
+
+std::string SeriesColour(std::size_t i) { return Palette()[i % Palette().size()]; }
+
+std::string SeriesStyle(std::size_t i) {
+  return "lc rgb '" + SeriesColour(i) + "' dt " + std::to_string(1 + i / Palette().size() % 5);
+}
+
+std::vector<std::string> PolicyColours(const std::vector<std::string>& names) {
+  static const std::vector<std::string> kFixed = {"equal", "control-aware", "myopic-optimal"};
+  std::vector<int> index(names.size(), -1);
+  std::vector<bool> taken(Palette().size(), false);
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto it = std::find(kFixed.begin(), kFixed.end(), names[k]);
+    if (it != kFixed.end()) {
+      index[k] = static_cast<int>(it - kFixed.begin());
+      taken[index[k]] = true;
+    }
+  }
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (index[k] >= 0) continue;
+    std::size_t j = 0;
+    while (j < taken.size() && taken[j]) ++j;
+    index[k] = static_cast<int>(j < taken.size() ? j : k % taken.size());
+    if (j < taken.size()) taken[j] = true;
+  }
+  std::vector<std::string> out;
+  for (int i : index) out.push_back(Palette()[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+std::vector<double> LogTicks(double lo, double hi) {
+  std::vector<double> ticks;
+  if (!(lo > 0) || !(hi > lo) || !std::isfinite(hi)) return ticks;
+  const double span = std::log10(hi / lo);
+  const double slack = 1e-9 * (hi - lo);
+  auto keep = [&](double v) {
+    if (v >= lo - slack && v <= hi + slack) ticks.push_back(v);
+  };
+  const int d0 = static_cast<int>(std::floor(std::log10(lo))), d1 = static_cast<int>(std::ceil(std::log10(hi)));
+  if (span >= 1.0) {
+    // Wide: powers of ten, every k-th over more than 8 decades (at most 9 labels); 1-2-5 under 3.
+    const int k = span > 8.0 ? static_cast<int>(std::ceil(span / 8.0)) : 1;
+    const std::vector<double> mantissas = span < 3.0 ? std::vector<double>{1, 2, 5} : std::vector<double>{1};
+    for (int d = d0; d <= d1; ++d)
+      if (((d % k) + k) % k == 0)
+        for (double m : mantissas) keep(Scaled(m, d));
+    return ticks;
+  }
+  // Narrow (under a decade): a log axis is nearly linear there, so round values 1, 2 or 5 x 10^e
+  // apart, the step giving 3 to 10 ticks.
+  for (int e = d1; e >= d0 - 3; --e)
+    for (double s : {5.0, 2.0, 1.0}) {
+      const double step = Scaled(s, e);
+      const long long a = static_cast<long long>(std::ceil((lo - slack) / step)), b = static_cast<long long>(std::floor((hi + slack) / step));
+      if (b - a + 1 >= 3) {
+        for (long long i = a; i <= b; ++i) ticks.push_back(e >= 0 ? i * s * std::pow(10.0, e) : i * s / std::pow(10.0, -e));
+        return ticks;
+      }
+    }
+  return ticks;
+}
+
+std::string LogAxisCommands(const std::string& axis, double lo, double hi) {
+  std::ostringstream os;
+  os << "set logscale " << axis << "\n";
+  const std::vector<double> ticks = LogTicks(lo, hi);
+  if (ticks.empty()) return os.str() + "set format " + axis + " '%g'\n";
+  os << "set " << axis << "tics (";
+  for (std::size_t i = 0; i < ticks.size(); ++i) {
+    char label[32];
+    std::snprintf(label, sizeof label, "%g", ticks[i]);
+    os << (i ? ", " : "") << "\"" << label << "\" " << formats::FormatDouble(ticks[i]);
+  }
+  os << ")\n";
+  return os.str();
+}
+
+std::string PanelMargins(int row, int col, int rows, int cols, double left, double right, double bottom, double top,
+                         double hgap, double vgap) {
+  const double w = (right - left - (cols - 1) * hgap) / cols, h = (top - bottom - (rows - 1) * vgap) / rows;
+  const double l = left + col * (w + hgap), t = top - row * (h + vgap);
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "set lmargin at screen %.4g\nset rmargin at screen %.4g\nset tmargin at screen %.4g\nset bmargin at screen %.4g\n",
+                l, l + w, t, t - h);
+  return buf;
+}
 
 bool GnuplotAvailable() {
   return std::system("gnuplot -e \"set terminal pngcairo\" >/dev/null 2>&1") == 0;

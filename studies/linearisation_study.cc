@@ -12,6 +12,7 @@
 
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
+#include "wcs/studies/figures.h"
 
 namespace wcs::studies {
 
@@ -388,21 +389,31 @@ std::string StudyFigureScript(const std::vector<StudyPoint>& points, const std::
       a0 = p.amplitude;
       e0 = p.rms_error;
     }
+  double amin = INFINITY, amax = 0;
+  for (const StudyPoint& p : points)
+    if (p.amplitude > 0) amin = std::min(amin, p.amplitude), amax = std::max(amax, p.amplitude);
+  // Two equal panels with shared margins; noise scale j has SeriesColour(j) in both, and each
+  // thing is keyed once: the noise scales left, the line styles (RMS, max, slopes) right.
   std::ostringstream os;
   os << "set terminal pngcairo size 1200,520 enhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
-     << "set output 'fig-linearisation.png'\nset multiplot layout 1,2 title '" << title << "'\n"
+     << "set output 'fig-linearisation.png'\nset multiplot title '" << title << "'\n"
      << "set logscale xy\nset format y '10^{%L}'\nset xlabel 'initial-state amplitude a'\nset key left top\n";
+  if (amax > amin) os << LogAxisCommands("x", amin, amax) << "set xrange [" << formats::FormatDouble(amin / 1.2) << ":"
+                      << formats::FormatDouble(amax * 1.2) << "]\n";
+  os << PanelMargins(0, 0, 1, 2, 0.07, 0.98, 0.12, 0.88, 0.08, 0.0);
   os << "set ylabel '|relative cost gap|  |J_{nl} / J_{lin} - 1|'\nset title 'test cost: nonlinear vs linearised'\nplot ";
   for (std::size_t j = 0; j < scales.size(); ++j)
     os << (j ? ", \\\n     " : "") << "'fig-linearisation.csv' index " << j
-       << " using 1:($2 > 0 ? $2 : 1/0) with linespoints pt 7 lw 2 title 'noise scale " << formats::FormatDouble(scales[j]) << "'";
-  os << "\n";
+       << " using 1:($2 > 0 ? $2 : 1/0) with linespoints pt 7 lw 2 lc rgb '" << SeriesColour(j) << "' title 'noise scale "
+       << formats::FormatDouble(scales[j]) << "'";
+  os << "\n" << PanelMargins(0, 1, 1, 2, 0.07, 0.98, 0.12, 0.88, 0.08, 0.0);
   os << "set ylabel 'trajectory error |x_{nl} - x_{lin}|'\nset title 'trajectory error (solid: RMS, dashed: max)'\nplot ";
   for (std::size_t j = 0; j < scales.size(); ++j)
     os << (j ? ", \\\n     " : "") << "'fig-linearisation.csv' index " << j
-       << " using 1:($3 > 0 ? $3 : 1/0) with linespoints pt 7 lw 2 lc " << j + 1 << " title 'RMS, noise scale "
-       << formats::FormatDouble(scales[j]) << "', \\\n     '' index " << j << " using 1:($4 > 0 ? $4 : 1/0) with linespoints pt 6 dt 2 lc "
-       << j + 1 << " title 'max, noise scale " << formats::FormatDouble(scales[j]) << "'";
+       << " using 1:($3 > 0 ? $3 : 1/0) with linespoints pt 7 lw 2 lc rgb '" << SeriesColour(j)
+       << "' notitle, \\\n     '' index " << j << " using 1:($4 > 0 ? $4 : 1/0) with linespoints pt 6 dt 2 lc rgb '"
+       << SeriesColour(j) << "' notitle";
+  os << ", \\\n     NaN with linespoints pt 7 lw 2 lc rgb 'gray30' title 'RMS', \\\n     NaN with linespoints pt 6 dt 2 lc rgb 'gray30' title 'max'";
   if (a0 > 0) {
     os << ", \\\n     " << formats::FormatDouble(e0) << "*(x/" << formats::FormatDouble(a0)
        << ")**2 with lines dt 3 lc rgb 'gray40' title 'slope 2', \\\n     " << formats::FormatDouble(e0) << "*(x/"

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "wcs/common/random.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
@@ -20,10 +21,6 @@ namespace wcs::studies {
 const std::vector<std::string> kReportFiles = {"report.html", "fig-costs.csv", "fig-paired.csv", "fig-plants.csv"};
 
 namespace {
-
-// Tableau 10: distinct, colour-blind-aware, in the order policies are listed.
-const char* const kPolicyColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f",
-                                      "#edc948", "#b07aa1", "#ff9da7", "#9c755f", "#bab0ac"};
 
 std::string Quote(const std::string& s) {
   std::string out = "'";
@@ -80,33 +77,118 @@ const char* kHead =
     "set terminal pngcairo size 1000,600 noenhanced font 'Sans,11'\n"
     "set datafile separator ','\nset datafile missing ''\nset grid\n";
 
-// Log axes: ticks at every power of ten with the 2 and 5 between labelled too when the range is
-// under three decades, so that a short axis shows more than one labelled tick.
-std::string LogAxis(const char* axis, double lo, double hi) {
-  std::ostringstream os;
-  os << "set logscale " << axis << "\nset format " << axis << " '%g'\n";
-  if (lo > 0 && hi > lo && std::log10(hi / lo) < 3.0) {
-    os << "set " << axis << "tics (";
-    bool first = true;
-    for (int d = static_cast<int>(std::floor(std::log10(lo))) - 1; d <= static_cast<int>(std::ceil(std::log10(hi))); ++d)
-      for (double m : {1.0, 2.0, 5.0}) {
-        const double v = m * std::pow(10.0, d);
-        os << (first ? "" : ", ") << formats::FormatDouble(v);
-        first = false;
+std::string LogAxis(const char* axis, double lo, double hi) { return LogAxisCommands(axis, lo, hi); }
+
+// fig-trajectory-E.csv and its script: one column of panels per policy (state deviation of the
+// first state component, power, fading), rows sharing their y range, plant i in SeriesStyle(i),
+// the key once on the right.
+std::string TrajectoryFigure(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
+                             const EpisodeTrajectories& et, const std::string& stem) {
+  const std::size_t P = ev.policies.size();
+  const int m = system.m();
+  const int T = static_cast<int>(et.trajectories.front().p.cols());
+  const double Ts = system.spec().sample_period;
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  auto see = [&](int row, double v) {
+    if (!std::isfinite(v)) return;
+    lo[row] = std::min(lo[row], v);
+    hi[row] = std::max(hi[row], v);
+  };
+  std::ostringstream data;
+  data << "time";
+  for (std::size_t k = 0; k < P; ++k)
+    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[i].name << ".dx";
+  for (std::size_t k = 0; k < P; ++k)
+    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[i].name << ".p";
+  for (int i = 0; i < m; ++i) data << "," << system.plants()[i].name << ".h";
+  data << "\n";
+  for (int t = 0; t <= T; ++t) {
+    data << formats::FormatDouble(t * Ts);
+    for (std::size_t k = 0; k < P; ++k)
+      for (int i = 0; i < m; ++i) {
+        const rl::PlantModel& pm = system.plants()[i];
+        const double v = et.trajectories[k].x(pm.offset, t) - pm.x_op[0];
+        see(0, v);
+        data << "," << formats::FormatDouble(v);
       }
-    os << ")\n";
+    for (std::size_t k = 0; k < P; ++k)
+      for (int i = 0; i < m; ++i) {
+        const double v = t < T ? et.trajectories[k].p(i, t) : et.trajectories[k].p(i, T - 1);  // the last step held
+        see(1, v);
+        data << "," << formats::FormatDouble(v);
+      }
+    for (int i = 0; i < m; ++i) {
+      const double v = t < T ? et.trajectories[0].h(i, t) : et.trajectories[0].h(i, T - 1);
+      see(2, v);
+      data << "," << formats::FormatDouble(v);
+    }
+    data << "\n";
   }
+  formats::WriteFileAtomic(dir + "/" + stem + ".csv", data.str());
+  auto range = [&](int row) {
+    double a = lo[row], b = hi[row];
+    if (!(a <= b)) a = -1, b = 1;
+    if (row > 0) a = std::min(a, 0.0);
+    const double pad = b > a ? 0.05 * (b - a) : std::max(1e-3, 0.05 * std::abs(a));
+    return "[" + formats::FormatDouble(a - pad) + ":" + formats::FormatDouble(b + pad) + "]";
+  };
+  const std::vector<std::string> colours = PolicyColours([&] {
+    std::vector<std::string> n;
+    for (const auto& pe : ev.policies) n.push_back(pe.name);
+    return n;
+  }());
+  std::ostringstream os;
+  const int width = static_cast<int>(std::max<std::size_t>(1000, 330 * P + 260));
+  const double key_left = 1.0 - 200.0 / width;  // 200 px for the key of the plants
+  std::string costs;
+  os << "set terminal pngcairo size " << width << ",900 noenhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
+     << "set output '" << stem << ".png'\n"
+     << "set multiplot title " << Quote("test episode " + std::to_string(et.chosen.episode) + " (" + et.chosen.label +
+                                      "), every policy on the same random draws") << "\n";
+  const char* ylabels[3] = {"state x - x* (first component)", "power p", "fading h"};
+  for (int row = 0; row < 3; ++row)
+    for (std::size_t k = 0; k < P; ++k) {
+      os << PanelMargins(row, static_cast<int>(k), 3, static_cast<int>(P), 0.07, key_left - 0.01, 0.07, 0.9, 0.03, 0.05);
+      os << "set yrange " << range(row) << "\nset xrange [0:" << formats::FormatDouble(T * Ts) << "]\n";
+      os << (row == 2 ? "set xlabel 'time (s)'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n");
+      os << (k == 0 ? std::string("set ylabel ") + Quote(ylabels[row]) + "\nset format y '%g'\n" : "unset ylabel\nset format y ''\n");
+      if (row == 0) {
+        const rl::SimulationResult& r = ev.policies[k].result;
+        char cost[32];
+        std::snprintf(cost, sizeof cost, "cost %.4g", r.cost[et.chosen.episode]);
+        const std::string c = r.diverged[et.chosen.episode] ? std::string("diverged") : std::string(cost);
+        os << "set title " << Quote(ev.policies[k].name + " (" + c + ")") << " textcolor rgb '" << colours[k] << "'\n";
+      } else {
+        os << "unset title\n";
+      }
+      // The key once: plant names, right of the first row.
+      if (row == 0 && k == 0) os << "set key at screen " << formats::FormatDouble(key_left + 0.01) << ",0.9 left top Left reverse samplen 2\n";
+      else os << "unset key\n";
+      os << "plot ";
+      for (int i = 0; i < m; ++i) {
+        const int col = row == 0 ? 2 + static_cast<int>(k) * m + i
+                        : row == 1 ? 2 + static_cast<int>(P) * m + static_cast<int>(k) * m + i
+                                   : 2 + 2 * static_cast<int>(P) * m + i;
+        os << (i ? ", \\\n     " : "") << "'" << stem << ".csv' every ::1 using 1:" << col << " with "
+           << (row == 0 ? "lines" : "steps") << " lw 1.5 " << SeriesStyle(static_cast<std::size_t>(i)) << " title "
+           << Quote(system.plants()[i].name);
+      }
+      os << "\n";
+    }
+  os << "unset multiplot\n";
   return os.str();
 }
 
 }  // namespace
 
-std::string PolicyColour(std::size_t k) { return kPolicyColours[k % 10]; }
-
 std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                                        const RunInfo& info, bool figures) {
+                                        const RunInfo& info, bool figures, const std::vector<EpisodeTrajectories>& episodes) {
   formats::EnsureDirectory(dir);
   const std::size_t P = ev.policies.size();
+  std::vector<std::string> names;
+  for (const auto& pe : ev.policies) names.push_back(pe.name);
+  const std::vector<std::string> colour = PolicyColours(names);
+  auto PolicyColour = [&](std::size_t k) { return colour[k]; };
   // fig-costs.csv: 1000 quantiles of each policy's finite episode costs (the ECDF).
   constexpr int kPoints = 1000;
   double cmin = INFINITY, cmax = 0;
@@ -179,8 +261,7 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
   // results are written already.
   auto draw = [&](const std::string& name, const std::string& script) {
     try {
-      RunGnuplot(dir, name, script);
-      drawn.push_back(name + ".png");
+      if (RunGnuplot(dir, name, script)) drawn.push_back(name + ".png");
     } catch (const std::exception& e) {
       std::fprintf(stderr, "warning: %s\n", e.what());
     }
@@ -216,15 +297,17 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
       std::ostringstream os;
       // Both panels share the margins, so their plant axes line up; the key is drawn once, on top.
       os << "set terminal pngcairo size 1000,760 noenhanced font 'Sans,11'\nset datafile separator ','\nset grid\n"
-         << "set output 'fig-per-plant.png'\nset multiplot layout 2,1 title 'per-plant breakdown'\n"
-         << "set lmargin at screen 0.1\nset rmargin at screen 0.97\n"
+         << "set output 'fig-per-plant.png'\nset multiplot title 'per-plant breakdown'\n"
+         << PanelMargins(0, 0, 2, 1, 0.1, 0.97, 0.1, 0.87, 0.0, 0.12)
          << "set xrange [-0.5:" << system.m() - 0.5 << "]\nset xtics rotate by -30\n"
-         << "set key outside top center horizontal\n"
-         << "set ylabel 'mean cost of the plant'\n" << LogAxis("y", pmin, pmax) << "plot ";
+         << "set key at screen 0.5,0.93 center center horizontal\n"
+         << "set ylabel 'mean cost of the plant'\n" << LogAxis("y", pmin / 1.3, pmax * 1.3) << "set yrange ["
+         << formats::FormatDouble(pmin / 1.3) << ":" << formats::FormatDouble(pmax * 1.3) << "]\nplot ";
       for (std::size_t k = 0; k < P; ++k)
         os << (k ? ", \\\n     " : "") << "'fig-plants.csv' every ::1 using 1:" << k + 3 << (k ? "" : ":xtic(2)")
            << " with linespoints pt 7 lw 2 lc rgb '" << PolicyColour(k) << "' title " << Quote(ev.policies[k].name);
-      os << "\nunset logscale y\nset format y '%g'\nset ytics auto\nunset key\nset yrange [0:1]\n"
+      os << "\n" << PanelMargins(1, 0, 2, 1, 0.1, 0.97, 0.1, 0.87, 0.0, 0.12)
+         << "unset logscale y\nset format y '%g'\nset ytics auto\nunset key\nset yrange [0:1]\n"
          << "set ylabel 'share of packets delivered'\nplot ";
       for (std::size_t k = 0; k < P; ++k)
         os << (k ? ", \\\n     " : "") << "'fig-plants.csv' every ::1 using 1:" << P + k + 3 << (k ? "" : ":xtic(2)")
@@ -232,6 +315,13 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
       os << "\nunset multiplot\n";
       draw("fig-per-plant", os.str());
     }
+  }
+  // The trajectories of the chosen episodes: data always, figures when drawn.
+  for (const EpisodeTrajectories& et : episodes) {
+    if (et.trajectories.empty()) continue;
+    const std::string stem = "fig-trajectory-" + std::to_string(et.chosen.episode);
+    const std::string script = TrajectoryFigure(dir, system, ev, et, stem);
+    if (figures && GnuplotAvailable()) draw(stem, script);
   }
 
   // report.html
@@ -258,12 +348,199 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
   h << "</td></tr>\n</table>\n"
     << "<h2>Statistics</h2>\n<pre id=\"statistics\">" << Html(formats::SimulationTable(system, ev)) << "</pre>\n";
   if (per_plant) h << "<h2>Per plant</h2>\n<pre id=\"per-plant\">" << Html(formats::PlantBreakdownTable(ev)) << "</pre>\n";
+  if (!episodes.empty()) {
+    h << "<h2>Trajectories</h2>\n<table class=\"meta\" id=\"trajectories\">\n<tr><td>episode</td><td>chosen as</td>";
+    for (std::size_t k = 0; k < P; ++k) h << "<td>" << Html(ev.policies[k].name) << "</td>";
+    h << "</tr>\n";
+    for (const EpisodeTrajectories& et : episodes) {
+      h << "<tr><td>" << et.chosen.episode << "</td><td>" << Html(et.chosen.label) << "</td>";
+      for (std::size_t k = 0; k < P; ++k) {
+        const rl::SimulationResult& r = ev.policies[k].result;
+        h << "<td>" << (r.diverged[et.chosen.episode] ? std::string("diverged") : formats::FormatDouble(r.cost[et.chosen.episode]))
+          << "</td>";
+      }
+      h << "</tr>\n";
+    }
+    h << "</table>\n";
+  }
   if (!drawn.empty()) h << "<h2>Figures</h2>\n";
   for (const std::string& f : drawn)
-    h << "<figure><img alt=\"" << Html(f) << "\" src=\"data:image/png;base64," << Base64(ReadBinary(dir + "/" + f))
-      << "\"></figure>\n";
+    h << "<figure id=\"" << Html(f.substr(0, f.size() - 4)) << "\"><img alt=\"" << Html(f)
+      << "\" src=\"data:image/png;base64," << Base64(ReadBinary(dir + "/" + f)) << "\"></figure>\n";
   h << "<h2>Resolved scenario</h2>\n<pre id=\"scenario\">" << Html(formats::ResolvedScenarioYaml(system.spec()))
     << "</pre>\n</body></html>\n";
+  formats::WriteFileAtomic(dir + "/report.html", h.str());
+  return drawn;
+}
+
+std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob& job, const TrainResult& result,
+                                          const RunInfo& info, bool figures) {
+  formats::EnsureDirectory(dir);
+  const rl::System& system = *result.system;
+  // The trained and the built-in policies on the measure of the training cost: the discounted
+  // cost over the training horizon, initial states scaled as the learner scales them, no
+  // exploration; episodes of the scenario's seed, the same for every policy.
+  const rl::TrainOptions& to = job.learner.train;
+  const int N = std::min(system.spec().test_episodes, 1000);
+  const int T = result.horizon > 0 ? result.horizon : system.spec().test_horizon;
+  const std::uint64_t seed = system.spec().seed;
+  std::vector<std::unique_ptr<policy::AllocationPolicy>> made;
+  std::vector<const policy::AllocationPolicy*> all = {result.policy.get()};
+  std::vector<std::string> names = {result.policy->name()};
+  for (const std::string& name : rl::BuiltinPolicyNames()) {
+    made.push_back(rl::PolicyRegistry::Global().Make(name, system));
+    all.push_back(made.back().get());
+    names.push_back(name);
+  }
+  const std::vector<std::string> colour = PolicyColours(names);
+  struct Line {
+    double mean = 0, lower = 0, upper = 0;
+    int used = 0, diverged = 0;
+  };
+  std::vector<Line> lines(all.size());
+  {
+    constexpr int kChunk = 250;
+    std::vector<double> sum(all.size(), 0.0), sum2(all.size(), 0.0);
+    rl::Environment env(system, std::min(kChunk, N));
+    Eigen::MatrixXd p(system.m(), std::min(kChunk, N));
+    for (int first = 0; first < N; first += kChunk) {
+      const int n = std::min(kChunk, N - first);
+      Eigen::VectorXd scales = Eigen::VectorXd::Ones(n);
+      if (to.initial_scale_max > to.initial_scale_min)
+        for (int e = 0; e < n; ++e) {
+          random::RandomStream rs(seed, random::Purpose::kTraining, static_cast<std::uint64_t>(first + e), 1);
+          scales[e] = std::exp(std::log(to.initial_scale_min) +
+                               (std::log(to.initial_scale_max) - std::log(to.initial_scale_min)) * rs.Uniform());
+        }
+      for (std::size_t k = 0; k < all.size(); ++k) {
+        env.Reset(seed, static_cast<std::uint64_t>(first), n, &scales);
+        Eigen::VectorXd disc = Eigen::VectorXd::Zero(n);
+        double discount = 1.0;
+        for (int t = 0; t < T; ++t) {
+          env.Observe();
+          auto pb = p.leftCols(n);
+          all[k]->Allocate(env.observation(), pb);
+          env.Step(pb);
+          disc += discount * env.stage_cost();
+          discount *= system.spec().discount;
+        }
+        for (int e = 0; e < n; ++e) {
+          if (env.diverged(e) || !std::isfinite(disc[e])) {
+            ++lines[k].diverged;
+            continue;
+          }
+          sum[k] += disc[e];
+          sum2[k] += disc[e] * disc[e];
+          ++lines[k].used;
+        }
+      }
+    }
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      Line& l = lines[k];
+      if (l.used == 0) continue;
+      l.mean = sum[k] / l.used;
+      const double var = l.used > 1 ? std::max(0.0, (sum2[k] - l.used * l.mean * l.mean) / (l.used - 1)) : 0.0;
+      const double half = 1.959963984540054 * std::sqrt(var / l.used);
+      l.lower = l.mean - half;
+      l.upper = l.mean + half;
+    }
+  }
+  std::ostringstream base;
+  base << "policy,mean,lower,upper,episodes,diverged\n";
+  double lo = INFINITY, hi = 0;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const Line& l = lines[k];
+    if (l.used > 0 && l.mean > 0) lo = std::min(lo, l.mean), hi = std::max(hi, l.mean);
+    base << names[k] << "," << formats::FormatDouble(l.mean) << "," << formats::FormatDouble(l.lower) << ","
+         << formats::FormatDouble(l.upper) << "," << l.used << "," << l.diverged << "\n";
+  }
+  formats::WriteFileAtomic(dir + "/fig-baselines.csv", base.str());
+  const int n = static_cast<int>(result.history.size());
+  const int window = std::max(1, n / 20);
+  {
+    std::ostringstream os;
+    os << "iteration,mean_cost,moving_average\n";
+    double run = 0;
+    for (int k = 0; k < n; ++k) {
+      const double c = result.history[k].mean_cost;
+      run += c;
+      if (k >= window) run -= result.history[k - window].mean_cost;
+      const int w = std::min(k + 1, window);
+      if (c > 0 && std::isfinite(c)) lo = std::min(lo, c), hi = std::max(hi, c);
+      os << result.history[k].iteration << "," << formats::FormatDouble(c) << "," << formats::FormatDouble(run / w) << "\n";
+    }
+    formats::WriteFileAtomic(dir + "/fig-training.csv", os.str());
+  }
+  std::vector<std::string> drawn;
+  if (figures && n > 0 && hi > 0 && GnuplotAvailable()) {
+    std::ostringstream os;
+    os << "set terminal pngcairo size 1000,640 noenhanced font 'Sans,11'\nset datafile separator ','\nset grid\n"
+       << "set output 'fig-learning-curve.png'\n"
+       << "set title " << Quote("learning curve: " + system.spec().name + " (" + std::to_string(result.episodes) +
+                                " episodes x " + std::to_string(T) + " steps per iteration)")
+       << "\nset xlabel 'iteration'\nset ylabel 'discounted training cost (mean over episodes)'\n"
+       << "set key below horizontal maxcols 3\nset xrange [0:" << std::max(1, n - 1) << "]\n"
+       << LogAxisCommands("y", lo / 1.1, hi * 1.1) << "set yrange [" << formats::FormatDouble(lo / 1.1) << ":"
+       << formats::FormatDouble(hi * 1.1) << "]\n"
+       << "plot 'fig-training.csv' every ::1 using 1:2 with lines lc rgb '#b0b0b0' title 'batch mean', \\\n"
+       << "     '' every ::1 using 1:3 with lines lw 2 lc rgb '" << colour[0] << "' title 'moving average (" << window << ")'";
+    for (std::size_t k = 0; k < all.size(); ++k)
+      if (lines[k].used > 0 && lines[k].mean > 0) {
+        char v[32];
+        std::snprintf(v, sizeof v, " %.4g", lines[k].mean);
+        os << ", \\\n     " << formats::FormatDouble(lines[k].mean) << " with lines lw 2 dt " << (k == 0 ? 1 : 2) << " lc rgb '"
+           << colour[k] << "' title " << Quote(names[k] + (k == 0 ? " (trained, no exploration)" : "") + v);
+      }
+    os << "\n";
+    try {
+      if (RunGnuplot(dir, "fig-learning-curve", os.str())) drawn.push_back("fig-learning-curve.png");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "warning: %s\n", e.what());
+    }
+  }
+  // report.html
+  long long diverged = 0, skipped = 0;
+  for (const auto& s : result.history) diverged += s.diverged, skipped += s.skipped;
+  char when[64];
+  std::snprintf(when, sizeof when, "%.2f s", info.seconds);
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>wcs train: " << Html(system.spec().name)
+    << "</title>\n<style>\n"
+    << "body{font-family:sans-serif;margin:2em;max-width:1200px}pre{background:#f6f6f6;padding:.6em;overflow-x:auto}"
+    << "table.meta td{padding:.1em 1em .1em 0}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}"
+    << "table.stats{border-collapse:collapse}table.stats td,table.stats th{padding:.2em .8em;border-bottom:1px solid #ddd;text-align:right}"
+    << ".swatch{display:inline-block;width:1em;height:1em;margin-right:.3em;vertical-align:middle}\n"
+    << "</style></head><body>\n<h1>wcs train: " << Html(system.spec().name) << "</h1>\n"
+    << "<table class=\"meta\" id=\"run\">\n"
+    << "<tr><td>command line</td><td><code>" << Html(info.command_line) << "</code></td></tr>\n"
+    << "<tr><td>wcs version</td><td>" << Html(WCS_VERSION) << "</td></tr>\n"
+    << "<tr><td>scenario</td><td>" << Html(system.spec().name) << " (hash " << Html(formats::ScenarioHash(system.spec()))
+    << "), " << system.m() << " plants</td></tr>\n"
+    << "<tr><td>seed</td><td>" << job.learner.train.seed << "</td></tr>\n"
+    << "<tr><td>iterations x episodes x steps</td><td>" << n << " x " << result.episodes << " x " << result.horizon << "</td></tr>\n"
+    << "<tr><td>time</td><td>" << when << " (training, " << job.learner.train.threads << " threads)</td></tr>\n"
+    << "<tr><td>pre-training</td><td>" << result.pretrain.iterations << " iterations, cross-entropy "
+    << formats::FormatDouble(result.pretrain.initial_loss) << " to " << formats::FormatDouble(result.pretrain.final_loss) << "</td></tr>\n"
+    << "<tr><td>final batch mean</td><td>" << (n ? formats::FormatDouble(result.history.back().mean_cost) : std::string("-"))
+    << "</td></tr>\n"
+    << "<tr><td>diverged episodes, skipped updates</td><td>" << diverged << ", " << skipped << "</td></tr>\n</table>\n"
+    << "<h2>Trained and built-in policies</h2>\n<p>Mean discounted cost over " << T << " steps (the training cost, initial "
+    << "states scaled as in training by exp(U(log " << formats::FormatDouble(to.initial_scale_min) << ", log "
+    << formats::FormatDouble(to.initial_scale_max) << ")), no exploration), " << N << " episodes of seed " << seed
+    << " on common random numbers, 95% normal interval. The learning curve's batch mean also carries the exploration "
+    << "noise of training.</p>\n"
+    << "<table class=\"stats\" id=\"statistics\">\n<tr><th>policy</th><th>mean</th><th>95% interval</th><th>episodes</th><th>diverged</th></tr>\n";
+  for (std::size_t k = 0; k < all.size(); ++k)
+    h << "<tr><td style=\"text-align:left\"><span class=\"swatch\" style=\"background:" << colour[k] << "\"></span>"
+      << Html(names[k]) << "</td><td>" << formats::FormatDouble(lines[k].mean) << "</td><td>["
+      << formats::FormatDouble(lines[k].lower) << ", " << formats::FormatDouble(lines[k].upper) << "]</td><td>" << lines[k].used
+      << "</td><td>" << lines[k].diverged << "</td></tr>\n";
+  h << "</table>\n";
+  if (!drawn.empty()) h << "<h2>Figures</h2>\n";
+  for (const std::string& f : drawn)
+    h << "<figure id=\"" << Html(f.substr(0, f.size() - 4)) << "\"><img alt=\"" << Html(f)
+      << "\" src=\"data:image/png;base64," << Base64(ReadBinary(dir + "/" + f)) << "\"></figure>\n";
+  h << "<h2>Resolved scenario</h2>\n<pre id=\"scenario\">" << Html(TrainConfiguration(job)) << "</pre>\n</body></html>\n";
   formats::WriteFileAtomic(dir + "/report.html", h.str());
   return drawn;
 }

@@ -391,32 +391,44 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
      << "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\nset output " << Quote(output) << "\n"
      << "set xlabel " << Quote(xlabel) << "\n"
      << "set ylabel " << Quote(ratio ? "mean test cost / control-aware" : "mean test cost") << "\n";
-  // A log axis labelled at the swept values (at most 16), else at every factor of 2: gnuplot's
-  // default labels only the powers of ten, one tick over 1..12.
+  // A log axis labelled at the swept values (at most 16), else at LogTicks: gnuplot's default
+  // labels only the powers of ten, one tick over 1..12.
   if (logx) {
-    os << "set logscale x\nset format x '%g'\n";
     if (!xs.empty() && xs.size() <= 16) {
-      os << "set xtics (";
+      os << "set logscale x\nset format x '%g'\nset xtics (";
       for (std::size_t i = 0; i < xs.size(); ++i) os << (i ? ", " : "") << formats::FormatDouble(xs[i]);
       os << ")\n";
+    } else if (!xs.empty() && xs.front() > 0) {
+      os << LogAxisCommands("x", xs.front(), xs.back());
     } else {
-      os << "set xtics 2\nset mxtics 2\n";
+      os << "set logscale x\nset format x '%g'\n";
     }
   }
-  if (panels) os << "set multiplot layout 1," << n << " title " << Quote(title) << "\n";
-  else os << "set title " << Quote(title) << "\n";
+  // Policies keep their colours of every other figure (PolicyColours); the series of the second
+  // axis take the series styles (SeriesStyle), the same in every panel.
+  const std::vector<std::string> colours = PolicyColours(policies);
+  if (panels) {
+    // Equal panels with shared margins (aligned axes); one key for all, centred below them.
+    os << "set multiplot title " << Quote(title) << "\n";
+  } else {
+    os << "set title " << Quote(title) << "\n";
+  }
   for (int k = 0; k < n; ++k) {
     const int pi = policy_index[static_cast<std::size_t>(k)];
     const int col = 4 + 4 * pi + (ratio ? 2 : 0);
     if (panels) {
-      os << "set title " << Quote(policies[static_cast<std::size_t>(pi)]) << "\nplot ";
+      os << PanelMargins(0, k, 1, n, 0.08, 0.98, 0.26, 0.88, 0.06, 0.0);
+      os << (k == 0 ? "set key at screen 0.5,0.07 center center horizontal\n" : "unset key\n");
+      os << "set title " << Quote(policies[static_cast<std::size_t>(pi)]) << " textcolor rgb '"
+         << colours[static_cast<std::size_t>(pi)] << "'\nplot ";
       for (std::size_t s = 0; s < series.size(); ++s)
         os << (s ? ", \\\n     " : "") << "'figure-data.csv' index " << s << " using 2:" << col << ":" << col + 1
-           << " with yerrorlines title " << Quote(series_label + " = " + series[s]);
+           << " with yerrorlines lw 2 " << SeriesStyle(s) << " title " << Quote(series_label + " = " + series[s]);
       os << "\n";
     } else {
       os << (k ? ", \\\n     " : "plot ") << "'figure-data.csv' index 0 using 2:" << col << ":" << col + 1
-         << " with yerrorlines title " << Quote(policies[static_cast<std::size_t>(pi)]);
+         << " with yerrorlines lw 2 lc rgb '" << colours[static_cast<std::size_t>(pi)] << "' title "
+         << Quote(policies[static_cast<std::size_t>(pi)]);
     }
   }
   if (!panels) os << "\n";

@@ -99,8 +99,24 @@ TEST(Cli, SimulateOutputFilesAreByteIdenticalForOneAndTwoThreads) {
       if (name == "report.html") continue;
       EXPECT_TRUE(a == b) << scenario << ": " << name << " differs between 1 and 2 threads";
     }
-    EXPECT_EQ(files, 10) << "scenario.yaml, costs.csv, summary.json, one trajectory per policy, three figure data files, report.html";
+    EXPECT_EQ(files, 12) << "scenario.yaml, costs.csv, summary.json, one trajectory per policy, trajectories.csv, four figure data files "
+                            "(costs, paired, plants, trajectory of episode 0), report.html";
   }
+}
+
+TEST(Cli, SimulateTrajectoriesRefusesABadEntryNamingTheFlagAndWritesNothing) {
+  TempDir tmp;
+  const CommandResult r = RunWcs("simulate " + Scenario("paper-noisy") + " --episodes 50 --trajectories 3,fifty --out '" + tmp / "o" + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--trajectories: expected an episode index 0..49, best or worst, got 'fifty' in '3,fifty'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "o"));
+  const CommandResult ok = RunWcs("simulate " + Scenario("paper-noisy") + " --episodes 50 --horizon 10 --trajectories 3,7 --no-figures --out '" +
+                                  tmp / "p" + "'");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(tmp / "p/trajectory-control-aware-episode-3.csv"));
+  EXPECT_TRUE(fs::exists(tmp / "p/trajectory-control-aware-episode-7.csv"));
+  EXPECT_FALSE(fs::exists(tmp / "p/trajectory-control-aware.csv"));  // episode 0 was not chosen
+  EXPECT_EQ(Lines(ReadFile(tmp / "p/trajectories.csv")), 3);
 }
 
 // train: byte-identical train.csv and policy.json for 1 and 2 threads; evaluate reads the policy
@@ -118,6 +134,14 @@ TEST(Cli, TrainIsByteIdenticalForOneAndTwoThreadsAndEvaluateReadsItsPolicy) {
     EXPECT_TRUE(a == ReadFile(tmp / ("t2/" + std::string(f)))) << f << " differs between 1 and 2 threads";
   }
   EXPECT_EQ(Lines(ReadFile(tmp / "t1/train.csv")), 5);  // header + 4 iterations
+  // The learning curve's data (one row per iteration), the evaluated policies and the report.
+  EXPECT_EQ(Lines(ReadFile(tmp / "t1/fig-training.csv")), 5);
+  const std::string baselines = ReadFile(tmp / "t1/fig-baselines.csv");
+  EXPECT_EQ(Lines(baselines), 5);
+  EXPECT_EQ(baselines.rfind("policy,mean,lower,upper,episodes,diverged\nlearned,", 0), 0u) << baselines;
+  const std::string report = ReadFile(tmp / "t1/report.html");
+  for (const char* s : {"id=\"run\"", "id=\"statistics\"", "id=\"scenario\"", "myopic-optimal", "--iterations 4"})
+    EXPECT_NE(report.find(s), std::string::npos) << s;
   const CommandResult ev = RunWcs("evaluate " + Scenario("paper-noisy") + " --policy-file '" + tmp / "t1/policy.json" +
                                   "' --episodes 200 --seed 4 --json --out '" + tmp / "ev" + "'");
   ASSERT_EQ(ev.exit_code, 0) << ev.err;
@@ -126,6 +150,9 @@ TEST(Cli, TrainIsByteIdenticalForOneAndTwoThreadsAndEvaluateReadsItsPolicy) {
   EXPECT_EQ(j["policies"][0]["policy"], "learned");
   EXPECT_EQ(j["policies"][3]["policy"], "myopic-optimal");
   EXPECT_EQ(Lines(ReadFile(tmp / "ev/eval.csv")), 1 + 4 * 200);
+  // Episode 0's trajectory of every policy, the trained one too (the default --trajectories 0).
+  EXPECT_EQ(Lines(ReadFile(tmp / "ev/trajectory-learned.csv")), 1 + 41);
+  EXPECT_EQ(Lines(ReadFile(tmp / "ev/trajectories.csv")), 2);
   // The resolved scenario written by train loads again as a scenario (with its learner section).
   EXPECT_EQ(RunWcs("simulate '" + tmp / "t1/scenario.yaml" + "' --episodes 10 --json").exit_code, 0);
 }

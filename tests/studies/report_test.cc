@@ -70,11 +70,5 @@ TEST(WriteRunReport, WithoutFiguresDrawsNoneAndStillWritesTheReport) {
   EXPECT_FALSE(std::filesystem::exists(tmp / "fig-cost-distribution.png"));
 }
 
-TEST(PolicyColour, GivesTenDistinctColoursInOrder) {
-  EXPECT_EQ(PolicyColour(0), "#4e79a7");
-  for (std::size_t a = 0; a < 10; ++a)
-    for (std::size_t b = a + 1; b < 10; ++b) EXPECT_NE(PolicyColour(a), PolicyColour(b));
-}
-
 }  // namespace
 }  // namespace wcs::studies

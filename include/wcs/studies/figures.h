@@ -8,6 +8,39 @@
 
 namespace wcs::studies {
 
+/// The qualitative palette of every figure: 24 colours ("#rrggbb"), Tableau 10 first, then 14
+/// picked greedily for the largest smallest CIELAB distance to the colours before them, over
+/// colours of lightness 25..80 (visible on white). Every pair is at least 25 CIELAB units apart.
+const std::vector<std::string>& Palette();
+
+/// Line style of series i (a plant, a sweep series, a noise scale), the same in every figure:
+/// colour Palette()[i % 24] with dash pattern 1 + i / 24 (solid for the first 24, then dashed,
+/// dotted, ...: 120 distinct styles), as gnuplot `lc rgb '#rrggbb' dt D`.
+std::string SeriesColour(std::size_t i);
+std::string SeriesStyle(std::size_t i);
+
+/// One colour per policy of a run, by name so that a policy keeps its colour between runs:
+/// equal, control-aware and myopic-optimal have Palette()[0..2]; every other name takes the first
+/// palette entry no earlier name of `names` took, in order. names[k] gets result[k].
+std::vector<std::string> PolicyColours(const std::vector<std::string>& names);
+
+/// Labelled ticks of a log axis over [lo, hi] (0 < lo < hi), ascending, all inside it, at least
+/// three: over 8 decades every k-th power of ten (k = ceil(decades / 8), at most 9 labels); 3 to 8
+/// decades every power of ten; 1 to 3 decades 1, 2 and 5 times each power (1..12: 1, 2, 5, 10);
+/// under a decade the multiples of the largest step s x 10^e (s = 5, 2, 1) giving three or more
+/// (0.9..1.1: 0.9, 1, 1.1; 120..180: 120, 140, 160, 180). Empty when lo, hi do not make a range.
+std::vector<double> LogTicks(double lo, double hi);
+
+/// gnuplot commands for a log axis ("x" or "y") over [lo, hi] labelled at LogTicks(lo, hi):
+/// `set logscale`, `set AXIStics (...)` with '%g' labels and minor ticks.
+std::string LogAxisCommands(const std::string& axis, double lo, double hi);
+
+/// gnuplot margins (`set lmargin at screen ...` and the other three) of panel (row, col) of a
+/// rows x cols grid filling the screen box [left, right] x [bottom, top] with gaps hgap between
+/// columns and vgap between rows: equal panels whose axes line up.
+std::string PanelMargins(int row, int col, int rows, int cols, double left, double right, double bottom, double top,
+                         double hgap, double vgap);
+
 /// True when a `gnuplot` with the pngcairo terminal is on the PATH.
 bool GnuplotAvailable();
 

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "wcs/rl/evaluate.h"
+#include "wcs/studies/simulation.h"
+#include "wcs/studies/training.h"
 
 namespace wcs::studies {
 
@@ -18,17 +20,31 @@ struct RunInfo {
   double seconds = 0.0;      ///< wall time of the evaluation
 };
 
-/// One colour per policy (by its position in the run), the same in every figure of a run: the
-/// 10 colours of Tableau 10, repeating after 10. "#rrggbb".
-std::string PolicyColour(std::size_t k);
-
-/// Writes into `dir` the figure data (fig-costs.csv, fig-paired.csv, fig-plants.csv), and, when
-/// `figures` and gnuplot is available, the figures fig-cost-distribution.png (ECDF of the
-/// episode costs per policy on a log axis), fig-paired-ratio.png (ratio of means to the reference
-/// with its interval) and fig-per-plant.png (mean cost and delivered share per plant); then
-/// report.html. Returns the names of the figures drawn.
+/// Writes into `dir` the figure data (fig-costs.csv, fig-paired.csv, fig-plants.csv,
+/// fig-trajectory-E.csv per episode of `episodes`), and, when `figures` and gnuplot is available,
+/// the figures fig-cost-distribution.png (ECDF of the episode costs per policy on a log axis),
+/// fig-paired-ratio.png (ratio of means to the reference with its interval), fig-per-plant.png
+/// (mean cost and delivered share per plant) and fig-trajectory-E.png per chosen episode E (state
+/// deviation, power and fading of every plant, one column per policy); then report.html. Every
+/// figure gives policy k the colour PolicyColours(names)[k] and plant i SeriesStyle(i)
+/// (studies/figures.h). Returns the names of the figures drawn.
 std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                                        const RunInfo& info, bool figures);
+                                        const RunInfo& info, bool figures,
+                                        const std::vector<EpisodeTrajectories>& episodes = {});
+
+/// The figures and report of a training run (wcs train, unless --no-figures): evaluates the
+/// trained policy and the built-in policies (equal, control-aware, myopic-optimal) on the measure
+/// of the training cost (mean discounted cost sum_{t=1}^T gamma^{t-1} r_t over the training
+/// horizon T) on min(test.episodes, 1000) episodes of the scenario's seed, common random numbers;
+/// writes fig-training.csv (iteration, batch mean, moving average over max(1, iterations / 20)),
+/// fig-baselines.csv (policy, mean, 95% normal interval) and, when `figures` and gnuplot is
+/// available, fig-learning-curve.png (the batch mean and its moving average per iteration, log
+/// axis, with each evaluated policy's mean as a horizontal line in its colour); then report.html
+/// (command line, version, scenario and hash, seed, timing, the training summary and the table of
+/// the evaluated policies, the figure, the resolved scenario with the learner section). Returns
+/// the names of the figures drawn.
+std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob& job, const TrainResult& result,
+                                          const RunInfo& info, bool figures);
 
 /// The files WriteRunReport may write (for CheckOutputDirectory).
 extern const std::vector<std::string> kReportFiles;
