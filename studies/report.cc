@@ -381,7 +381,8 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
   // cost over the training horizon, initial states scaled as the learner scales them, no
   // exploration; episodes of the scenario's seed, the same for every policy.
   const rl::TrainOptions& to = job.learner.train;
-  const int N = std::min(system.spec().test_episodes, 1000);
+  // Without figures nothing is evaluated (the report then has no table of the policies).
+  const int N = figures ? std::min(system.spec().test_episodes, 500) : 0;
   const int T = result.horizon > 0 ? result.horizon : system.spec().test_horizon;
   const std::uint64_t seed = system.spec().seed;
   std::vector<std::unique_ptr<policy::AllocationPolicy>> made;
@@ -398,7 +399,7 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
     int used = 0, diverged = 0;
   };
   std::vector<Line> lines(all.size());
-  {
+  if (N > 0) {
     constexpr int kChunk = 250;
     std::vector<double> sum(all.size(), 0.0), sum2(all.size(), 0.0);
     rl::Environment env(system, std::min(kChunk, N));
@@ -454,7 +455,7 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
     base << names[k] << "," << formats::FormatDouble(l.mean) << "," << formats::FormatDouble(l.lower) << ","
          << formats::FormatDouble(l.upper) << "," << l.used << "," << l.diverged << "\n";
   }
-  formats::WriteFileAtomic(dir + "/fig-baselines.csv", base.str());
+  if (figures) formats::WriteFileAtomic(dir + "/fig-baselines.csv", base.str());
   const int n = static_cast<int>(result.history.size());
   const int window = std::max(1, n / 20);
   {
@@ -524,7 +525,9 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
     << "<tr><td>final batch mean</td><td>" << (n ? formats::FormatDouble(result.history.back().mean_cost) : std::string("-"))
     << "</td></tr>\n"
     << "<tr><td>diverged episodes, skipped updates</td><td>" << diverged << ", " << skipped << "</td></tr>\n</table>\n"
-    << "<h2>Trained and built-in policies</h2>\n<p>Mean discounted cost over " << T << " steps (the training cost, initial "
+    ;
+  if (figures) {
+  h << "<h2>Trained and built-in policies</h2>\n<p>Mean discounted cost over " << T << " steps (the training cost, initial "
     << "states scaled as in training by exp(U(log " << formats::FormatDouble(to.initial_scale_min) << ", log "
     << formats::FormatDouble(to.initial_scale_max) << ")), no exploration), " << N << " episodes of seed " << seed
     << " on common random numbers, 95% normal interval. The learning curve's batch mean also carries the exploration "
@@ -536,6 +539,7 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
       << formats::FormatDouble(lines[k].lower) << ", " << formats::FormatDouble(lines[k].upper) << "]</td><td>" << lines[k].used
       << "</td><td>" << lines[k].diverged << "</td></tr>\n";
   h << "</table>\n";
+  }
   if (!drawn.empty()) h << "<h2>Figures</h2>\n";
   for (const std::string& f : drawn)
     h << "<figure id=\"" << Html(f.substr(0, f.size() - 4)) << "\"><img alt=\"" << Html(f)

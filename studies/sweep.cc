@@ -417,7 +417,7 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
     const int pi = policy_index[static_cast<std::size_t>(k)];
     const int col = 4 + 4 * pi + (ratio ? 2 : 0);
     if (panels) {
-      os << PanelMargins(0, k, 1, n, 0.08, 0.98, 0.26, 0.88, 0.06, 0.0);
+      os << PanelMargins(0, k, 1, n, 0.08, 0.98, 0.26, 0.88, 0.1, 0.0);
       os << (k == 0 ? "set key at screen 0.5,0.07 center center horizontal\n" : "unset key\n");
       os << "set title " << Quote(policies[static_cast<std::size_t>(pi)]) << " textcolor rgb '"
          << colours[static_cast<std::size_t>(pi)] << "'\nplot ";

@@ -35,7 +35,9 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
 /// The figures and report of a training run (wcs train, unless --no-figures): evaluates the
 /// trained policy and the built-in policies (equal, control-aware, myopic-optimal) on the measure
 /// of the training cost (mean discounted cost sum_{t=1}^T gamma^{t-1} r_t over the training
-/// horizon T) on min(test.episodes, 1000) episodes of the scenario's seed, common random numbers;
+/// horizon T, initial states scaled by exp(U(log initial_scale_min, log initial_scale_max)) as the
+/// learner scales them, no exploration) on min(test.episodes, 500) episodes of the scenario's seed,
+/// common random numbers (when `figures`; without, nothing is evaluated and the report has no table);
 /// writes fig-training.csv (iteration, batch mean, moving average over max(1, iterations / 20)),
 /// fig-baselines.csv (policy, mean, 95% normal interval) and, when `figures` and gnuplot is
 /// available, fig-learning-curve.png (the batch mean and its moving average per iteration, log
