@@ -146,18 +146,24 @@ std::string TrainingCurveScript(const std::string& title, int window) {
 }
 
 std::string EpisodeScript(const std::string& csv, const std::vector<std::string>& plants, int dim, const std::string& title) {
+  // Three panels with the same margins (aligned time axes), plant i in SeriesStyle(i) in all of
+  // them, the key of the plants once, right of the panels.
   std::ostringstream os;
   os << "set terminal pngcairo size 1000,900 enhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
-     << "set output 'fig-episode.png'\nset multiplot layout 3,1 title " << Quote(title) << "\n"
-     << "set key outside right top\nset xlabel 'time (s)'\n";
+     << "set output 'fig-episode.png'\nset multiplot title " << Quote(title) << "\n";
+  int row = 0;
   auto panel = [&](const std::string& ylabel, const std::string& suffix, bool steps) {
-    os << "set ylabel " << Quote(ylabel) << "\nplot ";
+    os << PanelMargins(row, 0, 3, 1, 0.09, 0.84, 0.07, 0.93, 0.0, 0.04)
+       << (row == 2 ? "set xlabel 'time (s)'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n")
+       << (row == 0 ? "set key at screen 0.86,0.93 left top Left reverse samplen 2\n" : "unset key\n")
+       << "set ylabel " << Quote(ylabel) << "\nplot ";
     for (std::size_t i = 0; i < plants.size(); ++i)
       os << (i ? ", \\\n     " : "") << Quote(csv) << " using 'time':'" << plants[i] << suffix << "' with "
-         << (steps ? "steps" : "lines") << " title " << Quote(plants[i]);
+         << (steps ? "steps" : "lines") << " lw 1.5 " << SeriesStyle(i) << " title " << Quote(plants[i]);
     os << "\n";
+    ++row;
   };
-  panel(dim == 1 ? "state x" : "state x_0", dim == 1 ? ".x0" : ".x0", false);
+  panel(dim == 1 ? "state x" : "state x_0", ".x0", false);
   panel("fading h", ".h", true);
   panel("power p", ".p", true);
   os << "unset multiplot\n";
@@ -166,15 +172,22 @@ std::string EpisodeScript(const std::string& csv, const std::vector<std::string>
 
 std::string StatesByPolicyScript(const std::vector<std::string>& csvs, const std::vector<std::string>& titles,
                                  const std::vector<std::string>& plants) {
+  // One panel per policy with the same margins and the same plant styles; the key once.
+  const int n = static_cast<int>(csvs.size());
   std::ostringstream os;
   os << "set terminal pngcairo size 1000," << 260 * csvs.size() + 60 << " enhanced font 'Sans,10'\n"
      << "set datafile separator ','\nset grid\nset output 'fig-states-by-policy.png'\n"
-     << "set multiplot layout " << csvs.size() << ",1 title 'states of one test episode under each policy (same random draws)'\n"
-     << "unset key\nset xlabel 'time (s)'\nset ylabel 'x'\n";
-  for (std::size_t k = 0; k < csvs.size(); ++k) {
-    os << "set title " << Quote(titles[k]) << "\nplot ";
+     << "set multiplot title 'states of one test episode under each policy (same random draws)'\n"
+     << "set ylabel 'x'\n";
+  const double top = 1.0 - 75.0 / (260.0 * n + 60), bottom = 45.0 / (260.0 * n + 60);
+  for (int k = 0; k < n; ++k) {
+    os << PanelMargins(k, 0, n, 1, 0.09, 0.84, bottom, top, 0.0, 0.25 / std::max(1, n))
+       << (k == n - 1 ? "set xlabel 'time (s)'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n")
+       << (k == 0 ? "set key at screen 0.86," + formats::FormatDouble(top) + " left top Left reverse samplen 2\n" : std::string("unset key\n"))
+       << "set title " << Quote(titles[static_cast<std::size_t>(k)]) << "\nplot ";
     for (std::size_t i = 0; i < plants.size(); ++i)
-      os << (i ? ", " : "") << Quote(csvs[k]) << " using 'time':'" << plants[i] << ".x0' with lines";
+      os << (i ? ", " : "") << Quote(csvs[static_cast<std::size_t>(k)]) << " using 'time':'" << plants[i] << ".x0' with lines lw 1.5 "
+         << SeriesStyle(i) << " title " << Quote(plants[i]);
     os << "\n";
   }
   os << "unset multiplot\n";

@@ -4,11 +4,18 @@
 #include "wcs/studies/figures.h"
 
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "tests/support/test_support.h"
+#include "wcs/formats/output.h"
+#include "wcs/formats/results.h"
+#include "wcs/formats/scenario_file.h"
+#include "wcs/rl/evaluate.h"
 
 namespace wcs::studies {
 namespace {
@@ -120,6 +127,40 @@ TEST(PanelMargins, TilesTheBoxWithEqualPanels) {
             "set lmargin at screen 0.1\nset rmargin at screen 0.45\nset tmargin at screen 0.9\nset bmargin at screen 0.6\n");
   EXPECT_EQ(PanelMargins(1, 1, 2, 2, 0.1, 0.9, 0.1, 0.9, 0.1, 0.2),
             "set lmargin at screen 0.55\nset rmargin at screen 0.9\nset tmargin at screen 0.4\nset bmargin at screen 0.1\n");
+}
+
+// The episode figures of reproduce (Figs. 4, 8, 9) draw from a real trajectory file: one key, the
+// plants' styles, aligned panels.
+TEST(EpisodeScripts, DrawFromATrajectoryFileWithOneKeyAndThePlantStyles) {
+  const rl::System system = formats::BuildSystem(formats::LoadScenario(wcs::testing::SourcePath("scenarios/paper-noisy.yaml")));
+  rl::SimulationOptions o;
+  o.episodes = 1;
+  o.horizon = 20;
+  o.record_trajectory = true;
+  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, nullptr, {"equal", "control-aware"}, o);
+  wcs::testing::TempDir tmp;
+  std::vector<std::string> plants, csvs, titles;
+  for (const auto& pm : system.plants()) plants.push_back(pm.name);
+  for (const auto& pe : ev.policies) {
+    csvs.push_back("trajectory-" + pe.name + ".csv");
+    titles.push_back(pe.name);
+    formats::WriteFileAtomic(tmp / csvs.back(), formats::TrajectoryCsv(system, *pe.result.trajectory));
+  }
+  const std::string episode = EpisodeScript(csvs[0], plants, 1, "episode 0");
+  const std::string states = StatesByPolicyScript(csvs, titles, plants);
+  for (const std::string* script : {&episode, &states}) {
+    std::size_t keys = 0;
+    for (std::size_t at = script->find("set key at screen"); at != std::string::npos; at = script->find("set key at screen", at + 1)) ++keys;
+    EXPECT_EQ(keys, 1u);
+    EXPECT_NE(script->find(SeriesStyle(9)), std::string::npos);  // plant 10 has its own colour
+    EXPECT_EQ(script->find("layout"), std::string::npos);        // panels placed by PanelMargins
+  }
+  if (GnuplotAvailable()) {
+    EXPECT_TRUE(RunGnuplot(tmp.path(), "fig-episode", episode));
+    EXPECT_TRUE(RunGnuplot(tmp.path(), "fig-states-by-policy", states));
+    EXPECT_GT(std::filesystem::file_size(tmp / "fig-episode.png"), 1000u);
+    EXPECT_GT(std::filesystem::file_size(tmp / "fig-states-by-policy.png"), 1000u);
+  }
 }
 
 }  // namespace

@@ -53,11 +53,13 @@ bool RunGnuplot(const std::string& dir, const std::string& name, const std::stri
 /// Training cost per iteration with a moving average (Figs. 3, 7), from training-curve.csv
 /// (iteration, batch mean, moving average over `window` iterations).
 std::string TrainingCurveScript(const std::string& title, int window);
-/// One test episode: states, fading and power per plant in three panels (Figs. 4, 8), from a
-/// trajectory CSV of `m` scalar-state plants named in `plants`.
+/// One test episode: states, fading and power per plant in three aligned panels (Figs. 4, 8), from
+/// a trajectory CSV of `m` scalar-state plants named in `plants`; plant i in SeriesStyle(i), the
+/// plants' key once, right of the panels.
 std::string EpisodeScript(const std::string& trajectory_csv, const std::vector<std::string>& plants, int state_dim_of_first,
                           const std::string& title);
-/// The states of one episode under each policy, one panel per policy (Fig. 9).
+/// The states of one episode under each policy, one aligned panel per policy (Fig. 9), plant i in
+/// SeriesStyle(i), the key once.
 std::string StatesByPolicyScript(const std::vector<std::string>& trajectory_csvs, const std::vector<std::string>& titles,
                                  const std::vector<std::string>& plants);
 /// Power given to plant 1 over a grid of its state and fading (Fig. 5), from slice.csv
