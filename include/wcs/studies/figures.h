@@ -8,6 +8,39 @@
 
 namespace wcs::studies {
 
+/// The qualitative palette of every figure: 24 colours ("#rrggbb"), Tableau 10 first, then 14
+/// picked greedily for the largest smallest CIELAB distance to the colours before them, over
+/// colours of lightness 25..80 (visible on white). Every pair is at least 25 CIELAB units apart.
+const std::vector<std::string>& Palette();
+
+/// Line style of series i (a plant, a sweep series, a noise scale), the same in every figure:
+/// colour Palette()[i % 24] with dash pattern 1 + i / 24 (solid for the first 24, then dashed,
+/// dotted, ...: 120 distinct styles), as gnuplot `lc rgb '#rrggbb' dt D`.
+std::string SeriesColour(std::size_t i);
+std::string SeriesStyle(std::size_t i);
+
+/// One colour per policy of a run, by name so that a policy keeps its colour between runs:
+/// equal, control-aware and myopic-optimal have Palette()[0..2]; every other name takes the first
+/// palette entry no earlier name of `names` took, in order. names[k] gets result[k].
+std::vector<std::string> PolicyColours(const std::vector<std::string>& names);
+
+/// Labelled ticks of a log axis over [lo, hi] (0 < lo < hi), ascending, all inside it, at least
+/// three: over 8 decades every k-th power of ten (k = ceil(decades / 8), at most 9 labels); 3 to 8
+/// decades every power of ten; 1 to 3 decades 1, 2 and 5 times each power (1..12: 1, 2, 5, 10);
+/// under a decade the multiples of the largest step s x 10^e (s = 5, 2, 1) giving three or more
+/// (0.9..1.1: 0.9, 1, 1.1; 120..180: 120, 140, 160, 180). Empty when lo, hi do not make a range.
+std::vector<double> LogTicks(double lo, double hi);
+
+/// gnuplot commands for a log axis ("x" or "y") over [lo, hi] labelled at LogTicks(lo, hi):
+/// `set logscale`, `set AXIStics (...)` with '%g' labels and minor ticks.
+std::string LogAxisCommands(const std::string& axis, double lo, double hi);
+
+/// gnuplot margins (`set lmargin at screen ...` and the other three) of panel (row, col) of a
+/// rows x cols grid filling the screen box [left, right] x [bottom, top] with gaps hgap between
+/// columns and vgap between rows: equal panels whose axes line up.
+std::string PanelMargins(int row, int col, int rows, int cols, double left, double right, double bottom, double top,
+                         double hgap, double vgap);
+
 /// True when a `gnuplot` with the pngcairo terminal is on the PATH.
 bool GnuplotAvailable();
 
@@ -20,11 +53,13 @@ bool RunGnuplot(const std::string& dir, const std::string& name, const std::stri
 /// Training cost per iteration with a moving average (Figs. 3, 7), from training-curve.csv
 /// (iteration, batch mean, moving average over `window` iterations).
 std::string TrainingCurveScript(const std::string& title, int window);
-/// One test episode: states, fading and power per plant in three panels (Figs. 4, 8), from a
-/// trajectory CSV of `m` scalar-state plants named in `plants`.
+/// One test episode: states, fading and power per plant in three aligned panels (Figs. 4, 8), from
+/// a trajectory CSV of `m` scalar-state plants named in `plants`; plant i in SeriesStyle(i), the
+/// plants' key once, right of the panels.
 std::string EpisodeScript(const std::string& trajectory_csv, const std::vector<std::string>& plants, int state_dim_of_first,
                           const std::string& title);
-/// The states of one episode under each policy, one panel per policy (Fig. 9).
+/// The states of one episode under each policy, one aligned panel per policy (Fig. 9), plant i in
+/// SeriesStyle(i), the key once.
 std::string StatesByPolicyScript(const std::vector<std::string>& trajectory_csvs, const std::vector<std::string>& titles,
                                  const std::vector<std::string>& plants);
 /// Power given to plant 1 over a grid of its state and fading (Fig. 5), from slice.csv
