@@ -10,6 +10,8 @@
 #include "wcs/app/cli.h"
 #include "wcs/common/allocator.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/dp_table.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/version.h"
 
 namespace {
@@ -48,6 +50,8 @@ std::string Bounded(const std::string& msg) {
 namespace wcs::app {
 
 int Main(int argc, char** argv) {
+  // Policies whose factories read files (formats) are registered here, above the libraries.
+  formats::RegisterDpPolicy(rl::PolicyRegistry::Global());
   const std::string first = argc > 1 ? argv[1] : "";
   if (argc < 2 || first == "--help" || first == "-h" || first == "help") {
     PrintHelp();

@@ -59,6 +59,7 @@ std::vector<int> ParseSizes(const std::string& flag, const std::string& text) {
 std::string PolicyNamesHelp() {
   std::string s;
   for (const std::string& name : rl::PolicyRegistry::Global().Names()) s += (s.empty() ? "" : ", ") + name;
+  for (const std::string& name : rl::PolicyRegistry::Global().ArgumentNames()) s += (s.empty() ? "" : ", ") + name;
   return s;
 }
 

@@ -12,6 +12,7 @@
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
+#include "wcs/formats/dp_table.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
@@ -77,6 +78,7 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
+  formats::CheckDpHorizons(names, so.horizon);  // a dp:FILE table is made for one horizon
   if (!stats_flags.reference.empty()) {  // checked before any work
     std::vector<std::string> all = names;
     if (learned) all.insert(all.begin(), learned->name());

@@ -12,6 +12,7 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "wcs/common/check.h"
+#include "wcs/formats/dp_table.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
@@ -73,6 +74,7 @@ int RunSimulate(const Args& args) {
   so.seed = system.spec().seed;
   so.threads = threads;
   so.record_trajectory = vm.count("out") > 0;
+  formats::CheckDpHorizons(names, so.horizon);  // a dp:FILE table is made for one horizon
   // Locked for the run; written into a staging folder beside --out, put in place at the end.
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);

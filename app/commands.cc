@@ -13,6 +13,7 @@ const std::vector<Command>& Commands() {
       {"scenario", "scenario check: validate a scenario (base files, --set) and print it resolved", &RunScenario},
       {"sweep", "run a scenario over a grid of parameters and seeds (resumable, shards, MPI)", &RunSweep},
       {"linearisation-study", "nonlinear vs linearised closed loops over initial-state amplitudes, and the learning cross-check", &RunLinearisationStudy},
+      {"dp", "the exact dynamic-programming optimum and policy for 1 or 2 scalar plants, with its error bound", &RunDp},
   };
   return commands;
 }

@@ -24,6 +24,7 @@ int RunBench(const Args& args);
 int RunScenario(const Args& args);
 int RunSweep(const Args& args);
 int RunLinearisationStudy(const Args& args);
+int RunDp(const Args& args);
 
 /// Every command, in the order `wcs --help` lists them.
 const std::vector<Command>& Commands();

@@ -15,7 +15,7 @@ const PolicyEvaluation* Evaluation::Find(const std::string& name) const {
 int ReferenceIndex(const std::vector<std::string>& names, const std::string& reference) {
   const std::string wanted = reference.empty() ? "control-aware" : reference;
   for (std::size_t k = 0; k < names.size(); ++k)
-    if (names[k] == wanted) return static_cast<int>(k);
+    if (names[k] == wanted || PolicyResultName(names[k]) == wanted) return static_cast<int>(k);
   WCS_REQUIRE(reference.empty(), "--reference: expected one of the evaluated policies, got '" << reference << "'");
   return 0;
 }

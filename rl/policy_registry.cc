@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
 
 #include "wcs/common/check.h"
 #include "wcs/policy/baselines.h"
+#include "wcs/policy/dp_policy.h"
 
 namespace wcs::rl {
 
@@ -23,6 +26,28 @@ bool ValidName(const std::string& name) {
   });
 }
 
+// "0.1/0.5" -> (0.1, 0.5): m powers >= 0 summing to at most p_max (to rounding).
+Vector ParseFixedPowers(const System& s, const std::string& arg) {
+  std::vector<double> v;
+  std::size_t pos = 0;
+  bool ok = true;
+  while (ok && pos <= arg.size()) {
+    const std::size_t end = std::min(arg.find('/', pos), arg.size());
+    const std::string item = arg.substr(pos, end - pos);
+    char* stop = nullptr;
+    const double x = std::strtod(item.c_str(), &stop);
+    ok = !item.empty() && stop == item.c_str() + item.size() && std::isfinite(x) && x >= 0;
+    v.push_back(x);
+    pos = end + 1;
+  }
+  double sum = 0;
+  for (double x : v) sum += x;
+  WCS_REQUIRE(ok && static_cast<int>(v.size()) == s.m() && sum <= s.spec().p_max * (1 + 1e-12),
+              "--policy fixed:" << arg << ": expected " << s.m() << " powers >= 0 separated by '/', summing to at most p_max = "
+                                << s.spec().p_max);
+  return Eigen::Map<const Vector>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
 void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("equal", "p_max / m to every plant", [](const System& s) {
     return std::make_unique<policy::EqualPolicy>(s.layout());
@@ -31,6 +56,10 @@ void RegisterBuiltins(PolicyRegistry& r) {
              [](const System& s) { return std::make_unique<policy::ControlAwarePolicy>(s.layout()); });
   r.Register("myopic-optimal", "model-based water-filling of the one-step expected cost reduction",
              [](const System& s) { return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s)); });
+  r.RegisterWithArgument("fixed", "the constant powers P1/P2/... (one per plant, sum at most p_max)",
+                         [](const System& s, const std::string& arg) {
+                           return std::make_unique<policy::FixedPolicy>(ParseFixedPowers(s, arg));
+                         });
 }
 
 }  // namespace
@@ -51,20 +80,44 @@ void PolicyRegistry::Register(const std::string& name, const std::string& summar
   WCS_REQUIRE(factory != nullptr, "policy '" << name << "': no factory");
   std::lock_guard<std::mutex> lock(mutex_);
   for (const Entry& e : entries_) WCS_REQUIRE(e.name != name, "policy '" << name << "' is registered already");
-  entries_.push_back({name, summary, std::move(factory)});
+  entries_.push_back({name, summary, std::move(factory), nullptr});
+}
+
+void PolicyRegistry::RegisterWithArgument(const std::string& name, const std::string& summary,
+                                          PolicyFactoryWithArgument factory) {
+  WCS_REQUIRE(ValidName(name), "policy name '" << name
+                                                << "': expected 1 to 64 letters, digits, '-', '_', '.' or '+'");
+  WCS_REQUIRE(name != "learned", "policy name 'learned' is reserved for trained policies (--policy-file)");
+  WCS_REQUIRE(factory != nullptr, "policy '" << name << "': no factory");
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const Entry& e : entries_) WCS_REQUIRE(e.name != name, "policy '" << name << "' is registered already");
+  entries_.push_back({name, summary, nullptr, std::move(factory)});
 }
 
 bool PolicyRegistry::Contains(const std::string& name) const {
+  const std::size_t colon = name.find(':');
+  const std::string base = name.substr(0, colon);
+  const bool with_argument = colon != std::string::npos;
+  if (with_argument && colon + 1 == name.size()) return false;
   std::lock_guard<std::mutex> lock(mutex_);
   for (const Entry& e : entries_)
-    if (e.name == name) return true;
+    if (e.name == base) return with_argument ? e.argument_factory != nullptr : e.factory != nullptr;
   return false;
 }
 
 std::vector<std::string> PolicyRegistry::Names() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::string> names;
-  for (const Entry& e : entries_) names.push_back(e.name);
+  for (const Entry& e : entries_)
+    if (e.factory) names.push_back(e.name);
+  return names;
+}
+
+std::vector<std::string> PolicyRegistry::ArgumentNames() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> names;
+  for (const Entry& e : entries_)
+    if (e.argument_factory) names.push_back(e.name + ":ARG");
   return names;
 }
 
@@ -76,16 +129,33 @@ std::string PolicyRegistry::Summary(const std::string& name) const {
 }
 
 std::unique_ptr<policy::AllocationPolicy> PolicyRegistry::Make(const std::string& name, const System& system) const {
+  const std::size_t colon = name.find(':');
+  const std::string base = name.substr(0, colon);
   PolicyFactory factory;
+  PolicyFactoryWithArgument argument_factory;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const Entry& e : entries_)
-      if (e.name == name) factory = e.factory;
+      if (e.name == base) {
+        factory = e.factory;
+        argument_factory = e.argument_factory;
+      }
   }
-  if (!factory) throw InputError("unknown policy '" + name + "': expected one of " + Join(Names()));
-  std::unique_ptr<policy::AllocationPolicy> p = factory(system);
+  std::unique_ptr<policy::AllocationPolicy> p;
+  if (colon == std::string::npos) {
+    if (!factory) {
+      if (argument_factory) throw InputError("policy '" + name + "': expected " + name + ":ARGUMENT");
+      throw InputError("unknown policy '" + name + "': expected one of " + Join(Names()));
+    }
+    p = factory(system);
+  } else {
+    if (!argument_factory || colon + 1 == name.size())
+      throw InputError("unknown policy '" + name + "': expected one of " + Join(Names()) +
+                       (ArgumentNames().empty() ? "" : ", " + Join(ArgumentNames())));
+    p = argument_factory(system, name.substr(colon + 1));
+  }
   WCS_CHECK(p != nullptr, "policy '" << name << "': the factory returned no policy");
-  WCS_CHECK(p->name() == name, "policy registered as '" << name << "' reports the name '" << p->name() << "'");
+  WCS_CHECK(p->name() == base, "policy registered as '" << base << "' reports the name '" << p->name() << "'");
   return p;
 }
 
@@ -102,23 +172,29 @@ policy::MyopicGain MakeMyopicGain(const System& system) {
   return policy::MyopicGain(system.layout(), std::move(plants));
 }
 
+std::string PolicyResultName(const std::string& name) { return name.substr(0, name.find(':')); }
+
 std::vector<std::string> ParsePolicyList(const std::string& flag, const std::string& list,
                                          const PolicyRegistry& registry) {
   std::vector<std::string> names;
   std::string cur;
   auto add = [&] {
+    while (!cur.empty() && cur.back() == ' ') cur.pop_back();
     WCS_REQUIRE(!cur.empty(), flag << ": expected a comma-separated list of policies (" << Join(registry.Names())
                                    << "), got an empty entry in '" << list << "'");
-    WCS_REQUIRE(registry.Contains(cur),
-                flag << ": unknown policy '" << cur << "', expected one of " << Join(registry.Names()));
-    WCS_REQUIRE(std::find(names.begin(), names.end(), cur) == names.end(),
-                flag << ": policy '" << cur << "' is listed twice");
+    std::vector<std::string> known = registry.Names(), with_argument = registry.ArgumentNames();
+    known.insert(known.end(), with_argument.begin(), with_argument.end());
+    WCS_REQUIRE(registry.Contains(cur), flag << ": unknown policy '" << cur << "', expected one of " << Join(known));
+    for (const std::string& n : names)
+      WCS_REQUIRE(PolicyResultName(n) != PolicyResultName(cur),
+                  flag << ": policy '" << PolicyResultName(cur) << "' is listed twice");
     names.push_back(cur);
     cur.clear();
   };
+  // After NAME: the rest of the entry (up to the next ',') is the argument, spaces kept.
   for (char c : list) {
     if (c == ',') add();
-    else if (c != ' ') cur += c;
+    else if (c != ' ' || cur.find(':') != std::string::npos) cur += c;
   }
   add();
   return names;

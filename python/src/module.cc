@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "wcs/common/check.h"
+#include "wcs/formats/dp_table.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
@@ -586,6 +587,7 @@ PYBIND11_MODULE(_core, m) {
   namespace rl = wcs::rl;
   m.doc() = "wcs C++ core (see the wcs package and docs/python.md)";
   m.attr("__version__") = WCS_VERSION;
+  wcs::formats::RegisterDpPolicy(rl::PolicyRegistry::Global());  // "dp:FILE", as on the command line
 
   // wcs.InputError (a ValueError) and wcs.NumericalError (a RuntimeError) are defined in Python;
   // the package registers them here so that the library's errors arrive as those types.

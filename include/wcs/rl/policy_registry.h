@@ -19,6 +19,10 @@ namespace wcs::rl {
 /// from several threads at once for different systems; the policy it returns must report the
 /// name it was registered under.
 using PolicyFactory = std::function<std::unique_ptr<policy::AllocationPolicy>(const System& system)>;
+/// Makes a policy that takes an argument, used as NAME:ARGUMENT (dp:FILE); the policy it returns
+/// must report NAME.
+using PolicyFactoryWithArgument =
+    std::function<std::unique_ptr<policy::AllocationPolicy>(const System& system, const std::string& argument)>;
 
 class PolicyRegistry {
  public:
@@ -32,10 +36,18 @@ class PolicyRegistry {
   /// letters, digits and '-', '_', '.', '+', not "learned" (the name of trained policies), not one
   /// already registered. Throws wcs::InputError otherwise.
   void Register(const std::string& name, const std::string& summary, PolicyFactory factory);
+  /// Adds a policy used as NAME:ARGUMENT (everything after the first ':' is the argument, e.g. a
+  /// file name); same rules for `name`. Not listed by Names(), but by ArgumentNames().
+  void RegisterWithArgument(const std::string& name, const std::string& summary, PolicyFactoryWithArgument factory);
 
+  /// True for a registered name, and for NAME:ARGUMENT with NAME registered with an argument and a
+  /// non-empty ARGUMENT.
   bool Contains(const std::string& name) const;
-  /// Names in registration order (the built-ins first in Global()).
+  /// Names in registration order (the built-ins first in Global()), without the policies that take
+  /// an argument.
   std::vector<std::string> Names() const;
+  /// The policies that take an argument, as "NAME:ARG" for help texts.
+  std::vector<std::string> ArgumentNames() const;
   /// The one-line description given at registration.
   std::string Summary(const std::string& name) const;
   /// Makes the policy `name` for `system`; throws wcs::InputError naming the registered policies
@@ -46,6 +58,7 @@ class PolicyRegistry {
   struct Entry {
     std::string name, summary;
     PolicyFactory factory;
+    PolicyFactoryWithArgument argument_factory;
   };
   mutable std::mutex mutex_;
   std::vector<Entry> entries_;
@@ -61,8 +74,12 @@ std::unique_ptr<policy::AllocationPolicy> MakePolicy(const std::string& name, co
 /// gains and stage costs (policy::MyopicGain).
 policy::MyopicGain MakeMyopicGain(const System& system);
 
-/// Splits "a,b,c" (spaces ignored) into policy names, each registered in `registry` and none
-/// twice; throws wcs::InputError naming `flag` and the offending entry.
+/// The name a policy listed as `name` reports its results under: NAME for NAME:ARGUMENT.
+std::string PolicyResultName(const std::string& name);
+
+/// Splits "a,b,c" (spaces ignored) into policy names, each registered in `registry` (or
+/// NAME:ARGUMENT) and none twice (by PolicyResultName); throws wcs::InputError naming `flag` and
+/// the offending entry.
 std::vector<std::string> ParsePolicyList(const std::string& flag, const std::string& list,
                                          const PolicyRegistry& registry = PolicyRegistry::Global());
 
