@@ -7,6 +7,7 @@
 #include <cmath>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -189,6 +190,15 @@ int RunLinearisationStudy(const Args& args) {
     job_lin.learner = learner;
   }
   formats::CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png"}, vm.count("force") > 0);
+  // Locked for the run; written into a staging folder beside --out and put in place in one step
+  // (docs/reliability.md), once for the study and once more with the cross-check.
+  formats::OutputDirectory out(out_dir, /*staged=*/true);
+  // An earlier run's cross-check is not part of this run's result.
+  const auto drop_crosscheck = [&] {
+    std::error_code ec;
+    for (const char* f : {"crosscheck.csv", "train-linearised", "train-nonlinear"}) std::filesystem::remove_all(out.path() + "/" + f, ec);
+  };
+  drop_crosscheck();
 
   config.system = &system;
   config.policy = study_policy.get();
@@ -210,11 +220,15 @@ int RunLinearisationStudy(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
   studies::LinearisationStudyResult result = studies::RunLinearisationStudy(study_only, progress);
   const double study_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  studies::WriteLinearisationStudy(out_dir, study_only, &result);
+  studies::WriteLinearisationStudy(out.path(), study_only, &result);
+  out.Commit();
   if (crosscheck) {
     progress("linearisation-study: study results written to " + out_dir);
     studies::RunCrossCheck(config, study_seconds, &result, progress);
-    studies::WriteLinearisationStudy(out_dir, config, &result);
+    out.Stage();
+    drop_crosscheck();
+    studies::WriteLinearisationStudy(out.path(), config, &result);
+    out.Commit();
   }
   if (!result.figure)
     std::fprintf(stderr, "linearisation-study: gnuplot (pngcairo) not found, figure skipped; its data is in %s\n", out_dir.c_str());

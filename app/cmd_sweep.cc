@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -51,8 +53,38 @@ Shard ParseShard(const std::string& text) {
   return s;
 }
 
+// The locks of a sweep run (docs/reliability.md, "Locks"): the whole sweep holds
+// PARENT/.NAME.lock exclusively; shard i/N holds it shared and PARENT/.NAME.shard-i-of-N.lock
+// exclusively, so the shards of one sweep run side by side while a second run of the same work
+// (the whole sweep, or the same shard) is refused at once.
+struct SweepLocks {
+  std::unique_ptr<formats::FileLock> folder, shard;
+};
+
+SweepLocks LockSweep(const std::string& dir, const Shard& shard) {
+  formats::EnsureDirectory(std::filesystem::path(formats::BesidePath(dir, "")).parent_path().string());
+  const bool sharded = shard.count > 1;
+  auto busy = [&](const std::string& lock, const std::string& what) {
+    return InputError("--out: '" + dir + "' is in use by another wcs sweep run" + what + " (it holds the lock " + lock +
+                      "); wait for it to end or choose another --out");
+  };
+  SweepLocks locks;
+  const std::string folder = formats::BesidePath(dir, ".lock");
+  locks.folder = std::make_unique<formats::FileLock>(
+      folder, sharded ? formats::FileLock::Mode::kShared : formats::FileLock::Mode::kExclusive, /*wait=*/false);
+  if (!locks.folder->held()) throw busy(folder, "");
+  if (sharded) {
+    const std::string name = std::to_string(shard.index) + "-of-" + std::to_string(shard.count);
+    const std::string lock = formats::BesidePath(dir, ".shard-" + name + ".lock");
+    locks.shard = std::make_unique<formats::FileLock>(lock, formats::FileLock::Mode::kExclusive, /*wait=*/false);
+    if (!locks.shard->held()) throw busy(lock, " of shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count));
+  }
+  return locks;
+}
+
 int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
              bool quiet, bool figures) {
+  const SweepLocks locks = LockSweep(dir, shard);
   studies::LocalSweepOptions o;
   o.shard = shard.index;
   o.shards = shard.count;
@@ -113,8 +145,10 @@ int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& 
 
   // Rank 0 prepares the folder; everyone learns whether that worked.
   std::string error;
+  SweepLocks locks;  // held by rank 0, the one that writes the folder
   if (rank == 0) {
     try {
+      locks = LockSweep(dir, shard);
       studies::PrepareSweepDirectory(dir, plan, force);
     } catch (const InputError& e) {
       error = e.what();

@@ -120,26 +120,36 @@ int RunTrain(const Args& args) {
   WCS_REQUIRE(checkpoint_every >= 0 && checkpoint_every <= 10000000, "--checkpoint-every must be in [0, 1e7], got " << checkpoint_every);
   WCS_REQUIRE(max_bad_steps >= 0 && max_bad_steps <= 10000000, "--max-bad-steps must be in [0, 1e7], got " << max_bad_steps);
   const bool resume = vm.count("resume") > 0;
-  bool from_start = false;  // --resume of a run that wrote no checkpoint yet
-  formats::TrainCheckpoint checkpoint;
+  namespace fs = std::filesystem;
+  std::error_code ec;
   if (resume) {
     WCS_REQUIRE(!vm.count("force"), "--resume and --force exclude each other (--force starts over)");
     WCS_REQUIRE(!vm.count("out") || out_dir == resume_dir, "--out: expected the --resume directory '" << resume_dir << "' or nothing, got '" << out_dir << "'");
     out_dir = resume_dir;
-    // A run killed before its first checkpoint left DIR/scenario.yaml (written first) and no
-    // checkpoint: it is started from the beginning, which gives the bytes of an uninterrupted run.
-    std::error_code ec;
-    from_start = !std::filesystem::exists(formats::CheckpointPath(resume_dir), ec) &&
-                 std::filesystem::exists(resume_dir + "/scenario.yaml", ec) &&
-                 !std::filesystem::exists(resume_dir + "/policy.json", ec);
-    if (!from_start) checkpoint = formats::ReadCheckpoint(resume_dir);
-    if (scenario_path.empty()) scenario_path = resume_dir + "/scenario.yaml";
   } else {
     WCS_REQUIRE(vm.count("scenario"), "the option '--scenario' is required but missing");
     WCS_REQUIRE(vm.count("out"), "the option '--out' is required but missing");
-    WCS_REQUIRE(vm.count("force") || !std::filesystem::exists(formats::CheckpointPath(out_dir)),
-                "--out: '" << out_dir << "' holds an interrupted run (checkpoint.json): continue it with --resume " << out_dir
-                           << " or start over with --force");
+  }
+  // The run's state while it goes (scenario.yaml, checkpoint.json, train.csv so far) lives in
+  // PARENT/.NAME.resume beside --out, which is written only at the end, in one step: --out holds
+  // the whole earlier result or the whole new one (docs/reliability.md).
+  const std::string work = formats::BesidePath(out_dir, ".resume");
+  // A run folder of wcs 0.1 kept its state in --out itself; it is resumed from there.
+  const bool legacy = !fs::exists(work, ec) && (fs::exists(formats::CheckpointPath(out_dir), ec) ||
+                                                (fs::exists(out_dir + "/scenario.yaml", ec) && !fs::exists(out_dir + "/policy.json", ec)));
+  const std::string state = legacy ? out_dir : work;  // where an interrupted run's state is read
+  bool from_start = false;  // --resume of a run that wrote no checkpoint yet
+  formats::TrainCheckpoint checkpoint;
+  if (resume) {
+    // A run killed before its first checkpoint left scenario.yaml (written first) and no
+    // checkpoint: it is started from the beginning, which gives the bytes of an uninterrupted run.
+    from_start = !fs::exists(formats::CheckpointPath(state), ec) && fs::exists(state + "/scenario.yaml", ec);
+    if (!from_start) checkpoint = formats::ReadCheckpoint(state);
+    if (scenario_path.empty()) scenario_path = state + "/scenario.yaml";
+  } else {
+    WCS_REQUIRE(vm.count("force") || !(fs::exists(formats::CheckpointPath(state), ec) || fs::exists(work + "/scenario.yaml", ec)),
+                "--out: '" << out_dir << "' holds an interrupted run (" << formats::CheckpointPath(state)
+                           << "): continue it with --resume " << out_dir << " or start over with --force");
     formats::CheckOutputDirectory(out_dir, kRunFiles, vm.count("force") > 0);
   }
 
@@ -149,36 +159,46 @@ int RunTrain(const Args& args) {
   job.learner = learner_flags.Resolve(job.scenario, vm, /*paper_pretrain=*/true);
   job.learner.train.threads = threads;
   job.learner.train.seed = job.scenario.spec.seed;
-  job.checkpoint_dir = out_dir;
+  job.checkpoint_dir = work;
   job.checkpoint_every = static_cast<int>(checkpoint_every);
   job.max_bad_steps = static_cast<int>(max_bad_steps);
   job.stop_requested = [] { return g_stop_signal != 0; };
   studies::CheckTrainJob(job);  // sizes and memory, before anything is written
   // One run per --out at a time: a second train into it is refused while this one runs.
-  const formats::OutputDirectory lock(out_dir, /*staged=*/false);
+  const formats::OutputDirectory lock(out_dir, formats::OutputOptions{/*staged=*/false, /*lock=*/true, /*keep_files=*/true});
   if (resume && from_start) {
-    const std::string written = formats::ReadTextFile(resume_dir + "/scenario.yaml");
+    const std::string written = formats::ReadTextFile(state + "/scenario.yaml");
     const std::string diff = formats::FirstDifference(written, studies::TrainConfiguration(job));
-    WCS_REQUIRE(diff.empty(), "--resume: " << resume_dir << "/scenario.yaml (a run stopped before its first checkpoint) was made with "
+    WCS_REQUIRE(diff.empty(), "--resume: " << state << "/scenario.yaml (a run stopped before its first checkpoint) was made with "
                                            "another scenario or other learner flags (first difference: "
                                         << diff << "); resume with the original scenario and flags, or start over with --force");
   }
   if (resume && !from_start) {
-    studies::CheckResumable(job, checkpoint, resume_dir);
+    studies::CheckResumable(job, checkpoint, state);
     job.resume = &checkpoint;
-    // A run killed while writing leaves its temporary files (NAME.tmp.PID) behind; the resumed
-    // run owns the directory and rewrites every file, so they go.
-    std::error_code ec;
-    for (const auto& entry : std::filesystem::directory_iterator(resume_dir, ec))
-      if (entry.is_regular_file(ec) && entry.path().filename().string().find(".tmp.") != std::string::npos)
-        std::filesystem::remove(entry.path(), ec);
-  } else {
-    // The resolved scenario first: it is what --resume DIR loads when no scenario is given.
-    formats::EnsureDirectory(out_dir);
-    std::error_code ec;
-    std::filesystem::remove(formats::CheckpointPath(out_dir), ec);  // an old run's (with --force)
-    formats::WriteFileAtomic(out_dir + "/scenario.yaml", studies::TrainConfiguration(job));
   }
+  // A failure before the first checkpoint leaves nothing to resume: the state folder goes.
+  struct DropEmptyState {
+    const std::string& work;
+    bool keep = false;
+    ~DropEmptyState() {
+      std::error_code e;
+      if (!keep && !fs::exists(formats::CheckpointPath(work), e)) fs::remove_all(work, e);
+    }
+  } drop{work};
+  if (!resume || legacy) fs::remove_all(work, ec);  // an old interrupted run's (with --force); a 0.1 run's state is copied in
+  formats::EnsureDirectory(work);
+  // A run killed while writing leaves its temporary files (NAME.tmp.PID) behind; this run owns
+  // the folder and rewrites every file, so they go.
+  for (const auto& entry : fs::directory_iterator(work, ec))
+    if (entry.is_regular_file(ec) && entry.path().filename().string().find(".tmp.") != std::string::npos) fs::remove(entry.path(), ec);
+  if (legacy && resume && !from_start && fs::exists(out_dir + "/train.csv", ec))
+    formats::WriteFileAtomic(work + "/train.csv", formats::ReadTextFile(out_dir + "/train.csv"));
+  if (!resume || from_start || legacy) {
+    // The resolved scenario first: it is what --resume DIR loads when no scenario is given.
+    formats::WriteFileAtomic(work + "/scenario.yaml", studies::TrainConfiguration(job));
+  }
+  if (legacy && resume && !from_start) formats::WriteCheckpoint(work, checkpoint);
 
   Progress progress(job.learner.train.iterations, vm.count("quiet") > 0);
   studies::TrainResult result;
@@ -190,13 +210,21 @@ int RunTrain(const Args& args) {
       const int sig = g_stop_signal;
       std::fprintf(stderr, "\nwcs train: stopped by %s after %d of %d iterations; checkpoint in %s; continue with: wcs train --resume %s\n",
                    sig == SIGINT ? "SIGINT" : "SIGTERM", stopped.iterations_done, job.learner.train.iterations,
-                   formats::CheckpointPath(out_dir).c_str(), out_dir.c_str());
+                   formats::CheckpointPath(work).c_str(), out_dir.c_str());
+      drop.keep = true;
       return 128 + sig;  // the shell's convention for "ended by this signal"
     }
   }
-  studies::WriteTrainOutputs(out_dir, job, result);
-  std::error_code ec;
-  std::filesystem::remove(formats::CheckpointPath(out_dir), ec);  // the run is complete: policy.json is its result
+  {
+    // The results in a staging folder beside --out, put in place in one step; then the state
+    // folder goes (a kill in between leaves it: a resume recomputes the same bytes).
+    formats::OutputDirectory out(out_dir, formats::OutputOptions{/*staged=*/true, /*lock=*/false, /*keep_files=*/true});
+    fs::remove(formats::CheckpointPath(out.path()), ec);  // a 0.1 run's, or one of an earlier run
+    studies::WriteTrainOutputs(out.path(), job, result);
+    out.Commit();
+  }
+  drop.keep = true;
+  fs::remove_all(work, ec);
   if (!vm.count("quiet"))
     std::printf("trained %d iterations x %d episodes x %d steps in %.1f s; final mean training cost %.6g\nresults in %s\n",
                 job.learner.train.iterations, result.episodes, result.horizon, result.seconds,

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -21,20 +22,80 @@
 
 namespace wcs::formats {
 
+namespace {
+
+// Staging folders and the output folders they stand for (DisplayPath), of every OutputDirectory
+// alive in this process (a sweep stages several runs at once, one per job).
+std::mutex g_staging_mutex;
+std::vector<std::pair<std::string, std::string>> g_staging;
+
+void Register(const std::string& staging, const std::string& dir) {
+  const std::lock_guard<std::mutex> lock(g_staging_mutex);
+  g_staging.emplace_back(staging, dir);
+}
+
+void Unregister(const std::string& staging) {
+  const std::lock_guard<std::mutex> lock(g_staging_mutex);
+  for (auto it = g_staging.begin(); it != g_staging.end(); ++it)
+    if (it->first == staging) {
+      g_staging.erase(it);
+      return;
+    }
+}
+
+// Errors of the machine rather than of the input: a full disk, a quota, a size limit, I/O.
+bool IsResourceError(int error) {
+  return error == ENOSPC || error == EDQUOT || error == EFBIG || error == EIO || error == ENOMEM || error == EMLINK;
+}
+
+// Writes all of `content` to `fd`; false with errno set on failure.
+bool WriteAll(int fd, const std::string& content) {
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return false;
+    if (n == 0) {
+      errno = ENOSPC;
+      return false;
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
+WriteError::WriteError(const std::string& action, const std::string& path, int error)
+    : std::runtime_error("cannot " + action + " " + DisplayPath(path) + ": " + std::strerror(error)), error_(error) {}
+
+std::string DisplayPath(const std::string& path) {
+  const std::lock_guard<std::mutex> lock(g_staging_mutex);
+  for (const auto& [staging, dir] : g_staging)
+    if (path.size() > staging.size() && path.compare(0, staging.size(), staging) == 0 && path[staging.size()] == '/')
+      return dir + path.substr(staging.size());
+  return path;
+}
+
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
-  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
-                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw WriteError("write", path, errno);
+  // Every step's return value: a full disk shows in write, fsync or close (NFS reports at close).
+  bool ok = WriteAll(fd, content);
+  int error = errno;
+  if (ok && ::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) ok = false, error = errno;
+  if (::close(fd) != 0 && ok && errno != EINTR) ok = false, error = errno;
+  if (!ok) {
+    ::unlink(tmp.c_str());
+    throw WriteError("write", path, error);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
+    error = errno;
+    ::unlink(tmp.c_str());
+    throw WriteError("write (rename into place)", path, error);
   }
 }
 
@@ -108,6 +169,7 @@ void EnsureDirectory(const std::string& dir) {
     return;
   }
   fs::create_directories(dir, ec);
+  if (ec && IsResourceError(ec.value())) throw WriteError("create directory", dir, ec.value());
   WCS_REQUIRE(!ec, "--out: cannot create directory '" << dir << "': " << ec.message());
 }
 
@@ -128,78 +190,131 @@ void CheckOutputDirectory(const std::string& dir, const std::vector<std::string>
                 "--out: '" << dir << "' already holds " << f << " from an earlier run; pass --force to overwrite it");
 }
 
-OutputDirectory::OutputDirectory(std::string dir, bool staged) : dir_(std::move(dir)), staged_(staged) {
+std::string BesidePath(const std::string& dir, const std::string& suffix) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::path target(dir_);
+  fs::path target(dir);
   while (!target.empty() && !target.has_filename()) target = target.parent_path();  // "out/" -> "out"
   const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  const std::string name = target.filename().string();
-  fs::create_directories(parent, ec);
-  WCS_REQUIRE(!ec, "--out: cannot create directory '" << parent.string() << "': " << ec.message());
-  const std::string lock = (parent / ("." + name + ".lock")).string();
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  WCS_REQUIRE(lock_fd_ >= 0, "--out: cannot create the lock file " << lock << ": " << std::strerror(errno));
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    throw InputError("--out: '" + dir_ + "' is in use by another wcs run (it holds the lock " + lock +
-                     "); wait for it to end or choose another --out");
-  }
-  if (!staged_) {
-    EnsureDirectory(dir_);
-    return;
-  }
-  staging_ = (parent / ("." + name + ".tmp-" + std::to_string(::getpid()))).string();
-  fs::remove_all(staging_, ec);  // a stale one of a killed run with this pid
-  if (fs::is_directory(dir_, ec)) {
-    fs::copy(dir_, staging_, fs::copy_options::recursive | fs::copy_options::create_hard_links, ec);
-    if (ec) {
-      fs::remove_all(staging_, ec);
-      fs::copy(dir_, staging_, fs::copy_options::recursive, ec);
-    }
-    WCS_REQUIRE(!ec, "--out: cannot stage the outputs beside '" << dir_ << "' in " << staging_ << ": " << ec.message());
-  } else {
-    fs::create_directory(staging_, ec);
-    WCS_REQUIRE(!ec, "--out: cannot create " << staging_ << ": " << ec.message());
-  }
+  return (parent / ("." + target.filename().string() + suffix)).string();
 }
 
-OutputDirectory::~OutputDirectory() {
-  if (staged_ && !committed_) {
-    std::error_code ec;
-    std::filesystem::remove_all(staging_, ec);
+FileLock::FileLock(const std::string& path, Mode mode, bool wait) : path_(path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0 && IsResourceError(errno)) throw WriteError("create the lock file", path, errno);
+  WCS_REQUIRE(fd >= 0, "cannot create the lock file " << path << ": " << std::strerror(errno));
+  const int op = (mode == Mode::kExclusive ? LOCK_EX : LOCK_SH) | (wait ? 0 : LOCK_NB);
+  int r;
+  while ((r = ::flock(fd, op)) != 0 && errno == EINTR) {
   }
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+  if (r != 0 && errno != EWOULDBLOCK) {
+    // A file system without locks (some cluster file systems mounted without flock): the run
+    // goes on unprotected, and says so.
+    std::fprintf(stderr, "wcs: warning: cannot lock %s (%s); runs into this folder are not kept apart\n", path.c_str(),
+                 std::strerror(errno));
+    r = 0;
+  }
+  if (r != 0) {
+    ::close(fd);
+    return;  // held() is false
+  }
+  fd_ = fd;
 }
 
-void OutputDirectory::Commit() {
-  if (!staged_ || committed_) return;
+FileLock::~FileLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
+
+OutputDirectory::OutputDirectory(std::string dir, const OutputOptions& options) : dir_(std::move(dir)), options_(options) {
   namespace fs = std::filesystem;
   std::error_code ec;
+  const fs::path parent = fs::path(BesidePath(dir_, "")).parent_path();
+  fs::create_directories(parent, ec);
+  if (ec && IsResourceError(ec.value())) throw WriteError("create directory", parent.string(), ec.value());
+  WCS_REQUIRE(!ec, "--out: cannot create directory '" << parent.string() << "': " << ec.message());
+  if (options_.lock) {
+    const std::string lock = BesidePath(dir_, ".lock");
+    lock_ = std::make_unique<FileLock>(lock, FileLock::Mode::kExclusive, /*wait=*/false);
+    if (!lock_->held())
+      throw InputError("--out: '" + dir_ + "' is in use by another wcs run (it holds the lock " + lock +
+                       "); wait for it to end or choose another --out");
+  }
+  if (options_.staged) Stage();
+}
+
+void OutputDirectory::Stage() {
+  namespace fs = std::filesystem;
+  if (!staging_.empty()) return;
+  std::error_code ec;
+  // Stale staging folders of killed runs (.NAME.tmp-PID, .NAME.tmp-PID.old): the holder of the
+  // folder's lock is its only writer, so none of them is in use.
+  const std::string prefix = fs::path(BesidePath(dir_, ".tmp-")).filename().string();
+  const fs::path parent = fs::path(BesidePath(dir_, "")).parent_path();
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) == 0) {
+      std::error_code rm;
+      fs::remove_all(entry.path(), rm);
+    }
+  }
+  const std::string staging = BesidePath(dir_, ".tmp-" + std::to_string(::getpid()));
+  ec.clear();
+  auto fail = [&](const std::string& action, const std::string& path) {
+    const int error = ec.value();
+    std::error_code rm;
+    fs::remove_all(staging, rm);
+    if (IsResourceError(error)) throw WriteError(action, path, error);
+    throw InputError("--out: cannot " + action + " " + path + ": " + ec.message());
+  };
+  if (options_.keep_files && fs::is_directory(dir_, ec)) {
+    fs::copy(dir_, staging, fs::copy_options::recursive | fs::copy_options::create_hard_links, ec);
+    if (ec) {
+      std::error_code rm;
+      fs::remove_all(staging, rm);
+      ec.clear();
+      fs::copy(dir_, staging, fs::copy_options::recursive, ec);
+    }
+    if (ec) fail("stage the outputs of '" + dir_ + "' in", staging);
+  } else {
+    ec.clear();
+    fs::create_directory(staging, ec);
+    if (ec) fail("create directory", staging);
+  }
+  staging_ = staging;
+  Register(staging_, dir_);
+}
+
+void OutputDirectory::Discard() {
+  if (staging_.empty()) return;
+  Unregister(staging_);
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+  staging_.clear();
+}
+
+OutputDirectory::~OutputDirectory() { Discard(); }
+
+void OutputDirectory::Commit() {
+  if (staging_.empty()) return;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string staging = staging_;
   if (fs::exists(dir_, ec)) {
-    // One step: dir_ becomes the new folder, staging_ the old one.
-    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, dir_.c_str(), RENAME_EXCHANGE) != 0) {
+    // One step: dir_ becomes the new folder, staging the old one.
+    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir_.c_str(), RENAME_EXCHANGE) != 0) {
       // A file system without RENAME_EXCHANGE: two renames, the old folder moved aside first.
-      const std::string aside = staging_ + ".old";
-      if (std::rename(dir_.c_str(), aside.c_str()) != 0)
-        throw std::runtime_error("cannot replace " + dir_ + ": " + std::strerror(errno));
-      if (std::rename(staging_.c_str(), dir_.c_str()) != 0) {
+      const std::string aside = staging + ".old";
+      if (std::rename(dir_.c_str(), aside.c_str()) != 0) throw WriteError("replace", dir_, errno);
+      if (std::rename(staging.c_str(), dir_.c_str()) != 0) {
         const int error = errno;
         std::rename(aside.c_str(), dir_.c_str());
-        throw std::runtime_error("cannot rename " + staging_ + " to " + dir_ + ": " + std::strerror(error));
+        throw WriteError("rename the staged outputs into", dir_, error);
       }
       fs::remove_all(aside, ec);
-      committed_ = true;
-      return;
     }
-    committed_ = true;
-    fs::remove_all(staging_, ec);  // the old contents
-    return;
+  } else if (std::rename(staging.c_str(), dir_.c_str()) != 0) {
+    throw WriteError("rename the staged outputs into", dir_, errno);
   }
-  if (std::rename(staging_.c_str(), dir_.c_str()) != 0)
-    throw std::runtime_error("cannot rename " + staging_ + " to " + dir_ + ": " + std::strerror(errno));
-  committed_ = true;
+  Discard();  // after the exchange: the old contents
 }
 
 std::string FormatDouble(double v) {

@@ -54,6 +54,16 @@ SimulationResult Simulate(const System& system, const policy::AllocationPolicy& 
   return std::move(SimulateAll(system, {&policy}, options).front());
 }
 
+double SimulationMemoryBytes(const System& system, int num_policies, const SimulationOptions& options) {
+  // Per policy: three values per episode (17 bytes), the recorded trajectory, and per thread one
+  // environment of kChunk episodes.
+  const double N = options.episodes, T = options.horizon, m = system.m();
+  const double sd = system.state_dim(), in = system.input_dim();
+  const double trajectory = options.record_trajectory ? 8.0 * (T + 1.0) * (2 * sd + 4.0 * m + in + 1) : 0.0;
+  const double per_policy = 17.0 * N + trajectory + options.threads * 8.0 * kChunk * (4 * sd + 4.0 * m + in);
+  return num_policies * per_policy;
+}
+
 std::vector<SimulationResult> SimulateAll(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
                                           const SimulationOptions& options) {
   WCS_REQUIRE(options.episodes > 0, "episodes must be > 0, got " << options.episodes);
@@ -64,12 +74,8 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   const int P = static_cast<int>(policies.size());
   const double gamma = system.spec().discount;
   {
-    // Per policy: three values per episode, the recorded trajectory, and per thread one
-    // environment of kChunk episodes; checked before any of it is allocated.
-    const double sd = system.state_dim(), in = system.input_dim();
-    const double trajectory = options.record_trajectory ? 8.0 * (T + 1.0) * (2 * sd + 4.0 * m + in + 1) : 0.0;
-    const double per_policy = 17.0 * N + trajectory + options.threads * 8.0 * kChunk * (4 * sd + 4.0 * m + in);
-    RequireMemory(P * per_policy, "the simulation",
+    // Checked before any of it is allocated.
+    RequireMemory(SimulationMemoryBytes(system, P, options), "the simulation",
                   std::to_string(P) + " policies x " + std::to_string(N) + " episodes" +
                       (options.record_trajectory ? " and a trajectory of " + std::to_string(T) + " steps" : ""),
                   "lower test.episodes (--episodes), test.horizon (--horizon) or the number of policies");

@@ -29,6 +29,10 @@ bool GnuplotAvailable() {
 
 bool RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
   formats::WriteFileAtomic(dir + "/" + name + ".gp", script);
+  // gnuplot writes its outputs in place: in a staging folder they may be hard links to the
+  // earlier result's files (formats::OutputDirectory), which must stay as they were.
+  std::remove((dir + "/" + name + ".png").c_str());
+  std::remove((dir + "/" + name + ".gp.log").c_str());
   const std::string cmd = "cd '" + dir + "' && gnuplot '" + name + ".gp' 2>'" + name + ".gp.log' && rm -f '" + name + ".gp.log'";
   if (std::system(cmd.c_str()) == 0) return true;
   std::fprintf(stderr, "wcs: warning: gnuplot could not draw %s/%s.png (see %s.gp.log); the results are written\n", dir.c_str(),

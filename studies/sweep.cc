@@ -195,6 +195,10 @@ SweepPlan PlanSweep(const SweepSpec& spec) {
 bool InShard(const SweepRun& run, int shard, int shards) { return shards <= 1 || run.index % shards == shard; }
 
 void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool force) {
+  // Shards started together prepare one at a time: the first writes the folder, the others find
+  // its plan.
+  formats::EnsureDirectory(std::filesystem::path(formats::BesidePath(dir, "")).parent_path().string());
+  const formats::FileLock preparing(formats::BesidePath(dir, ".merge.lock"), formats::FileLock::Mode::kExclusive, /*wait=*/true);
   const std::string plan_path = dir + "/plan.json";
   const std::optional<std::string> old = formats::TryReadTextFile(plan_path, formats::kMaxSmallFileBytes);
   if (old) {
@@ -209,7 +213,11 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
       throw InputError(plan_path + ": this folder holds a different sweep (plan hash " + old_hash + ", this sweep " +
                        plan.hash + "); use a new --out, or --force to rerun every run whose inputs changed");
   }
-  formats::EnsureDirectory(dir);
+  // A new folder appears whole (sweep.yaml and plan.json) or not at all; in a folder that holds a
+  // plan already (--force), the two files are replaced one after the other, each atomically.
+  std::optional<formats::OutputDirectory> fresh;
+  if (!old) fresh.emplace(dir, formats::OutputOptions{/*staged=*/true, /*lock=*/false, /*keep_files=*/true});
+  const std::string target = fresh ? fresh->path() : dir;
   const SweepSpec& s = plan.spec;
   json j;
   j["wcs_version"] = WCS_VERSION;
@@ -237,8 +245,9 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
   for (const SweepRun& r : plan.runs)
     runs.push_back({{"index", r.index}, {"point", r.point}, {"seed", r.seed}, {"dir", r.dir}, {"hash", r.hash}});
   j["runs"] = runs;
-  formats::WriteFileAtomic(dir + "/sweep.yaml", formats::ReadTextFile(s.path, "the sweep file"));
-  formats::WriteFileAtomic(plan_path, j.dump(1) + "\n");
+  formats::WriteFileAtomic(target + "/sweep.yaml", formats::ReadTextFile(s.path, "the sweep file"));
+  formats::WriteFileAtomic(target + "/plan.json", j.dump(1) + "\n");
+  if (fresh) fresh->Commit();
 }
 
 bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::string& hash) {
@@ -253,6 +262,13 @@ bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::st
     return false;
   }
   if (!text) return false;
+  // The results beside it, also whole: a run folder is put in place in one step (ExecuteRun), so
+  // a missing or empty one was removed or damaged after.
+  for (const char* f : {"eval.csv", "evaluation.json"}) {
+    std::error_code ec;
+    const std::string path = dir + "/" + run_dir + "/" + f;
+    if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) == 0 || ec) return false;
+  }
   std::istringstream in(*text);
   std::string head, row, extra;
   if (!std::getline(in, head) || !std::getline(in, row) || std::getline(in, extra) || row.empty()) return false;
@@ -263,10 +279,13 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
   const auto start = std::chrono::steady_clock::now();
   const SweepSpec& s = plan.spec;
   const SweepPoint& p = s.points[static_cast<std::size_t>(run.point)];
-  const std::string out = dir + "/" + run.dir;
-  formats::EnsureDirectory(out);
-  std::remove((out + "/done").c_str());  // a marker of other inputs (after --force) is stale
-  std::remove((out + "/error.txt").c_str());
+  // The run is written into a staging folder beside its folder (runs/POINT/.seed-S.tmp-PID) and
+  // put in place in one step at the end, done marker included: a run folder is whole or absent
+  // (an older one, of other inputs after --force, stays until then). The sweep's lock makes
+  // this process the only writer of the run.
+  formats::EnsureDirectory(std::filesystem::path(dir + "/" + run.dir).parent_path().string());
+  formats::OutputDirectory staged(dir + "/" + run.dir, formats::OutputOptions{/*staged=*/true, /*lock=*/false, /*keep_files=*/false});
+  const std::string out = staged.path();
 
   formats::LoadedScenario sc = formats::LoadScenario(s.base, PointOverrides(s, p));
   sc.spec.seed = run.seed;
@@ -339,6 +358,7 @@ double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun&
   // Fault injection for the resume test (docs/sweeps.md): die between the results and the marker.
   if (const char* k = std::getenv(kCrashHook); k && std::to_string(run.index) == k) std::raise(SIGKILL);
   formats::WriteFileAtomic(out + "/done", run.hash + "\n");
+  staged.Commit();
   return seconds;
 }
 
@@ -428,6 +448,8 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
 
 int MergeSweep(const std::string& dir, bool figures) {
   const PlanFile pf = ReadPlan(dir);
+  // One merge at a time (shards finishing together, a --merge): each waits for the other.
+  const formats::FileLock merging(formats::BesidePath(dir, ".merge.lock"), formats::FileLock::Mode::kExclusive, /*wait=*/true);
   const std::vector<std::string> columns = pf.j.at("columns").get<std::vector<std::string>>();
   std::vector<std::string> header;
   for (const auto& c : columns) header.push_back(CsvField(c));

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "wcs/formats/output.h"
@@ -25,9 +26,13 @@ RunOutcome RunAndRecord(const std::string& dir, const SweepPlan& plan, const Swe
   RunOutcome o;
   try {
     o.seconds = ExecuteRun(dir, plan, run, threads);
+  } catch (const formats::WriteError& e) {
+    o.error = e.what();
+    o.write_failure = true;  // the disk, not the run: no error.txt (it could not be written either)
   } catch (const std::exception& e) {
     o.error = e.what();
     try {
+      formats::EnsureDirectory(dir + "/" + run.dir);
       formats::WriteFileAtomic(dir + "/" + run.dir + "/error.txt", o.error + "\n");
     } catch (const std::exception&) {
     }
@@ -54,12 +59,20 @@ LocalSweepResult RunSweepLocally(const std::string& dir, const SweepPlan& plan, 
              false);
   std::atomic<std::size_t> next{0};
   std::atomic<int> failed{0};
+  std::atomic<bool> stop{false};
+  std::string write_failure;  // the first, under `print`
   int finished = 0;
   auto worker = [&] {
-    for (std::size_t k; (k = next++) < todo.size();) {
+    for (std::size_t k; !stop && (k = next++) < todo.size();) {
       const RunOutcome o = RunAndRecord(dir, plan, todo[k], options.threads);
       if (!o.error.empty()) ++failed;
       const std::lock_guard<std::mutex> lock(print);
+      if (o.write_failure) {
+        // A full disk fails every run after it: the sweep stops, the done runs stay done.
+        if (write_failure.empty()) write_failure = o.error;
+        stop = true;
+        continue;
+      }
       ++finished;
       if (progress) progress(RunLine(finished, static_cast<int>(todo.size()), "", todo[k], o), !o.error.empty());
     }
@@ -68,6 +81,7 @@ LocalSweepResult RunSweepLocally(const std::string& dir, const SweepPlan& plan, 
   for (int j = 1; j < std::min<int>(options.jobs, static_cast<int>(todo.size())); ++j) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  if (!write_failure.empty()) throw std::runtime_error(write_failure);
   LocalSweepResult r;
   r.done = MergeSweep(dir, options.figures);
   r.failed = failed;

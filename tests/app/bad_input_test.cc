@@ -192,6 +192,12 @@ std::string QuickScenario(const TempDir& tmp) {
   return path;
 }
 
+// The state of a training run into DIR while it goes (PARENT/.NAME.resume).
+std::string State(const std::string& dir) {
+  const fs::path p(dir);
+  return (p.parent_path() / ("." + p.filename().string() + ".resume")).string();
+}
+
 const char* kTrain[] = {"--iterations", "24", "--episodes", "100", "--horizon", "20", "--seed", "5", "--quiet"};
 
 // Damaged checkpoints: each mutation of a real one exits 2 naming checkpoint.json and the key,
@@ -206,14 +212,14 @@ TEST(BadInputRoundTwo, DamagedCheckpointsExitTwoNamingTheKeyAndLeaveTheRunAlone)
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   json good;
   while (std::chrono::steady_clock::now() < deadline) {
-    good = json::parse(ReadFile(dir + "/checkpoint.json"), nullptr, false);
+    good = json::parse(ReadFile(State(dir) + "/checkpoint.json"), nullptr, false);
     if (good.is_object() && good.value("next_iteration", 0) >= 2) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   ::kill(pid, SIGKILL);
   ::waitpid(pid, nullptr, 0);
   ASSERT_TRUE(good.is_object() && good.value("next_iteration", 0) >= 2) << "no checkpoint to damage";
-  const std::string path = dir + "/checkpoint.json";
+  const std::string path = State(dir) + "/checkpoint.json";
   using Mutation = std::function<void(json&)>;
   const std::vector<std::pair<Mutation, std::string>> cases = {
       {[](json& j) { j["next_iteration"] = -1; }, "next_iteration: expected an integer in [0, 2147483647], got -1"},
@@ -274,12 +280,12 @@ TEST(BadInputRoundTwo, ResumeOfARunKilledBeforeItsFirstCheckpointStartsOverToThe
   argv.insert(argv.end(), args.begin(), args.end());
   const pid_t pid = Spawn(argv);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline && ReadFile(dir + "/scenario.yaml").empty())
+  while (std::chrono::steady_clock::now() < deadline && ReadFile(State(dir) + "/scenario.yaml").empty())
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   ::kill(pid, SIGKILL);
   ::waitpid(pid, nullptr, 0);
-  ASSERT_FALSE(ReadFile(dir + "/scenario.yaml").empty());
-  ASSERT_FALSE(fs::exists(dir + "/checkpoint.json")) << "killed before its first checkpoint";
+  ASSERT_FALSE(ReadFile(State(dir) + "/scenario.yaml").empty());
+  ASSERT_FALSE(fs::exists(State(dir) + "/checkpoint.json")) << "killed before its first checkpoint";
   ASSERT_FALSE(fs::exists(dir + "/policy.json"));
   const CommandResult changed = RunWcs("train --resume " + Quote(dir) + " --iterations 30 --quiet");
   EXPECT_EQ(changed.exit_code, 2) << changed.err;
@@ -358,7 +364,7 @@ TEST(Locks, ASecondRunIntoTheSameOutIsRefusedWhileTheFirstHoldsIt) {
   argv.insert(argv.end(), std::begin(kTrain), std::end(kTrain));
   const pid_t first = Spawn(argv);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline && ReadFile(both + "/scenario.yaml").empty())
+  while (std::chrono::steady_clock::now() < deadline && ReadFile(State(both) + "/scenario.yaml").empty())
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   std::string flags;
   for (const char* a : kTrain) flags += std::string(" ") + a;

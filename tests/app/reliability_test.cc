@@ -84,10 +84,17 @@ std::vector<std::string> TrainArgv(const std::string& scenario, const std::strin
   return v;
 }
 
-// next_iteration of DIR/checkpoint.json, or -1 if there is none yet (it is replaced atomically,
-// so a read sees a whole file).
+// The state of a training run into DIR while it goes: PARENT/.NAME.resume (checkpoint.json,
+// scenario.yaml, train.csv so far); DIR itself is written at the end, in one step.
+std::string State(const std::string& dir) {
+  const fs::path p(dir);
+  return (p.parent_path() / ("." + p.filename().string() + ".resume")).string();
+}
+
+// next_iteration of the run's checkpoint.json, or -1 if there is none yet (it is replaced
+// atomically, so a read sees a whole file).
 int CheckpointIteration(const std::string& dir) {
-  const std::string text = ReadFile(dir + "/checkpoint.json");
+  const std::string text = ReadFile(State(dir) + "/checkpoint.json");
   if (text.empty()) return -1;
   const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   return j.is_object() && j.contains("next_iteration") ? j["next_iteration"].get<int>() : -1;
@@ -112,6 +119,7 @@ void ExpectSameRun(const std::string& a, const std::string& b) {
     EXPECT_TRUE(x == ReadFile(b + "/" + f)) << f << " differs from the uninterrupted run";
   }
   EXPECT_FALSE(fs::exists(b + "/checkpoint.json")) << "a finished run keeps no checkpoint";
+  EXPECT_FALSE(fs::exists(State(b))) << "a finished run keeps no state";
 }
 
 TEST(TrainResume, KilledWithSigkillAtARandomIterationResumesToTheBytesOfAnUninterruptedRun) {
@@ -136,10 +144,10 @@ TEST(TrainResume, KilledWithSigkillAtARandomIterationResumesToTheBytesOfAnUninte
   const int at = CheckpointIteration(dir);
   EXPECT_GE(at, kill_at);
   EXPECT_LT(at, 24);
-  EXPECT_FALSE(fs::exists(dir + "/policy.json")) << "killed before the end: no final result yet";
+  EXPECT_FALSE(fs::exists(dir)) << "killed before the end: no result yet, --out appears whole at the end";
   // The checkpoint is renamed into place first, train.csv-so-far next: a kill between the two
   // leaves train.csv one checkpoint behind (here --checkpoint-every 1: one row), never ahead.
-  const int rows = Lines(ReadFile(dir + "/train.csv")) - 1;
+  const int rows = Lines(ReadFile(State(dir) + "/train.csv")) - 1;
   EXPECT_TRUE(rows == at || rows == at - 1) << "train.csv holds " << rows << " iterations, the checkpoint " << at;
   // Resume on one thread (the original ran on two): the scenario comes from DIR/scenario.yaml.
   const CommandResult resumed = RunWcs("train --resume '" + dir + "' --quiet");
@@ -183,7 +191,7 @@ TEST(TrainResume, AnotherScenarioOrChangedFlagsAreRefusedWithOneLine) {
   ASSERT_TRUE(WaitForCheckpoint(pid, dir, 2)) << ReadFile(tmp / "err");
   ::kill(pid, SIGKILL);
   ::waitpid(pid, nullptr, 0);
-  const std::string checkpoint = ReadFile(dir + "/checkpoint.json");
+  const std::string checkpoint = ReadFile(State(dir) + "/checkpoint.json");
   const std::pair<std::string, std::string> cases[] = {
       {"train '" + SourcePath("scenarios/paper-clean.yaml") + "'" + kTrainArgs, "name: paper-"},
       {"train " + quick + " --iterations 30 --episodes 100 --horizon 20 --seed 5 --quiet", "iterations: 24"},
@@ -193,15 +201,16 @@ TEST(TrainResume, AnotherScenarioOrChangedFlagsAreRefusedWithOneLine) {
     const CommandResult r = RunWcs(args + " --resume '" + dir + "'");
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_EQ(Lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find("--resume: " + dir + "/checkpoint.json was made with another scenario or other learner flags"),
+    EXPECT_NE(r.err.find("--resume: " + State(dir) + "/checkpoint.json was made with another scenario or other learner flags"),
               std::string::npos) << r.err;
     EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
-    EXPECT_EQ(ReadFile(dir + "/checkpoint.json"), checkpoint) << "a refused resume leaves the checkpoint alone";
+    EXPECT_EQ(ReadFile(State(dir) + "/checkpoint.json"), checkpoint) << "a refused resume leaves the checkpoint alone";
   }
   // A fresh run into the directory is refused without --force; --resume and --force exclude each other.
   const CommandResult fresh = RunWcs("train " + quick + kTrainArgs + " --out '" + dir + "'");
   EXPECT_EQ(fresh.exit_code, 2);
-  EXPECT_NE(fresh.err.find("holds an interrupted run (checkpoint.json): continue it with --resume " + dir + " or start over with --force"), std::string::npos) << fresh.err;
+  EXPECT_NE(fresh.err.find("holds an interrupted run (" + State(dir) + "/checkpoint.json): continue it with --resume " + dir +
+                           " or start over with --force"), std::string::npos) << fresh.err;
   EXPECT_EQ(RunWcs("train --resume '" + dir + "' --force").exit_code, 2);
   const CommandResult none = RunWcs("train --resume '" + tmp / "nothing-here" + "'");
   EXPECT_EQ(none.exit_code, 2);
@@ -211,6 +220,7 @@ TEST(TrainResume, AnotherScenarioOrChangedFlagsAreRefusedWithOneLine) {
   EXPECT_EQ(forced.exit_code, 0) << forced.err;
   EXPECT_EQ(Lines(ReadFile(dir + "/train.csv")), 3);
   EXPECT_FALSE(fs::exists(dir + "/checkpoint.json"));
+  EXPECT_FALSE(fs::exists(State(dir)));
 }
 
 TEST(OutputDirectories, EvaluateAndSimulateDoNotOverwriteEarlierResultsWithoutForce) {
@@ -281,7 +291,10 @@ TEST(Divergence, TrainingCountsDivergedEpisodesSkipsTheirUpdatesAndStopsAfterMax
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("training stopped after iteration 3 of 6: the last 3 updates were skipped"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("40 of 40 episodes of the last batch diverged"), std::string::npos) << r.err;
-  const std::string csv = ReadFile(tmp / "t/train.csv");
+  // --out is not written (the run failed); its state beside it holds the iterations so far.
+  EXPECT_FALSE(fs::exists(tmp / "t"));
+  EXPECT_NE(r.err.find(State(tmp / "t") + "/train.csv holds the iterations so far"), std::string::npos) << r.err;
+  const std::string csv = ReadFile(State(tmp / "t") + "/train.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "iteration,mean_cost,std_cost,grad_norm,exploration_std,learning_rate,diverged,skipped");
   std::istringstream in(csv);
   std::string line;

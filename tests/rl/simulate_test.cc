@@ -129,6 +129,40 @@ TEST(Simulate, RecordedTrajectoryIsConsistentWithTheCostDefinition) {
   EXPECT_LT(r.discounted_cost[0], r.cost[0]);
 }
 
+// The memory estimate SimulateAll checks against the machine (and RLIMIT_AS) before it
+// allocates, against the arrays a run really holds: the bytes of every result array, counted
+// from the results themselves, plus the per-thread environment of 128 episodes written out by
+// hand (n states, m plants, q inputs: 8 x 128 x (4n + 4m + q) bytes).
+TEST(SimulationMemoryBytes, CoversTheArraysARunHoldsWithinTwoPercent) {
+  const System sys(PaperScenario(PaperExperiment::kNoisy));
+  const policy::ControlAwarePolicy a(sys.layout());
+  const policy::EqualPolicy b(sys.layout());
+  SimulationOptions o;
+  o.episodes = 300;
+  o.horizon = 60;
+  o.threads = 2;
+  o.record_trajectory = true;
+  const double n = sys.state_dim(), m = sys.m(), q = sys.input_dim();
+  ASSERT_EQ(m, 10);  // paper-noisy: ten scalar plants
+  const std::vector<SimulationResult> rs = SimulateAll(sys, {&a, &b}, o);
+  double held = 0.0;
+  for (const SimulationResult& r : rs) {
+    held += 8.0 * (r.cost.size() + r.discounted_cost.size()) + static_cast<double>(r.diverged.size());
+    ASSERT_TRUE(r.trajectory.has_value());
+    const Trajectory& t = *r.trajectory;
+    for (const Matrix* x : {&t.x, &t.x_obs, &t.h, &t.h_obs, &t.p, &t.success, &t.u})
+      held += 8.0 * static_cast<double>(x->size());
+    held += 8.0 * static_cast<double>(t.stage_cost.size());
+  }
+  const double environments = 2 /* policies */ * 2 /* threads */ * 8.0 * 128 * (4 * n + 4 * m + q);
+  const double estimate = SimulationMemoryBytes(sys, 2, o);
+  EXPECT_GE(estimate - environments, held) << "the estimate must not undercount the results";
+  EXPECT_LE(estimate - environments, 1.02 * held);
+  // Without the trajectory: 17 bytes per episode and policy, exactly.
+  o.record_trajectory = false;
+  EXPECT_DOUBLE_EQ(SimulationMemoryBytes(sys, 2, o) - environments, 2 * 17.0 * 300);
+}
+
 // ----- Per-plant breakdown ----------------------------------------------------------------------
 
 // The per-plant costs add up to the mean test cost, the power to p_max (the equal policy spends

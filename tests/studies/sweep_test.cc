@@ -62,7 +62,7 @@ int CountDone(const std::string& dir) {
   int n = 0;
   if (!fs::exists(dir + "/runs")) return 0;
   for (const auto& e : fs::recursive_directory_iterator(dir + "/runs"))
-    if (e.path().filename() == "done") ++n;
+    if (e.path().filename() == "done" && e.path().string().find(".tmp-") == std::string::npos) ++n;  // not in a staging folder
   return n;
 }
 
@@ -195,12 +195,23 @@ TEST(Sweep, KilledWithSigkillAndRerunFinishesWithEveryRunOnce) {
                             "' --out '" + hooked + "' --quiet --no-figures >/dev/null 2>&1";
   const int st = std::system(crash.c_str());
   EXPECT_TRUE(WIFSIGNALED(st) || (WIFEXITED(st) && WEXITSTATUS(st) == 128 + 9)) << st;
-  const std::string run4 = hooked + "/runs/p002_power_budget-4_plants0.alpha-1.1_plants1.alpha-0.6/seed-5";
-  EXPECT_TRUE(fs::exists(run4 + "/row.csv"));
-  EXPECT_FALSE(fs::exists(run4 + "/done"));
+  // The run is staged beside its folder (runs/POINT/.seed-5.tmp-PID) and put in place whole at the
+  // end: killed before that, its folder does not exist; the staging folder is left, uncounted.
+  const std::string point = hooked + "/runs/p002_power_budget-4_plants0.alpha-1.1_plants1.alpha-0.6";
+  EXPECT_FALSE(fs::exists(point + "/seed-5"));
+  int staged = 0;
+  for (const auto& e : fs::directory_iterator(point))
+    if (e.path().filename().string().rfind(".seed-5.tmp-", 0) == 0) {
+      ++staged;
+      EXPECT_TRUE(fs::exists(e.path() / "row.csv"));
+      EXPECT_FALSE(fs::exists(e.path() / "done"));
+    }
+  EXPECT_EQ(staged, 1);
   EXPECT_EQ(CountDone(hooked), 4);  // runs 0-3 (one job: in index order)
   s.Run(hooked);
   EXPECT_EQ(Rows(hooked + "/sweep.csv"), Rows(clean + "/sweep.csv"));
+  for (const auto& e : fs::recursive_directory_iterator(hooked + "/runs"))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << "stale staging folder " << e.path();
 }
 
 TEST(Sweep, AChangedSweepIsRefusedWithoutForce) {

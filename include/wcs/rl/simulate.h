@@ -63,6 +63,13 @@ SimulationResult Simulate(const System& system, const policy::AllocationPolicy& 
 std::vector<SimulationResult> SimulateAll(const System& system, const std::vector<const policy::AllocationPolicy*>& policies,
                                           const SimulationOptions& options);
 
+/// The memory SimulateAll(system, num_policies policies, options) checks before it allocates
+/// (docs/reliability.md): per policy 17 bytes per episode (cost, discounted cost, diverged flag),
+/// the recorded trajectory when options.record_trajectory (8 (T + 1) (2 n + 4 m + q + 1) bytes,
+/// n the state, m the plants, q the inputs), and per thread one environment of 128 episodes
+/// (8 x 128 (4 n + 4 m + q) bytes). The large arrays only, not the whole process.
+double SimulationMemoryBytes(const System& system, int num_policies, const SimulationOptions& options);
+
 /// Mean, standard error and median of per-episode costs, over the episodes that did not diverge.
 struct CostSummary {
   int episodes = 0;   ///< all episodes

@@ -20,6 +20,7 @@ std::vector<SweepRun> PendingRuns(const std::string& dir, const SweepPlan& plan,
 struct RunOutcome {
   double seconds = 0.0;  ///< when it succeeded
   std::string error;     ///< empty when it succeeded
+  bool write_failure = false;  ///< it failed writing its outputs (formats::WriteError: a full disk)
 };
 
 /// ExecuteRun, turning an exception into dir/run.dir/error.txt (its message and a newline; a
@@ -43,7 +44,9 @@ struct LocalSweepResult {
 };
 
 /// Prepares `dir` (PrepareSweepDirectory), runs the pending runs of the shard with `jobs` worker
-/// threads and merges sweep.csv (MergeSweep). `progress` (may be empty; called from the workers,
+/// threads and merges sweep.csv (MergeSweep). A run that cannot write its outputs (a full disk)
+/// stops the sweep: the runs under way finish, no other starts, nothing is merged, and the first
+/// such error is thrown (std::runtime_error "cannot write PATH: REASON"). `progress` (may be empty; called from the workers,
 /// one call at a time) receives a line on what is to run, then RunLine of every finished run,
 /// with `failure` true for the failed ones.
 LocalSweepResult RunSweepLocally(const std::string& dir, const SweepPlan& plan, const LocalSweepOptions& options,
