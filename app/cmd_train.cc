@@ -99,8 +99,8 @@ int RunTrain(const Args& args) {
       ("seed", po::value(&seed), "training seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
       ("checkpoint-every", po::value(&checkpoint_every)->default_value(checkpoint_every),
-       "write DIR/checkpoint.json every K iterations (0: only on SIGINT/SIGTERM)")
-      ("resume", po::value(&resume_dir), "continue the interrupted run in DIR from its checkpoint.json (same scenario and flags)")
+       "write the checkpoint (PARENT/.DIR.resume/checkpoint.json, beside --out) every K iterations (0: only on SIGINT/SIGTERM)")
+      ("resume", po::value(&resume_dir), "continue the interrupted run into DIR from its checkpoint (same scenario and flags)")
       ("force", "overwrite the results of an earlier run in --out")
       ("max-bad-steps", po::value(&max_bad_steps)->default_value(max_bad_steps),
        "stop after N consecutive skipped updates (non-finite gradient or every episode diverged); 0: never")

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -251,7 +252,12 @@ void OutputDirectory::Stage() {
   const fs::path parent = fs::path(BesidePath(dir_, "")).parent_path();
   for (const auto& entry : fs::directory_iterator(parent, ec)) {
     const std::string name = entry.path().filename().string();
-    if (name.compare(0, prefix.size(), prefix) == 0) {
+    // PREFIX + PID (+ ".old"), nothing else: not the staging folder of an --out that merely
+    // starts with this one's name.
+    std::size_t digits = prefix.size();
+    while (digits < name.size() && name[digits] >= '0' && name[digits] <= '9') ++digits;
+    const std::string rest = name.substr(std::min(digits, name.size()));
+    if (name.compare(0, prefix.size(), prefix) == 0 && digits > prefix.size() && (rest.empty() || rest == ".old")) {
       std::error_code rm;
       fs::remove_all(entry.path(), rm);
     }

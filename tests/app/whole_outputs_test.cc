@@ -230,7 +230,8 @@ TEST(DiskFull, AFailedFirstRunLeavesNoOutputFolder) {
     EXPECT_NE(ReadFile(tmp / "err").find("File too large"), std::string::npos) << ReadFile(tmp / "err");
     if (c.name == "sweep") {
       // A sweep keeps the runs it finished (it resumes): every run folder there is whole.
-      for (const auto& [file, bytes] : Tree(out)) {
+      for (const auto& entry : Tree(out)) {
+        const std::string& file = entry.first;
         if (file.find("runs/") == 0 && file.size() > 4 && file.substr(file.size() - 4) == "done") {
           EXPECT_TRUE(fs::exists(out + "/" + fs::path(file).parent_path().string() + "/row.csv")) << file;
         }

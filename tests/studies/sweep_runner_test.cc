@@ -65,9 +65,12 @@ TEST(RunAndRecord, AFailedRunLeavesErrorTxtAndTheLineSaysFailed) {
   const std::string out = tmp / "out";
   PrepareSweepDirectory(out, plan, false);
   const SweepRun& run = plan.runs[0];
-  fs::create_directories(out + "/" + run.dir + "/eval.csv");  // a folder where the run's file goes
+  // The base scenario is gone by the time the run starts: it fails loading it (a failure of the
+  // run, not of the disk: recorded in error.txt, and the sweep would go on).
+  fs::remove(tmp / "base.yaml");
   const RunOutcome o = RunAndRecord(out, plan, run, 1);
   ASSERT_FALSE(o.error.empty());
+  EXPECT_FALSE(o.write_failure);
   EXPECT_EQ(wcs::testing::ReadFile(out + "/" + run.dir + "/error.txt"), o.error + "\n");
   EXPECT_FALSE(RunIsDone(out, run.dir, run.hash));
   EXPECT_EQ(RunLine(1, 6, " rank 2", run, o), "[1/6] rank 2 " + run.dir + ": FAILED: " + o.error);
