@@ -174,8 +174,10 @@ TEST(DiskFull, EveryCommandFailsWithOneLineNamingTheFileAndKeepsTheEarlierResult
       const std::string script =
           "mount -t tmpfs -o size=2m tmpfs " + Quote(disk) + " && cp -a " + Quote(prepared) + " " + Quote(out) +
           " && (dd if=/dev/zero of=" + Quote(disk + "/filler") + " bs=4k >/dev/null 2>&1; true)" +
-          (free_kib ? " && truncate -s -" + std::to_string(free_kib) + "K " + Quote(disk + "/filler") : std::string()) + " && (" +
-          WCS_BINARY + " " + With(c.args, out) + " >/dev/null 2>" + Quote(tmp / "err") + "; echo $? >" + Quote(tmp / "status") +
+          (free_kib ? " && truncate -s -" + std::to_string(free_kib) + "K " + Quote(disk + "/filler") : std::string()) +
+          // LeakSanitizer's stop-the-world may not work in a user namespace; the same failures are
+          // leak-checked by the RLIMIT_FSIZE test, which needs none.
+          " && (ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" " + WCS_BINARY + " " + With(c.args, out) + " >/dev/null 2>" + Quote(tmp / "err") + "; echo $? >" + Quote(tmp / "status") +
           ") && rm -f " + Quote(disk + "/filler") + " && mkdir " + Quote(seen) + " && cp -a " + Quote(disk) + "/. " + Quote(seen);
       ASSERT_EQ(std::system(("unshare -rm " + Shell(script)).c_str()), 0) << script;
       ExpectCleanFailure(c.name, std::atoi(ReadFile(tmp / "status").c_str()), ReadFile(tmp / "err"), disk + "/",
