@@ -290,6 +290,26 @@ TEST(Locks, LinearisationStudyAndSweepsRefuseASecondRunIntoTheSameFolder) {
   EXPECT_NE(RunWcs("sweep --status " + Quote(out)).out.find("done 2, failed 0, pending 0"), std::string::npos);
 }
 
+// A done run whose results were removed or emptied afterwards is pending for --status and is
+// redone, like one whose row.csv was damaged.
+TEST(WholeOutputs, ASweepRunMissingItsResultsIsPendingAndRedone) {
+  TempDir tmp;
+  const std::string sweep = Quote(SmallSweep(tmp)), out = tmp / "o";
+  ASSERT_EQ(RunWcs("sweep " + sweep + " --quiet --no-figures --out " + Quote(out)).exit_code, 0);
+  std::vector<std::string> runs;
+  for (const auto& e : fs::recursive_directory_iterator(out + "/runs"))
+    if (e.path().filename() == "done") runs.push_back(e.path().parent_path().string());
+  ASSERT_EQ(runs.size(), 2u);
+  const std::string eval = ReadFile(runs[0] + "/eval.csv"), json = ReadFile(runs[1] + "/evaluation.json");
+  fs::remove(runs[0] + "/eval.csv");
+  std::ofstream(runs[1] + "/evaluation.json", std::ios::trunc).flush();  // empty
+  EXPECT_NE(RunWcs("sweep --status " + Quote(out)).out.find("done 0, failed 0, pending 2"), std::string::npos);
+  ASSERT_EQ(RunWcs("sweep " + sweep + " --quiet --no-figures --out " + Quote(out)).exit_code, 0);
+  EXPECT_EQ(ReadFile(runs[0] + "/eval.csv"), eval) << "redone to the same bytes";
+  EXPECT_EQ(ReadFile(runs[1] + "/evaluation.json"), json);
+  EXPECT_NE(RunWcs("sweep --status " + Quote(out)).out.find("done 2, failed 0, pending 0"), std::string::npos);
+}
+
 // --- Train: the state of a run beside --out, the result in one step ---------------------------
 
 TEST(WholeOutputs, TrainWritesItsStateBesideTheOutputAndTheResultInOneStep) {
