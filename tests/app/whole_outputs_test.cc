@@ -247,6 +247,17 @@ TEST(DiskFull, AFailedFirstRunLeavesNoOutputFolder) {
 
 // --- Locks ------------------------------------------------------------------------------------
 
+// Runs `command` (sh) while flock(1) holds `lock` in `mode` (-x or -s): the holder is started in
+// the background, waited for until the lock is taken, and ended after the command; returns the
+// command's exit status. (flock -o: the holder itself keeps the lock, not its `sleep`.)
+int HoldingLock(const std::string& lock, const std::string& mode, const std::string& command) {
+  const std::string script = "flock -o " + mode + " " + Quote(lock) + " sleep 30 </dev/null >/dev/null 2>&1 & h=$!; until ! flock -n -x " +
+                             Quote(lock) + " true; do sleep 0.02; done; " + command +
+                             "; s=$?; pkill -P $h; kill $h 2>/dev/null; wait $h 2>/dev/null; exit $s";
+  const int status = std::system(Shell(script).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 TEST(Locks, LinearisationStudyAndSweepsRefuseASecondRunIntoTheSameFolder) {
   TempDir tmp;
   const std::string pendulum = Quote(SourcePath("scenarios/pendulum-nonlinear.yaml")), sweep = Quote(SmallSweep(tmp));
@@ -263,28 +274,22 @@ TEST(Locks, LinearisationStudyAndSweepsRefuseASecondRunIntoTheSameFolder) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
-    // flock(1) holds the lock while it runs wcs: `flock LOCK wcs ...` would let wcs inherit it,
-    // so the lock is held by a separate flock that runs `sleep` while wcs starts.
-    const std::string cmd = "(flock " + c.mode + " " + Quote(lock) + " sleep 2 &) ; sleep 0.5; '" + std::string(WCS_BINARY) + "' " + c.args;
-    const int status = std::system((cmd + " 2>" + Quote(tmp / "err") + " >/dev/null").c_str());
+    const int status = HoldingLock(lock, c.mode, "'" + std::string(WCS_BINARY) + "' " + c.args + " 2>" + Quote(tmp / "err") + " >/dev/null");
     const std::string err = ReadFile(tmp / "err");
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << err;
+    EXPECT_EQ(status, 2) << err;
     EXPECT_EQ(LinesOf(err).size(), 1u) << err;
     EXPECT_NE(err.find(c.expected), std::string::npos) << err;
     EXPECT_FALSE(fs::exists(out)) << "nothing written";
-    std::system(("flock -x " + Quote(lock) + " true").c_str());  // waits for the holder to end
   }
   // Shards of one sweep run side by side (the folder lock shared), the same shard twice does not.
   const std::string shard_lock = tmp / ".o.shard-1-of-2.lock";
-  const std::string cmd = "(flock -x " + Quote(shard_lock) + " sleep 2 &) ; sleep 0.5; '" + std::string(WCS_BINARY) + "' sweep " + sweep +
-                          " --shard 1/2 --quiet --no-figures --out " + Quote(out);
-  const int status = std::system((cmd + " 2>" + Quote(tmp / "err") + " >/dev/null").c_str());
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << ReadFile(tmp / "err");
+  // While shard 1/2's lock is held: shard 1/2 is refused, shard 0/2 runs.
+  const std::string wcs = "'" + std::string(WCS_BINARY) + "' sweep " + sweep + " --quiet --no-figures --out " + Quote(out);
+  HoldingLock(shard_lock, "-x", wcs + " --shard 1/2 2>" + Quote(tmp / "err") + " >/dev/null; a=$?; " + wcs + " --shard 0/2 2>" +
+                                    Quote(tmp / "err0") + " >/dev/null; echo $a $? >" + Quote(tmp / "status"));
+  EXPECT_EQ(ReadFile(tmp / "status"), "2 0\n") << ReadFile(tmp / "err") << ReadFile(tmp / "err0");
   EXPECT_NE(ReadFile(tmp / "err").find("in use by another wcs sweep run of shard 1/2 (it holds the lock " + shard_lock + ")"),
             std::string::npos) << ReadFile(tmp / "err");
-  const CommandResult other = RunWcs("sweep " + sweep + " --shard 0/2 --quiet --no-figures --out " + Quote(out));
-  EXPECT_EQ(other.exit_code, 0) << other.err;
-  std::system(("flock -x " + Quote(shard_lock) + " true").c_str());
   const CommandResult rest = RunWcs("sweep " + sweep + " --shard 1/2 --quiet --no-figures --out " + Quote(out));
   EXPECT_EQ(rest.exit_code, 0) << rest.err;
   EXPECT_NE(RunWcs("sweep --status " + Quote(out)).out.find("done 2, failed 0, pending 0"), std::string::npos);
