@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -145,6 +146,7 @@ int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& 
 
   // Rank 0 prepares the folder; everyone learns whether that worked.
   std::string error;
+  int input_error = 1;  // the kind of `error`: bad input (exit 2) or another failure (exit 1)
   SweepLocks locks;  // held by rank 0, the one that writes the folder
   if (rank == 0) {
     try {
@@ -152,13 +154,18 @@ int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& 
       studies::PrepareSweepDirectory(dir, plan, force);
     } catch (const InputError& e) {
       error = e.what();
+    } catch (const std::exception& e) {  // a full disk (formats::WriteError): exit 1 on every rank
+      error = e.what();
+      input_error = 0;
     }
   }
   int len = static_cast<int>(error.size());
   MPI_Bcast(&len, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  MPI_Bcast(&input_error, 1, MPI_INT, 0, MPI_COMM_WORLD);
   error.resize(static_cast<std::size_t>(len));
   MPI_Bcast(error.data(), len, MPI_CHAR, 0, MPI_COMM_WORLD);
-  if (len > 0) throw InputError(error);
+  if (len > 0 && input_error) throw InputError(error);
+  if (len > 0) throw std::runtime_error(error);
 
   std::mutex print;
   int finished = 0, failed = 0;
