@@ -1,5 +1,6 @@
 #include "wcs/studies/linearisation_run.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -27,6 +28,62 @@ std::string Printf(const char* format, ...) {
   return buf;
 }
 
+formats::Json IntervalJson(const rl::Interval& i) {
+  return formats::Json::array({formats::JsonValue(i.lower), formats::JsonValue(i.upper)});
+}
+
+// One loop's or policy's statistics, the fields of every summary (docs/statistics.md).
+formats::Json CostJson(const rl::CostStatistics& c) {
+  using formats::JsonValue;
+  formats::Json j;
+  j["episodes"] = c.summary.episodes;
+  j["diverged"] = c.summary.diverged;
+  j["mean"] = JsonValue(c.summary.mean);
+  j["mean_ci"] = IntervalJson(c.mean_ci);
+  j["std_error"] = JsonValue(c.summary.std_error);
+  j["median"] = JsonValue(c.summary.median);
+  j["quantile_90"] = JsonValue(c.quantile_90);
+  j["quantile_99"] = JsonValue(c.quantile_99);
+  j["mean_log_cost"] = JsonValue(c.mean_log);
+  j["worst_1pct_share"] = JsonValue(c.worst_1pct_share);
+  return j;
+}
+
+formats::Json PairedJson(const rl::PairedStatistics& ps, const std::string& reference) {
+  using formats::JsonValue;
+  formats::Json j;
+  j["reference"] = reference;
+  j["pairs"] = ps.pairs;
+  j["difference"] = JsonValue(ps.difference);
+  j["difference_ci"] = IntervalJson(ps.difference_ci);
+  j["ratio"] = JsonValue(ps.ratio);
+  j["ratio_ci"] = IntervalJson(ps.ratio_ci);
+  j["win_rate"] = JsonValue(ps.win_rate);
+  return j;
+}
+
+// "[lo, hi]" with `digits` significant digits.
+std::string IntervalText(const rl::Interval& i) { return Printf("[%.5g, %.5g]", i.lower, i.upper); }
+
+// A table for the terminal: every column as wide as its widest cell or header, never cut.
+std::string Table(const std::vector<std::vector<std::string>>& rows, std::size_t left_aligned = 0) {
+  std::vector<std::size_t> width;
+  for (const auto& r : rows)
+    for (std::size_t c = 0; c < r.size(); ++c) {
+      if (width.size() <= c) width.push_back(0);
+      width[c] = std::max(width[c], r[c].size());
+    }
+  std::string out;
+  for (const auto& r : rows) {
+    for (std::size_t c = 0; c < r.size(); ++c) {
+      const std::string pad(width[c] - r[c].size(), ' ');
+      out += (c ? "  " : "") + (c < left_aligned ? r[c] + pad : pad + r[c]);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<CrossCheckRow> CrossCheck(const rl::System& system, const std::vector<NamedPolicy>& policies,
@@ -37,11 +94,21 @@ std::vector<CrossCheckRow> CrossCheck(const rl::System& system, const std::vecto
   for (double a : options.amplitudes) {
     std::vector<AmplitudeEvaluation> evs;
     for (const NamedPolicy& p : policies) evs.push_back(EvaluateAtAmplitude(system, *p.policy, region, a, options));
+    std::vector<rl::Vector> costs;
+    std::vector<std::vector<unsigned char>> diverged;
+    for (const AmplitudeEvaluation& ev : evs) {
+      costs.push_back(ev.cost);
+      diverged.push_back(ev.diverged);
+    }
+    const rl::Statistics st =
+        rl::ComputeStatistics(costs, diverged, static_cast<int>(heuristic), StudyStatisticsOptions(options));
     for (std::size_t j = 0; j < policies.size(); ++j) {
       CrossCheckRow row;
       row.amplitude = a;
       row.policy = policies[j].name;
       row.summary = rl::Summarise(evs[j].cost, evs[j].diverged);
+      row.statistics = st.policies[j];
+      row.to_heuristic_paired = st.paired[j];
       auto paired = [&](const AmplitudeEvaluation& ref) {
         std::vector<unsigned char> excl(options.episodes);
         for (int e = 0; e < options.episodes; ++e)
@@ -64,13 +131,17 @@ std::string CrossCheckCsv(const std::vector<CrossCheckRow>& rows) {
   using formats::FormatDouble;
   std::ostringstream os;
   os << "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
-        "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region\n";
+        "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region,mean_lower,mean_upper,quantile_90,quantile_99,"
+        "ratio_to_control_aware,ratio_to_control_aware_lower,ratio_to_control_aware_upper,win_rate_vs_control_aware\n";
   for (const CrossCheckRow& r : rows)
     os << FormatDouble(r.amplitude) << "," << r.policy << "," << r.summary.episodes << "," << r.summary.diverged << ","
        << FormatDouble(r.summary.mean) << "," << FormatDouble(r.summary.std_error) << "," << FormatDouble(r.summary.median) << ","
        << FormatDouble(r.to_heuristic.gap) << "," << FormatDouble(r.to_heuristic.std_error) << ","
        << FormatDouble(r.to_trained_nonlinear.gap) << "," << FormatDouble(r.to_trained_nonlinear.std_error) << ","
-       << FormatDouble(r.left) << "\n";
+       << FormatDouble(r.left) << "," << FormatDouble(r.statistics.mean_ci.lower) << "," << FormatDouble(r.statistics.mean_ci.upper)
+       << "," << FormatDouble(r.statistics.quantile_90) << "," << FormatDouble(r.statistics.quantile_99) << ","
+       << FormatDouble(r.to_heuristic_paired.ratio) << "," << FormatDouble(r.to_heuristic_paired.ratio_ci.lower) << ","
+       << FormatDouble(r.to_heuristic_paired.ratio_ci.upper) << "," << FormatDouble(r.to_heuristic_paired.win_rate) << "\n";
   return os.str();
 }
 
@@ -185,6 +256,30 @@ std::string LinearisationStudyJson(const LinearisationStudyConfig& config, const
     s["abs_relative_gap"] = JsonValue(LogLogSlope(a, gap, 0.0, INFINITY));
   }
   j["slopes"] = std::move(slopes);
+  const rl::StatisticsOptions st = StudyStatisticsOptions(so);
+  j["interval"] = {{"method", rl::ToString(st.method)}, {"level", st.level}, {"resamples", st.resamples}, {"seed", st.seed},
+                   {"reference", "linearised"}};
+  formats::Json points = formats::Json::array();
+  for (const StudyPoint& p : r.points) {
+    formats::Json q;
+    q["amplitude"] = JsonValue(p.amplitude);
+    q["noise_scale"] = JsonValue(p.noise_scale);
+    q["episodes"] = p.episodes;
+    q["excluded"] = p.excluded;
+    q["rms_error"] = JsonValue(p.rms_error);
+    q["max_error"] = JsonValue(p.max_error);
+    q["relative_gap"] = JsonValue(p.relative_gap);
+    q["relative_gap_se"] = JsonValue(p.relative_gap_se);
+    q["left_region"] = {{"nonlinear", JsonValue(p.left_nonlinear)}, {"linearised", JsonValue(p.left_linearised)}};
+    q["packet_disagreement"] = JsonValue(p.packet_disagreement);
+    if (p.statistics.policies.size() == 2) {
+      q["nonlinear"] = CostJson(p.statistics.policies[0]);
+      q["linearised"] = CostJson(p.statistics.policies[1]);
+      q["paired"] = PairedJson(p.statistics.paired[0], "linearised");
+    }
+    points.push_back(std::move(q));
+  }
+  j["points"] = std::move(points);
   if (config.crosscheck) {
     const rl::TrainOptions& t = config.train_linearised.learner.train;
     formats::Json& c = j["crosscheck"];
@@ -197,6 +292,18 @@ std::string LinearisationStudyJson(const LinearisationStudyConfig& config, const
         JsonValue(r.trained_linearised.history.empty() ? NAN : r.trained_linearised.history.back().mean_cost);
     c["final_mean_cost"]["nonlinear"] =
         JsonValue(r.trained_nonlinear.history.empty() ? NAN : r.trained_nonlinear.history.back().mean_cost);
+    formats::Json rows = formats::Json::array();
+    for (const CrossCheckRow& row : r.rows) {
+      formats::Json x = CostJson(row.statistics);
+      x["amplitude"] = JsonValue(row.amplitude);
+      x["policy"] = row.policy;
+      x["left_region"] = JsonValue(row.left);
+      x["paired"] = PairedJson(row.to_heuristic_paired, "control-aware");
+      x["gap_to_trained_nonlinear"] = JsonValue(row.to_trained_nonlinear.gap);
+      x["gap_to_trained_nonlinear_se"] = JsonValue(row.to_trained_nonlinear.std_error);
+      rows.push_back(std::move(x));
+    }
+    c["rows"] = std::move(rows);
   }
   j["resolved_scenario"] = formats::ResolvedScenarioYaml(system.spec());
   return j.dump(1) + "\n";
@@ -233,22 +340,43 @@ std::string LinearisationStudyReport(const std::string& dir, const Linearisation
                 config.policy_label.c_str(), ToString(so.allocation));
   out += Printf("x0 = x* + (a / %g) L z (largest initial std = a); validity region: %s\n", config.sigma_ref,
                 config.region.empty() ? "none" : config.region.text.c_str());
-  out += Printf("%9s %6s %11s %11s %12s %10s %12s %10s %9s %8s %8s\n", "amplitude", "noise", "rms error", "max error",
-                "J nonlinear", "(se)", "J linearised", "(se)", "rel. gap", "left nl", "left lin");
-  for (const StudyPoint& p : r.points)
-    out += Printf("%9.4g %6.3g %11.3e %11.3e %12.5g %10.3g %12.5g %10.3g %9.3g %8.3f %8.3f\n", p.amplitude, p.noise_scale,
-                  p.rms_error, p.max_error, p.cost_nonlinear.mean, p.cost_nonlinear.std_error, p.cost_linearised.mean,
-                  p.cost_linearised.std_error, p.relative_gap, p.left_nonlinear, p.left_linearised);
+  const rl::StatisticsOptions st = StudyStatisticsOptions(so);
+  const std::string level = Printf("%.0f%%", 100 * st.level);
+  std::vector<std::vector<std::string>> table = {
+      {"amplitude", "noise", "rms error", "max error", "J nonlinear", level + " CI", "median", "q90", "q99", "J linearised",
+       level + " CI", "median", "q90", "q99", "J nl / J lin", level + " CI", "nl wins", "left nl", "left lin"}};
+  for (const StudyPoint& p : r.points) {
+    const bool have = p.statistics.policies.size() == 2;
+    const rl::CostStatistics nl = have ? p.statistics.policies[0] : rl::CostStatistics{};
+    const rl::CostStatistics lin = have ? p.statistics.policies[1] : rl::CostStatistics{};
+    const rl::PairedStatistics ps = have ? p.statistics.paired[0] : rl::PairedStatistics{};
+    table.push_back({Printf("%.4g", p.amplitude), Printf("%.3g", p.noise_scale), Printf("%.3e", p.rms_error),
+                     Printf("%.3e", p.max_error), Printf("%.5g", p.cost_nonlinear.mean), IntervalText(nl.mean_ci),
+                     Printf("%.5g", nl.summary.median), Printf("%.5g", nl.quantile_90), Printf("%.5g", nl.quantile_99),
+                     Printf("%.5g", p.cost_linearised.mean), IntervalText(lin.mean_ci), Printf("%.5g", lin.summary.median),
+                     Printf("%.5g", lin.quantile_90), Printf("%.5g", lin.quantile_99), Printf("%.4f", ps.ratio),
+                     Printf("[%.4f, %.4f]", ps.ratio_ci.lower, ps.ratio_ci.upper), Printf("%.3f", ps.win_rate),
+                     Printf("%.3f", p.left_nonlinear), Printf("%.3f", p.left_linearised)});
+  }
+  out += Table(table);
+  out += Printf("%s intervals: %s, %d resamples of the episodes; J nl / J lin paired on common random numbers; nl wins: "
+                "fraction of episodes where the nonlinear loop costs less\n",
+                level.c_str(), rl::ToString(st.method), st.resamples);
   for (double s : so.noise_scales) out += OrderLine(r.points, s);
   if (config.crosscheck) {
     out += Printf("cross-check on the nonlinear plant (trained %d iterations x %d episodes x %d steps on each model):\n",
                   config.train_linearised.learner.train.iterations, r.trained_linearised.episodes, r.trained_linearised.horizon);
-    out += Printf("%9s %-20s %12s %10s %16s %18s %8s\n", "amplitude", "policy", "mean cost", "(se)", "vs control-aware",
-                  "vs trained-nonlin.", "left");
+    std::vector<std::vector<std::string>> rows = {{"amplitude", "policy", "mean cost", level + " CI", "median", "q90", "q99",
+                                                   "/control-aware", level + " CI", "wins vs control-aware",
+                                                   "gap to trained-nonlin. (se)", "left"}};
     for (const CrossCheckRow& c : r.rows)
-      out += Printf("%9.4g %-20s %12.5g %10.3g %+9.3f (%.3f) %+11.3f (%.3f) %8.3f\n", c.amplitude, c.policy.c_str(), c.summary.mean,
-                    c.summary.std_error, c.to_heuristic.gap, c.to_heuristic.std_error, c.to_trained_nonlinear.gap,
-                    c.to_trained_nonlinear.std_error, c.left);
+      rows.push_back({Printf("%.4g", c.amplitude), c.policy, Printf("%.5g", c.summary.mean), IntervalText(c.statistics.mean_ci),
+                      Printf("%.5g", c.summary.median), Printf("%.5g", c.statistics.quantile_90),
+                      Printf("%.5g", c.statistics.quantile_99), Printf("%.4f", c.to_heuristic_paired.ratio),
+                      Printf("[%.4f, %.4f]", c.to_heuristic_paired.ratio_ci.lower, c.to_heuristic_paired.ratio_ci.upper),
+                      Printf("%.3f", c.to_heuristic_paired.win_rate),
+                      Printf("%+.3f (%.3f)", c.to_trained_nonlinear.gap, c.to_trained_nonlinear.std_error), Printf("%.3f", c.left)});
+    out += Table(rows, 2);
   }
   out += "results written to " + dir + (r.figure ? " (figure fig-linearisation.png)" : "") + "\n";
   return out;

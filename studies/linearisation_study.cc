@@ -232,6 +232,13 @@ void StudyOptions::Validate() const {
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
 }
 
+rl::StatisticsOptions StudyStatisticsOptions(const StudyOptions& options) {
+  rl::StatisticsOptions o = options.statistics;
+  o.seed = options.seed;
+  o.threads = options.threads;
+  return o;
+}
+
 std::vector<StudyPoint> StudyLinearisationError(const rl::ScenarioSpec& spec, const policy::AllocationPolicy& policy,
                                               const ValidityRegion& region, const StudyOptions& options) {
   options.Validate();
@@ -277,6 +284,8 @@ std::vector<StudyPoint> StudyLinearisationError(const rl::ScenarioSpec& spec, co
       }
       p.left_nonlinear = region.empty() ? kNaN : Fraction(r.left_a, excluded);
       p.left_linearised = region.empty() ? kNaN : Fraction(r.left_b, excluded);
+      p.statistics = rl::ComputeStatistics({r.cost_a, r.cost_b}, {excluded, excluded}, /*reference=*/1,
+                                           StudyStatisticsOptions(options));
       points.push_back(p);
     }
   }
@@ -344,7 +353,10 @@ std::string StudyCsv(const std::vector<StudyPoint>& points) {
   std::ostringstream os;
   os << "amplitude,noise_scale,episodes,excluded,rms_error,max_error,nonlinear.mean,nonlinear.std_error,"
         "linearised.mean,linearised.std_error,relative_gap,relative_gap_se,left_region.nonlinear,"
-        "left_region.linearised,packet_disagreement\n";
+        "left_region.linearised,packet_disagreement";
+  for (const char* loop : {"nonlinear", "linearised"})
+    for (const char* c : {"mean_lower", "mean_upper", "median", "quantile_90", "quantile_99"}) os << "," << loop << "." << c;
+  os << ",ratio,ratio_lower,ratio_upper,win_rate_nonlinear\n";
   for (const StudyPoint& p : points) {
     os << formats::FormatDouble(p.amplitude) << "," << formats::FormatDouble(p.noise_scale) << "," << p.episodes << "," << p.excluded
        << "," << formats::FormatDouble(p.rms_error) << "," << formats::FormatDouble(p.max_error) << ","
@@ -352,7 +364,18 @@ std::string StudyCsv(const std::vector<StudyPoint>& points) {
        << formats::FormatDouble(p.cost_linearised.mean) << "," << formats::FormatDouble(p.cost_linearised.std_error) << ","
        << formats::FormatDouble(p.relative_gap) << "," << formats::FormatDouble(p.relative_gap_se) << ","
        << formats::FormatDouble(p.left_nonlinear) << "," << formats::FormatDouble(p.left_linearised) << ","
-       << formats::FormatDouble(p.packet_disagreement) << "\n";
+       << formats::FormatDouble(p.packet_disagreement);
+    const double nan = kNaN;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const bool have = p.statistics.policies.size() == 2;
+      const rl::CostStatistics* c = have ? &p.statistics.policies[k] : nullptr;
+      for (double v : {c ? c->mean_ci.lower : nan, c ? c->mean_ci.upper : nan, c ? c->summary.median : nan,
+                       c ? c->quantile_90 : nan, c ? c->quantile_99 : nan})
+        os << "," << formats::FormatDouble(v);
+    }
+    const rl::PairedStatistics ps = p.statistics.paired.size() == 2 ? p.statistics.paired[0] : rl::PairedStatistics{};
+    os << "," << formats::FormatDouble(ps.ratio) << "," << formats::FormatDouble(ps.ratio_ci.lower) << ","
+       << formats::FormatDouble(ps.ratio_ci.upper) << "," << formats::FormatDouble(ps.win_rate) << "\n";
   }
   return os.str();
 }

@@ -66,11 +66,23 @@ TEST(CrossCheck, GapsArePairedRelativeGapsAndZeroAgainstThemselves) {
   EXPECT_EQ(rows[0].to_heuristic.gap, g.gap);
   EXPECT_EQ(rows[0].to_heuristic.std_error, g.std_error);
   EXPECT_EQ(rows[0].summary.mean, rl::Summarise(e.cost, e.diverged).mean);
+  // The statistics of every summary, against control-aware: equal to ComputeStatistics of the
+  // three policies' costs, and a ratio of exactly 1 for the same policy on common random numbers.
+  const AmplitudeEvaluation t = EvaluateAtAmplitude(system, *aware, region, o.amplitudes[0], o);
+  const rl::Statistics st = rl::ComputeStatistics({e.cost, t.cost, c.cost}, {e.diverged, t.diverged, c.diverged}, 2,
+                                                  StudyStatisticsOptions(o));
+  EXPECT_EQ(rows[0].statistics.mean_ci.lower, st.policies[0].mean_ci.lower);
+  EXPECT_EQ(rows[0].statistics.quantile_99, st.policies[0].quantile_99);
+  EXPECT_EQ(rows[0].to_heuristic_paired.ratio_ci.upper, st.paired[0].ratio_ci.upper);
+  EXPECT_EQ(rows[0].to_heuristic_paired.win_rate, st.paired[0].win_rate);
+  EXPECT_EQ(rows[1].to_heuristic_paired.ratio, 1.0);
+  EXPECT_EQ(rows[1].to_heuristic_paired.win_rate, 0.5) << "every episode a tie";
 
   const std::string csv = CrossCheckCsv(rows);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "amplitude,policy,episodes,diverged,mean,std_error,median,gap_to_control_aware,gap_to_control_aware_se,"
-            "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region");
+            "gap_to_trained_nonlinear,gap_to_trained_nonlinear_se,left_region,mean_lower,mean_upper,quantile_90,quantile_99,"
+            "ratio_to_control_aware,ratio_to_control_aware_lower,ratio_to_control_aware_upper,win_rate_vs_control_aware");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
   EXPECT_NE(csv.find("\n0.2,control-aware,8,"), std::string::npos) << csv;
 }
@@ -116,6 +128,24 @@ TEST(LinearisationStudyRun, WithoutCrossCheckWritesTheStudySummaryAndReport) {
   EXPECT_TRUE(j["slopes"].contains("1"));
   EXPECT_FALSE(j.contains("crosscheck"));
   EXPECT_EQ(j["resolved_scenario"], formats::ResolvedScenarioYaml(system.spec()));
+  // Every point carries the statistics of every other summary: the two loops' means with their
+  // bootstrap intervals, medians and quantiles, and the paired ratio nonlinear / linearised.
+  ASSERT_EQ(j["points"].size(), 4u);
+  EXPECT_EQ(j["interval"]["reference"], "linearised");
+  EXPECT_EQ(j["interval"]["seed"], 5);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const nlohmann::json& q = j["points"][k];
+    const StudyPoint& p = r.points[k];
+    EXPECT_EQ(q["nonlinear"]["mean"].get<double>(), p.cost_nonlinear.mean);
+    EXPECT_EQ(q["linearised"]["median"].get<double>(), p.cost_linearised.median);
+    EXPECT_LE(q["nonlinear"]["mean_ci"][0].get<double>(), p.cost_nonlinear.mean);
+    EXPECT_GE(q["nonlinear"]["mean_ci"][1].get<double>(), p.cost_nonlinear.mean);
+    EXPECT_TRUE(q["nonlinear"].contains("quantile_90") && q["nonlinear"].contains("quantile_99"));
+    EXPECT_DOUBLE_EQ(q["paired"]["ratio"].get<double>() - 1.0, p.relative_gap);
+    EXPECT_LE(q["paired"]["ratio_ci"][0].get<double>(), q["paired"]["ratio"].get<double>());
+    EXPECT_GE(q["paired"]["ratio_ci"][1].get<double>(), q["paired"]["ratio"].get<double>());
+    EXPECT_TRUE(q["paired"].contains("win_rate"));
+  }
 
   const fs::path dir = fs::temp_directory_path() / ("wcs-linrun-test-" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -125,6 +155,14 @@ TEST(LinearisationStudyRun, WithoutCrossCheckWritesTheStudySummaryAndReport) {
   const std::string report = LinearisationStudyReport(dir.string(), config, r);
   EXPECT_EQ(report.rfind("scenario pendulum-linearised: 4 plants, 8 episodes x 10 steps per point, seed 5", 0), 0u) << report;
   EXPECT_NE(report.find(OrderLine(r.points, 1.0)), std::string::npos);
+  for (const char* column : {"J nonlinear", "95% CI", "median", "q90", "q99", "J nl / J lin", "nl wins"})
+    EXPECT_NE(report.find(column), std::string::npos) << column << " in " << report;
+  EXPECT_NE(report.find("95% intervals: percentile bootstrap, 2000 resamples"), std::string::npos) << report;
+  const std::string csv = wcs::testing::ReadFile((dir / "study.csv").string());
+  EXPECT_NE(csv.find(",packet_disagreement,nonlinear.mean_lower,nonlinear.mean_upper,nonlinear.median,nonlinear.quantile_90,"
+                     "nonlinear.quantile_99,linearised.mean_lower"),
+            std::string::npos) << csv.substr(0, csv.find('\n'));
+  EXPECT_NE(csv.find(",ratio,ratio_lower,ratio_upper,win_rate_nonlinear\n"), std::string::npos);
   EXPECT_EQ(report.find("cross-check"), std::string::npos);
   EXPECT_NE(report.find("results written to " + dir.string()), std::string::npos);
   fs::remove_all(dir);

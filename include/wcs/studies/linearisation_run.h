@@ -22,6 +22,11 @@ struct CrossCheckRow {
   PairedGap to_heuristic;          ///< against the control-aware heuristic, paired episodes
   PairedGap to_trained_nonlinear;  ///< against the policy trained on the nonlinear model
   double left = 0.0;               ///< fraction of episodes that left the region (NaN: no region)
+  /// The statistics of rl::ComputeStatistics over the policies at this amplitude, the reference
+  /// the control-aware heuristic: this policy's mean with its interval, median, quantiles, and
+  /// the paired ratio to control-aware with its interval and win rate.
+  rl::CostStatistics statistics;
+  rl::PairedStatistics to_heuristic_paired;
 };
 
 /// A named policy of the cross-check.

@@ -20,6 +20,7 @@
 #include "wcs/policy/policy.h"
 #include "wcs/rl/environment.h"
 #include "wcs/rl/simulate.h"
+#include "wcs/rl/statistics.h"
 
 namespace wcs::studies {
 
@@ -73,6 +74,9 @@ struct StudyOptions {
   std::uint64_t seed = 1;
   int threads = 1;  ///< results are identical for any value
   AllocationCoupling allocation = AllocationCoupling::kOwn;
+  /// The statistics' options (docs/statistics.md); their seed and threads are replaced by `seed`
+  /// and `threads`.
+  rl::StatisticsOptions statistics;
 
   /// Throws wcs::InputError naming the option.
   void Validate() const;
@@ -93,6 +97,11 @@ struct StudyPoint {
   double left_nonlinear = 0.0;   ///< fraction of episodes whose nonlinear state left the region (k = 0..T)
   double left_linearised = 0.0;  ///< same for the linearised loop
   double packet_disagreement = 0.0;  ///< fraction of (episode, step, plant) with different packet outcomes
+  /// rl::ComputeStatistics of the two loops' costs over the episodes not excluded, policies[0] the
+  /// nonlinear loop and policies[1] the linearised one, the reference: mean with its bootstrap
+  /// interval, median, quantiles, and paired[0] the ratio J_nl / J_lin with its interval and the
+  /// win rate (the fraction of episodes where the nonlinear loop costs less).
+  rl::Statistics statistics;
 };
 
 /// Runs both closed loops for every amplitude x noise scale (amplitudes varying fastest) under
@@ -123,7 +132,15 @@ PairedGap RelativeGap(const rl::Vector& a, const rl::Vector& b, const std::vecto
 /// NaN when fewer than two such points.
 double LogLogSlope(const std::vector<double>& x, const std::vector<double>& y, double x_lo, double x_hi);
 
-/// study.csv: header and one row per point.
+/// The statistics options of a study: options.statistics with its seed and threads.
+rl::StatisticsOptions StudyStatisticsOptions(const StudyOptions& options);
+
+/// study.csv: header and one row per point: the columns before 0.2.0 (amplitude, noise_scale,
+/// episodes, excluded, rms_error, max_error, nonlinear.mean, nonlinear.std_error,
+/// linearised.mean, linearised.std_error, relative_gap, relative_gap_se, left_region.nonlinear,
+/// left_region.linearised, packet_disagreement), then for each loop L in nonlinear, linearised:
+/// L.mean_lower, L.mean_upper, L.median, L.quantile_90, L.quantile_99, and ratio, ratio_lower,
+/// ratio_upper, win_rate_nonlinear (point.statistics).
 std::string StudyCsv(const std::vector<StudyPoint>& points);
 
 /// fig-linearisation.csv: one block per noise scale (in order of first appearance, separated by two
