@@ -3,7 +3,7 @@
 # executable is its main.
 wcs_library(app
   SOURCES cli.cc cli_util.cc commands.cc cmd_discretise.cc cmd_simulate.cc cmd_train.cc cmd_evaluate.cc cmd_reproduce.cc
-          cmd_bench.cc cmd_scenario.cc cmd_sweep.cc learner_flags.cc cmd_linearisation_study.cc
+          cmd_bench.cc cmd_scenario.cc cmd_sweep.cc learner_flags.cc cmd_linearisation_study.cc progress.cc
   PUBLIC wcs::studies wcs::formats wcs::rl
   PRIVATE wcs::bench_workloads Boost::program_options yaml-cpp)
 if(WCS_MPI)

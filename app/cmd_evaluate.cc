@@ -9,6 +9,7 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
@@ -37,9 +38,10 @@ int RunEvaluate(const Args& args) {
       ("horizon", po::value(&horizon), "test horizon [default: the scenario's test.horizon]")
       ("seed", po::value(&seed), "evaluation seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
-      ("out", po::value(&out_dir), "write eval.csv, summary.json, scenario.yaml, figures and report.html here")
+      ("out", po::value(&out_dir), "write eval.csv, trajectory-POLICY.csv, summary.json, scenario.yaml, figures and report.html here")
       ("allow-other-scenario", "evaluate a policy trained on another scenario of the same shape")
       ("force", "overwrite the results of an earlier run in --out")
+      ("quiet", "no progress display (shown on a terminal for runs longer than a second)")
       ("no-figures", "with --out: write report.html without figures (no gnuplot run)")
       ("json", "print the summary as JSON");
   std::vector<std::string> overrides;
@@ -77,6 +79,7 @@ int RunEvaluate(const Args& args) {
   so.horizon = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
   so.seed = system.spec().seed;
   so.threads = threads;
+  so.record_trajectory = vm.count("out") > 0;
   if (!stats_flags.reference.empty()) {  // checked before any work
     std::vector<std::string> all = names;
     if (learned) all.insert(all.begin(), learned->name());
@@ -85,6 +88,9 @@ int RunEvaluate(const Args& args) {
   // Locked for the run; written into a staging folder beside --out, put in place at the end.
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
+  ProgressLine bar("evaluate", so.episodes, ShowProgress(vm.count("quiet") > 0));
+  bar.SetDelay(1.0);
+  so.progress = [&bar](int done) { bar.Update(done); };
   const auto t0 = std::chrono::steady_clock::now();
   rl::Evaluation ev;
   try {
@@ -97,6 +103,7 @@ int RunEvaluate(const Args& args) {
                          "): its weights overflow the network (largest |parameter| " +
                          formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
   }
+  bar.Finish();
   if (out) {
     studies::WriteEvaluationOutputs(out->path(), system, ev, trained ? policy_file : "", policy_info);
     studies::RunInfo info{"evaluate", CommandLine("evaluate", args),

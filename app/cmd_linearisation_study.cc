@@ -14,6 +14,7 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "app/learner_flags.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
@@ -200,8 +201,26 @@ int RunLinearisationStudy(const Args& args) {
   config.sigma_ref = sigma_ref;
   config.crosscheck = crosscheck;
 
-  const auto progress = [quiet](const std::string& line) {
-    if (!quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  // On a terminal one line redrawn: the study's points, then each cross-check training; the
+  // cross-check's expected duration is printed whatever stderr is (unless --quiet).
+  ProgressLine bar("linearisation-study: points", 0, ShowProgress(quiet));
+  std::string phase = "linearisation-study: points";
+  const auto progress = [&](const std::string& line) {
+    int done = 0, total = 0;
+    char model[32] = {0};
+    if (std::sscanf(line.c_str(), "  point %d/%d", &done, &total) == 2) {
+      bar.SetTotal(total);
+      bar.Update(done, line.substr(line.find(':') + 2));
+    } else if (std::sscanf(line.c_str(), "  training on the %31s model: iteration %d/%d", model, &done, &total) == 3) {
+      const std::string label = std::string("linearisation-study: training on the ") + model + " model";
+      if (label != phase) bar.Restart(label, total);
+      phase = label;
+      bar.Update(done, line.substr(line.find(", ") + 2));
+    } else if (line.rfind("cross-check: ", 0) == 0 && !quiet && !bar.enabled()) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    } else {
+      bar.Message(line);
+    }
   };
   // The study first, written as soon as it is done, so that stopping the cross-check keeps it;
   // then the cross-check, and everything rewritten with it.
@@ -216,6 +235,7 @@ int RunLinearisationStudy(const Args& args) {
     studies::RunCrossCheck(config, study_seconds, &result, progress);
     studies::WriteLinearisationStudy(out_dir, config, &result);
   }
+  bar.Finish();
   if (!result.figure)
     std::fprintf(stderr, "linearisation-study: gnuplot (pngcairo) not found, figure skipped; its data is in %s\n", out_dir.c_str());
   std::cout << studies::LinearisationStudyReport(out_dir, config, result);

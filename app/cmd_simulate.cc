@@ -11,6 +11,7 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
@@ -39,6 +40,7 @@ int RunSimulate(const Args& args) {
       ("out", po::value(&out_dir), "write costs.csv, trajectory-POLICY.csv, summary.json, scenario.yaml, figures and report.html here")
       ("json", "print the statistics as one JSON object with a \"policies\" list")
       ("force", "overwrite the results of an earlier run in --out")
+      ("quiet", "no progress display (shown on a terminal for runs longer than a second)")
       ("no-figures", "with --out: write report.html without figures (no gnuplot run)");
   std::vector<std::string> overrides;
   AddSetOption(options, &overrides);
@@ -76,9 +78,13 @@ int RunSimulate(const Args& args) {
   // Locked for the run; written into a staging folder beside --out, put in place at the end.
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
+  ProgressLine bar("simulate", so.episodes, ShowProgress(vm.count("quiet") > 0));
+  bar.SetDelay(1.0);
+  so.progress = [&bar](int done) { bar.Update(done); };
   const auto t0 = std::chrono::steady_clock::now();
   const rl::Evaluation ev =
       rl::EvaluateNamedPolicies(system, nullptr, names, so, rl::PolicyRegistry::Global(), stats_flags.reference, stats);
+  bar.Finish();
   if (out) {
     studies::WriteSimulationOutputs(out->path(), system, ev);
     studies::RunInfo info{"simulate", CommandLine("simulate", args),

@@ -18,6 +18,7 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/studies/sweep.h"
@@ -60,9 +61,21 @@ int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard
   o.threads = threads;
   o.force = force;
   o.figures = figures;
-  const studies::LocalSweepResult r = studies::RunSweepLocally(dir, plan, o, [quiet](const std::string& line, bool failure) {
-    if (!quiet || failure) std::fprintf(stderr, "%s\n", line.c_str());
+  // On a terminal one line redrawn: runs finished of those to run, elapsed, ETA, the last run;
+  // failures are printed whatever stderr is.
+  ProgressLine bar("sweep " + plan.spec.name, 0, ShowProgress(quiet));
+  const studies::LocalSweepResult r = studies::RunSweepLocally(dir, plan, o, [&bar](const std::string& line, bool failure) {
+    int finished = 0, total = 0;
+    if (failure && !bar.enabled()) std::fprintf(stderr, "%s\n", line.c_str());
+    else if (failure) bar.Message(line);
+    else if (std::sscanf(line.c_str(), "[%d/%d]", &finished, &total) == 2) {
+      bar.SetTotal(total);
+      bar.Update(finished, line.substr(line.find(']') + 1));
+    } else {
+      bar.Message(line);
+    }
   });
+  bar.Finish();
   if (!quiet)
     std::printf("sweep %s: %d of %zu runs done%s; %s/sweep.csv\n", plan.spec.name.c_str(), r.done, plan.runs.size(),
                 r.failed ? (", " + std::to_string(r.failed) + " failed (see --status)").c_str() : "", dir.c_str());
@@ -77,6 +90,8 @@ bool RunOne(const std::string& dir, const studies::SweepPlan& plan, const studie
   const studies::RunOutcome o = studies::RunAndRecord(dir, plan, run, threads);
   const std::lock_guard<std::mutex> lock(print);
   ++*finished;
+  // Under mpirun a rank's stderr is a pipe to mpirun even when the user's is a terminal, so the
+  // run lines are printed as before 0.2.0 (they are also the log of which rank ran what).
   if (!quiet || !o.error.empty()) std::fprintf(stderr, "%s\n", studies::RunLine(*finished, total, who, run, o).c_str());
   return o.error.empty();
 }

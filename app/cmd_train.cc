@@ -13,6 +13,7 @@
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "app/learner_flags.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
@@ -23,36 +24,25 @@ namespace wcs::app {
 
 namespace {
 
-// Progress on stderr: a redrawn bar on a terminal, a plain line every ~5% otherwise.
+// Progress on stderr, on a terminal only (ProgressLine): iterations done of the total, elapsed
+// time and ETA from the iterations' own times (so that pre-training does not distort the rate), the
+// mean training cost.
 class Progress {
  public:
-  Progress(int total, bool quiet) : total_(total), quiet_(quiet), tty_(::isatty(2) != 0) {}
+  Progress(int total, bool quiet) : line_("train", total, ShowProgress(quiet)) {}
   void Update(const rl::IterationStats& s) {
-    if (quiet_) return;
-    const int done = s.iteration + 1;
-    // Rate from the iterations' own times, so pre-training does not distort it.
-    busy_ += s.seconds;
-    const double el = busy_;
-    const double rate = done / std::max(el, 1e-9);
-    const double eta = (total_ - done) / std::max(rate, 1e-9);
-    if (tty_) {
-      const int width = 30, fill = static_cast<int>(width * static_cast<double>(done) / total_);
-      std::fprintf(stderr, "\r[%s%s] %d/%d  cost %.4g  %.1f it/s  ETA %d:%02d ", std::string(fill, '#').c_str(),
-                   std::string(width - fill, '.').c_str(), done, total_, s.mean_cost, rate,
-                   static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
-      if (done == total_) std::fprintf(stderr, "\n");
-    } else {
-      const int every = std::max(1, total_ / 20);
-      if (done % every == 0 || done == total_ || done == 1)
-        std::fprintf(stderr, "iteration %d/%d  mean cost %.6g  grad norm %.3g  std %.3g  %.1f it/s  ETA %.0f s\n", done,
-                     total_, s.mean_cost, s.grad_norm, s.exploration_std, rate, eta);
-    }
+    if (!line_.enabled()) return;
+    if (!started_) line_.Restart("train", line_.total(), s.iteration);  // the clock starts at the first iteration (of a resumed run too)
+    started_ = true;
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "cost %.4g  grad norm %.3g", s.mean_cost, s.grad_norm);
+    line_.Update(s.iteration + 1, extra);
   }
+  void Finish() { line_.Finish(); }
 
  private:
-  int total_;
-  bool quiet_, tty_;
-  double busy_ = 0.0;
+  ProgressLine line_;
+  bool started_ = false;
 };
 
 // Set by SIGINT/SIGTERM; the training loop polls it after every iteration, checkpoints and stops.
@@ -186,9 +176,11 @@ int RunTrain(const Args& args) {
     StopSignals signals;
     try {
       result = studies::RunTrainJob(job, [&](const rl::IterationStats& s) { progress.Update(s); });
+      progress.Finish();
     } catch (const studies::TrainingStopped& stopped) {
+      progress.Finish();
       const int sig = g_stop_signal;
-      std::fprintf(stderr, "\nwcs train: stopped by %s after %d of %d iterations; checkpoint in %s; continue with: wcs train --resume %s\n",
+      std::fprintf(stderr, "wcs train: stopped by %s after %d of %d iterations; checkpoint in %s; continue with: wcs train --resume %s\n",
                    sig == SIGINT ? "SIGINT" : "SIGTERM", stopped.iterations_done, job.learner.train.iterations,
                    formats::CheckpointPath(out_dir).c_str(), out_dir.c_str());
       return 128 + sig;  // the shell's convention for "ended by this signal"

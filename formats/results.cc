@@ -335,12 +335,15 @@ PlantNames NamesOf(const rl::PlantModel& pm) {
 
 }  // namespace
 
-// Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
-// state) components, fading, observed fading, power, packet outcome and applied input. The row of
-// k = T holds the final state only.
-std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
+std::vector<std::string> TrajectoryStateColumns(const rl::PlantModel& pm) {
+  std::vector<std::string> out;
+  for (const std::string& s : NamesOf(pm).states) out.push_back(pm.name + "." + s);
+  return out;
+}
+
+std::string TrajectoryCsvHeader(const rl::System& system) {
   std::ostringstream os;
-  os << "step,time";
+  os << "episode,step,time";
   for (const rl::PlantModel& pm : system.plants()) {
     const PlantNames names = NamesOf(pm);
     for (int j = 0; j < pm.n; ++j) os << "," << pm.name << "." << names.states[j];
@@ -349,9 +352,17 @@ std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
     for (int j = 0; j < pm.q; ++j) os << "," << pm.name << "." << names.inputs[j];
   }
   os << ",stage_cost\n";
+  return os.str();
+}
+
+// One row per step k = 0..T; for every plant its state (and observed state) components, fading,
+// observed fading, power, packet outcome and applied input. The row of k = T holds the final
+// state only.
+std::string TrajectoryCsvRows(const rl::System& system, const rl::Trajectory& tr, std::uint64_t episode) {
+  std::ostringstream os;
   const int T = static_cast<int>(tr.p.cols());
   for (int k = 0; k <= T; ++k) {
-    os << k << "," << FormatDouble(k * system.spec().sample_period);
+    os << episode << "," << k << "," << FormatDouble(k * system.spec().sample_period);
     const bool full = k < T;
     for (int i = 0; i < system.m(); ++i) {
       const rl::PlantModel& pm = system.plants()[i];
@@ -371,6 +382,9 @@ std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
   return os.str();
 }
 
+std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr, std::uint64_t episode) {
+  return TrajectoryCsvHeader(system) + TrajectoryCsvRows(system, tr, episode);
+}
 
 std::string DiscretisationJson(const rl::System& system) {
   Json j;

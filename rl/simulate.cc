@@ -94,6 +94,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   }
   const int chunks = (N + kChunk - 1) / kChunk;
   std::exception_ptr failure;
+  int episodes_done = 0;  // for options.progress, under its critical section
   std::vector<std::vector<plants::IntegratorStats>> stats(P, std::vector<plants::IntegratorStats>(chunks));
   // Per-plant sums of each chunk (added in chunk order at the end, so independent of threads):
   // rows cost, delivered, power, diverged, and column m holds the chunk's non-diverged episodes.
@@ -173,6 +174,13 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
           stats[k][c].jac_evals = after.jac_evals - before[k].jac_evals;
           stats[k][c].error_test_fails = after.error_test_fails - before[k].error_test_fails;
           stats[k][c].nonlinear_fails = after.nonlinear_fails - before[k].nonlinear_fails;
+        }
+        if (options.progress) {
+#pragma omp critical(wcs_simulate_progress)
+          {
+            episodes_done += n;
+            options.progress(episodes_done);
+          }
         }
       } catch (...) {
 #pragma omp critical(wcs_simulate_failure)

@@ -104,7 +104,7 @@ std::string LogAxis(const char* axis, double lo, double hi) {
 std::string PolicyColour(std::size_t k) { return kPolicyColours[k % 10]; }
 
 std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                                        const RunInfo& info, bool figures) {
+                                        const RunInfo& info, bool figures, const ReportExtras& extras) {
   formats::EnsureDirectory(dir);
   const std::size_t P = ev.policies.size();
   // fig-costs.csv: 1000 quantiles of each policy's finite episode costs (the ECDF).
@@ -251,15 +251,19 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
     << "), " << system.m() << " plants</td></tr>\n"
     << "<tr><td>seed</td><td>" << ev.options.seed << "</td></tr>\n"
     << "<tr><td>episodes x steps</td><td>" << ev.options.episodes << " x " << ev.options.horizon << "</td></tr>\n"
-    << "<tr><td>time</td><td>" << when << " (evaluation, " << ev.options.threads << " threads)</td></tr>\n"
+    << "<tr><td>time</td><td>" << when << " (evaluation, " << ev.options.threads << " threads)</td></tr>\n";
+  for (const auto& [label, text] : extras.details) h << "<tr><td>" << Html(label) << "</td><td>" << Html(text) << "</td></tr>\n";
+  h
     << "<tr><td>policies</td><td>";
   for (std::size_t k = 0; k < P; ++k)
     h << "<span class=\"swatch\" style=\"background:" << PolicyColour(k) << "\"></span>" << Html(ev.policies[k].name) << " ";
   h << "</td></tr>\n</table>\n"
     << "<h2>Statistics</h2>\n<pre id=\"statistics\">" << Html(formats::SimulationTable(system, ev)) << "</pre>\n";
   if (per_plant) h << "<h2>Per plant</h2>\n<pre id=\"per-plant\">" << Html(formats::PlantBreakdownTable(ev)) << "</pre>\n";
-  if (!drawn.empty()) h << "<h2>Figures</h2>\n";
-  for (const std::string& f : drawn)
+  std::vector<std::string> embedded = drawn;
+  embedded.insert(embedded.end(), extras.figures.begin(), extras.figures.end());
+  if (!embedded.empty()) h << "<h2>Figures</h2>\n";
+  for (const std::string& f : embedded)
     h << "<figure><img alt=\"" << Html(f) << "\" src=\"data:image/png;base64," << Base64(ReadBinary(dir + "/" + f))
       << "\"></figure>\n";
   h << "<h2>Resolved scenario</h2>\n<pre id=\"scenario\">" << Html(formats::ResolvedScenarioYaml(system.spec()))

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -16,6 +18,8 @@
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/policy_registry.h"
 #include "wcs/studies/figures.h"
+#include "wcs/studies/report.h"
+#include "wcs/studies/simulation.h"
 #include "wcs/version.h"
 
 namespace wcs::studies {
@@ -35,22 +39,6 @@ std::string ExecutableDirectory() {
   const std::string exe(buf, static_cast<std::size_t>(n));
   const std::size_t slash = exe.rfind('/');
   return slash == std::string::npos ? "" : exe.substr(0, slash);
-}
-
-// One row per step of test episode 0: step, time and per plant x0, h, p, success.
-std::string ReproduceTrajectoryCsv(const rl::System& system, const rl::Trajectory& tr) {
-  std::ostringstream os;
-  os << "step,time";
-  for (const auto& pm : system.plants()) os << "," << pm.name << ".x0," << pm.name << ".h," << pm.name << ".p," << pm.name << ".success";
-  os << "\n";
-  for (int k = 0; k < tr.p.cols(); ++k) {
-    os << k << "," << formats::FormatDouble(k * system.spec().sample_period);
-    for (int i = 0; i < system.m(); ++i)
-      os << "," << formats::FormatDouble(tr.x(system.plants()[i].offset, k)) << "," << formats::FormatDouble(tr.h(i, k)) << ","
-         << formats::FormatDouble(tr.p(i, k)) << "," << static_cast<int>(tr.success(i, k));
-    os << "\n";
-  }
-  return os.str();
 }
 
 std::string TrainingCurveCsv(const std::vector<rl::IterationStats>& history) {
@@ -80,7 +68,9 @@ std::string EvalWideCsv(const rl::Evaluation& ev) {
   return wide.str();
 }
 
-// Power to plant 1 over its state and fading, the other plants at x = x*, h = 1/lambda.
+// Power to plant 1 over its first state entry (x*_0 +- 6 sigma_0) and its fading ([0, 3/lambda_1]),
+// the other plants at x = x*, h = 1/lambda. For the paper's plants (sigma_0 = lambda = 1) the grid
+// is x*_0 - 6 + 12 a / 60, h = 3 b / 60.
 std::string SliceCsv(const rl::System& system, const policy::AllocationPolicy& policy) {
   std::ostringstream slice;
   slice << "x,h,p\n";
@@ -90,11 +80,14 @@ std::string SliceCsv(const rl::System& system, const policy::AllocationPolicy& p
     X.block(system.plants()[i].offset, 0, system.plants()[i].n, nx * nh).colwise() = system.plants()[i].x_op;
     H.row(i).setConstant(1.0 / system.plants()[i].fading_rate);
   }
+  double sigma = system.plants()[0].S0_factor.rows() > 0 ? system.plants()[0].S0_factor.row(0).norm() : 0.0;
+  if (!(sigma > 0.0) || !std::isfinite(sigma)) sigma = 1.0;
+  const double h_max = 3.0 / system.plants()[0].fading_rate;
   for (int a = 0; a < nx; ++a)
     for (int b = 0; b < nh; ++b) {
       const int c = a * nh + b;
-      X(0, c) = system.plants()[0].x_op[0] - 6.0 + 12.0 * a / (nx - 1);
-      H(0, c) = 3.0 * b / (nh - 1);
+      X(0, c) = system.plants()[0].x_op[0] - 6.0 * sigma + 12.0 * sigma * a / (nx - 1);
+      H(0, c) = h_max * b / (nh - 1);
     }
   policy.Allocate(X, H, P);
   for (int a = 0; a < nx; ++a) {
@@ -122,10 +115,35 @@ std::string FindScenario(const std::string& name) {
     const std::string path = dir + "/" + name + ".yaml";
     if (FileExists(path)) return path;
   }
-  throw InputError("reproduce: cannot find scenarios/" + name + ".yaml (run from the repository root)");
+  throw InputError("reproduce: cannot find scenarios/" + name + ".yaml (expected a scenario file, or the name of a shipped "
+                   "scenario such as paper-clean or paper-noisy run from the repository root)");
 }
 
-ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<void(const std::string&)>& progress) {
+const std::vector<std::string> kReproduceFiles = {"train.csv", "policy.json", "eval.csv", "summary.json", "report.html"};
+
+ReproduceTarget ResolveReproduceTarget(const std::string& arg) {
+  auto ends_with = [&](const std::string& suffix) {
+    return arg.size() >= suffix.size() && arg.compare(arg.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  ReproduceTarget t;
+  struct stat st;
+  const bool regular = ::stat(arg.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+  const bool file = regular || ends_with(".yaml") || ends_with(".yml") || arg.find('/') != std::string::npos;
+  t.path = file ? arg : FindScenario(arg);
+  std::string stem = t.path.substr(t.path.rfind('/') == std::string::npos ? 0 : t.path.rfind('/') + 1);
+  for (const char* ext : {".yaml", ".yml"}) {
+    const std::string e(ext);
+    if (stem.size() > e.size() && stem.compare(stem.size() - e.size(), e.size(), e) == 0) {
+      stem.resize(stem.size() - e.size());
+      break;
+    }
+  }
+  t.name = stem;
+  return t;
+}
+
+ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<void(const std::string&)>& progress,
+                          const std::function<void(const rl::IterationStats&)>& iteration) {
   auto say = [&](const std::string& line) {
     if (progress) progress(line);
   };
@@ -137,6 +155,10 @@ ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<v
   say("reproduce " + options.experiment + ": training (" + std::to_string(job.learner.train.iterations) + " iterations)...");
   int last_percent = -1;
   r.trained = RunTrainJob(job, [&](const rl::IterationStats& s) {
+    if (iteration) {
+      iteration(s);
+      return;
+    }
     const int pct = static_cast<int>(100.0 * (s.iteration + 1) / std::max(1, job.learner.train.iterations));
     if (pct / 10 != last_percent / 10) {
       char line[128];
@@ -162,13 +184,18 @@ ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<v
   so.threads = options.threads;
   so.record_trajectory = true;
   say("reproduce " + options.experiment + ": evaluating on " + std::to_string(so.episodes) + " test episodes...");
-  r.evaluation = rl::EvaluatePolicies(system, all, so);
+  const auto t_eval = std::chrono::steady_clock::now();
+  r.evaluation = rl::EvaluatePolicies(system, all, so, options.reference, options.statistics);
+  r.evaluation_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_eval).count();
   const rl::Evaluation& ev = r.evaluation;
   formats::WriteFileAtomic(out_dir + "/eval.csv", formats::EvaluationCsv(ev));
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
   summary["command"] = "reproduce";
   summary["experiment"] = options.experiment;
+  summary["scenario"] = system.spec().name;
+  if (!options.scenario_file.empty()) summary["scenario_file"] = options.scenario_file;
+  if (!options.command_line.empty()) summary["command_line"] = options.command_line;
   summary["scenario_hash"] = formats::ScenarioHash(system.spec());
   summary["training_seed"] = job.learner.train.seed;
   summary["evaluation_seed"] = so.seed;
@@ -176,28 +203,45 @@ ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<v
   formats::WriteFileAtomic(out_dir + "/summary.json", summary.dump(1) + "\n");
 
   // Figure data: trajectories, training curve, test comparison, policy slice.
-  std::vector<std::string> plants, csvs, titles;
-  for (const auto& pm : system.plants()) plants.push_back(pm.name);
-  for (const auto& pe : ev.policies) {
-    const std::string file = "trajectory-" + pe.name + ".csv";
-    formats::WriteFileAtomic(out_dir + "/" + file, ReproduceTrajectoryCsv(system, *pe.result.trajectory));
-    csvs.push_back(file);
-    titles.push_back(pe.name);
+  std::vector<std::string> plants, state_columns, titles;
+  for (const auto& pm : system.plants()) {
+    plants.push_back(pm.name);
+    state_columns.push_back(formats::TrajectoryStateColumns(pm).front());
   }
+  const std::vector<std::string> csvs = WriteTrajectories(out_dir, system, ev);
+  for (const auto& pe : ev.policies) titles.push_back(pe.name);
   formats::WriteFileAtomic(out_dir + "/training-curve.csv", TrainingCurveCsv(r.trained.history));
   formats::WriteFileAtomic(out_dir + "/eval-wide.csv", EvalWideCsv(ev));
   formats::WriteFileAtomic(out_dir + "/slice.csv", SliceCsv(system, *r.trained.policy));
-  if (GnuplotAvailable()) {
+  std::vector<std::string> drawn;
+  if (options.figures && GnuplotAvailable()) {
+    say("reproduce " + options.experiment + ": drawing the figures...");
     const std::string tag = options.experiment + " (" + std::to_string(system.m()) + " plants, p_{max} = " +
                             formats::FormatDouble(system.spec().p_max) + ")";
     const int window = std::max(1, static_cast<int>(r.trained.history.size()) / 20);
-    RunGnuplot(out_dir, "fig-training", TrainingCurveScript("training: " + tag, window));
-    RunGnuplot(out_dir, "fig-episode", EpisodeScript(csvs.front(), plants, 1, "learned policy, test episode 0: " + tag));
-    RunGnuplot(out_dir, "fig-states-by-policy", StatesByPolicyScript(csvs, titles, plants));
-    RunGnuplot(out_dir, "fig-policy-slice", PolicySliceScript("learned power to plant 1, other plants at x = 0, h = 1/lambda"));
-    RunGnuplot(out_dir, "fig-test-comparison", TestComparisonScript(titles, std::min(so.episodes, 100), "test comparison: " + tag));
+    auto draw = [&](const std::string& name, const std::string& script) {
+      if (RunGnuplot(out_dir, name, script)) drawn.push_back(name + ".png");
+    };
+    draw("fig-training", TrainingCurveScript("training: " + tag, window));
+    draw("fig-episode", EpisodeScript(csvs.front(), plants, state_columns, so.first_episode,
+                                      "learned policy, test episode " + std::to_string(so.first_episode) + ": " + tag));
+    draw("fig-states-by-policy", StatesByPolicyScript(csvs, titles, state_columns, so.first_episode));
+    draw("fig-policy-slice", PolicySliceScript("learned power to " + plants.front() + ", other plants at x = x*, h = 1/lambda"));
+    draw("fig-test-comparison", TestComparisonScript(titles, std::min(so.episodes, 100), "test comparison: " + tag));
     r.figures = true;
   }
+  RunInfo info;
+  info.command = "reproduce";
+  info.command_line = options.command_line;
+  info.seconds = r.evaluation_seconds;
+  ReportExtras extras;
+  extras.figures = drawn;
+  char training[256];
+  std::snprintf(training, sizeof training, "%d iterations x %d episodes x %d steps, seed %llu, %d pre-training iterations, %.1f s",
+                job.learner.train.iterations, r.trained.episodes, r.trained.horizon,
+                static_cast<unsigned long long>(job.learner.train.seed), job.learner.train.pretrain_iterations, r.trained.seconds);
+  extras.details.push_back({"training", training});
+  WriteRunReport(out_dir, system, ev, info, options.figures, extras);
   return r;
 }
 

@@ -11,6 +11,17 @@ namespace wcs::studies {
 const std::vector<std::string> kSimulationFiles = {"costs.csv", "summary.json", "scenario.yaml"};
 const std::vector<std::string> kEvaluationFiles = {"eval.csv", "summary.json", "scenario.yaml"};
 
+std::vector<std::string> WriteTrajectories(const std::string& dir, const rl::System& system, const rl::Evaluation& ev) {
+  std::vector<std::string> files;
+  for (const rl::PolicyEvaluation& pe : ev.policies)
+    if (pe.result.trajectory) {
+      files.push_back("trajectory-" + pe.name + ".csv");
+      formats::WriteFileAtomic(dir + "/" + files.back(),
+                               formats::TrajectoryCsv(system, *pe.result.trajectory, ev.options.first_episode));
+    }
+  return files;
+}
+
 void WriteSimulationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev) {
   const rl::SimulationOptions& so = ev.options;
   formats::Json summary;
@@ -28,9 +39,7 @@ void WriteSimulationOutputs(const std::string& dir, const rl::System& system, co
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/costs.csv", formats::CostsCsv(ev));
-  for (const rl::PolicyEvaluation& pe : ev.policies)
-    if (pe.result.trajectory)
-      formats::WriteFileAtomic(dir + "/trajectory-" + pe.name + ".csv", formats::TrajectoryCsv(system, *pe.result.trajectory));
+  WriteTrajectories(dir, system, ev);
   formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 
@@ -51,6 +60,7 @@ void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, co
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/eval.csv", formats::EvaluationCsv(ev));
+  WriteTrajectories(dir, system, ev);
   formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 

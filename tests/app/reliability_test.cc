@@ -164,7 +164,7 @@ TEST(TrainResume, SigtermCheckpointsExitsWithStatus143AndResumesWithTheGivenScen
   ASSERT_TRUE(WIFEXITED(status)) << "SIGTERM is handled, not fatal";
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
   const std::string err = ReadFile(tmp / "err");
-  EXPECT_EQ(Lines(err), 2) << err;  // the blank line after a progress bar, then the message
+  EXPECT_EQ(Lines(err), 1) << err;  // the message alone: no progress line into a file
   EXPECT_NE(err.find("stopped by SIGTERM after"), std::string::npos) << err;
   EXPECT_NE(err.find("wcs train --resume " + dir), std::string::npos) << err;
   const int at = CheckpointIteration(dir);

@@ -3,6 +3,7 @@
 
 #include "wcs/formats/results.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -11,7 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/support/test_support.h"
+#include "wcs/formats/output.h"
 #include "wcs/formats/scenario_file.h"
+#include "wcs/rl/policy_registry.h"
+#include "wcs/rl/simulate.h"
 
 namespace wcs::formats {
 namespace {
@@ -163,6 +167,48 @@ TEST(EvaluationTable, NeverCutsAHeader) {
   for (const char* h : {"/control-aware", "wins of a-rather-long-policy-name", "paired /control-aware (95% CI)",
                         "worst 1% share", "diverged"})
     EXPECT_NE(table.find(h), std::string::npos) << h << "\n" << table;
+}
+
+// The one trajectory format of simulate, evaluate and reproduce (docs/simulation.md).
+TEST(TrajectoryCsv, HasAnEpisodeColumnTheScenariosStateNamesAndOneRowPerStepOfEachEpisode) {
+  const rl::System system = BuildSystem(LoadScenario(SourcePath("scenarios/pendulum-expression.yaml")));
+  const rl::PlantModel& pm = system.plants()[0];
+  const std::string& n = pm.name;
+  rl::SimulationOptions o;
+  o.episodes = 1;
+  o.horizon = 5;
+  o.record_trajectory = true;
+  const rl::SimulationResult a = rl::Simulate(system, *rl::MakePolicy("equal", system), o);
+  o.first_episode = 7;
+  const rl::SimulationResult b = rl::Simulate(system, *rl::MakePolicy("equal", system), o);
+  const std::string header = TrajectoryCsvHeader(system);
+  EXPECT_EQ(header.rfind("episode,step,time," + n + ".theta," + n + ".omega," + n + ".theta_obs," + n + ".omega_obs," + n + ".h," +
+                             n + ".h_obs," + n + ".p," + n + ".success," + n + ".torque,",
+                         0),
+            0u)
+      << header;
+  EXPECT_EQ(header.substr(header.size() - 12), ",stage_cost\n");
+  EXPECT_EQ(TrajectoryStateColumns(pm), (std::vector<std::string>{n + ".theta", n + ".omega"}));
+  EXPECT_EQ(TrajectoryCsv(system, *a.trajectory), header + TrajectoryCsvRows(system, *a.trajectory, 0));
+  // Two episodes in one file: the header once, then T + 1 rows of each, numbered by the episode.
+  const std::string both = header + TrajectoryCsvRows(system, *a.trajectory, 0) + TrajectoryCsvRows(system, *b.trajectory, 7);
+  std::vector<std::string> lines;
+  for (std::size_t at = 0, next; at < both.size(); at = next + 1) {
+    next = both.find('\n', at);
+    lines.push_back(both.substr(at, next - at));
+  }
+  ASSERT_EQ(lines.size(), 1u + 2 * 6);
+  const std::size_t columns = std::count(lines[0].begin(), lines[0].end(), ',');
+  for (std::size_t k = 1; k < lines.size(); ++k) {
+    EXPECT_EQ(static_cast<std::size_t>(std::count(lines[k].begin(), lines[k].end(), ',')), columns) << lines[k];
+    const int step = static_cast<int>((k - 1) % 6);
+    EXPECT_EQ(lines[k].rfind((k <= 6 ? "0," : "7,") + std::to_string(step) + ",", 0), 0u) << lines[k];
+  }
+  // Row k = 0: x_0 and the first allocation, no stage cost; row k = T: the final state only.
+  EXPECT_EQ(lines[1].back(), ',');
+  EXPECT_NE(lines[6].find(FormatDouble(a.trajectory->x(pm.offset, 5))), std::string::npos);
+  EXPECT_NE(lines[6].find(",,,,"), std::string::npos) << lines[6];
+  EXPECT_NE(lines[12].find(FormatDouble(b.trajectory->stage_cost[4])), std::string::npos);
 }
 
 }  // namespace

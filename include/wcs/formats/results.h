@@ -2,7 +2,9 @@
 // Result files and reports of simulations and evaluations (per-episode CSV, trajectory CSV, the
 // JSON summaries and the terminal tables) and of the discretisation.
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "wcs/rl/environment.h"
 #include "wcs/rl/evaluate.h"
@@ -40,12 +42,23 @@ std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev);
 /// costs.csv: one row per episode, for every policy its cost, discounted cost and diverged flag.
 std::string CostsCsv(const rl::Evaluation& ev);
 
-/// Wide CSV of one episode: one row per step k = 0..T; for every plant its state (and observed
-/// state) components, fading, observed fading, power, packet outcome and applied input, and the
-/// stage cost r_k. The row of k = T holds the final state only. Columns PLANT.x0.., PLANT.x_obs0..,
-/// PLANT.u0..; an expression plant's are named by its states: and inputs: (PLANT.NAME,
-/// PLANT.NAME_obs, PLANT.INPUT) unless a name would repeat a column of the plant.
-std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr);
+/// The trajectory CSV of every command (simulate, evaluate, reproduce; docs/simulation.md): one
+/// row per episode and step k = 0..T, columns
+///   episode, step, time (k Ts),
+///   per plant: its state components, its observed state components, h, h_obs, p, success
+///   (1 = the packet arrived), its applied input components,
+///   stage_cost (r_k on row k: the cost of x_k; empty at k = 0).
+/// The row of k = T holds the final state only (the other cells empty). Columns PLANT.x0..,
+/// PLANT.x_obs0.., PLANT.u0..; an expression plant's are named by its states: and inputs:
+/// (PLANT.NAME, PLANT.NAME_obs, PLANT.INPUT) unless a name would repeat a column of the plant.
+/// Several episodes fit in one file: the header once, then each episode's rows.
+std::string TrajectoryCsvHeader(const rl::System& system);
+/// The T + 1 rows of one episode (number `episode` in the first column), without the header.
+std::string TrajectoryCsvRows(const rl::System& system, const rl::Trajectory& tr, std::uint64_t episode);
+/// The header and the rows of one episode.
+std::string TrajectoryCsv(const rl::System& system, const rl::Trajectory& tr, std::uint64_t episode = 0);
+/// The trajectory columns of a plant's state components (PLANT.x0, or PLANT.NAME), for figures.
+std::vector<std::string> TrajectoryStateColumns(const rl::PlantModel& pm);
 
 /// wcs discretise --json: one line, {"sample_period", "plants": [{"name", "model", "states",
 /// "inputs" (the trajectory column names of TrajectoryCsv), "x_star",

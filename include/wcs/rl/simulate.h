@@ -2,6 +2,7 @@
 // Closed-loop simulation of a scenario under a fixed allocation policy, batched and threaded.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -18,6 +19,10 @@ struct SimulationOptions {
   int threads = 1;                ///< results are identical for any value
   bool record_trajectory = false; ///< keep the first episode's trajectory
   bool per_plant = true;          ///< fill SimulationResult::plants (costs a few % of the run)
+  /// Called (may be empty) after every finished chunk of episodes with the number of episodes
+  /// finished so far, from the worker threads one at a time: a progress display. The results do
+  /// not depend on it.
+  std::function<void(int episodes_done)> progress;
 };
 
 /// Per-plant breakdown of a simulation, m entries each. Sums over the episodes that did not

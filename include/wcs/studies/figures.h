@@ -20,13 +20,15 @@ bool RunGnuplot(const std::string& dir, const std::string& name, const std::stri
 /// Training cost per iteration with a moving average (Figs. 3, 7), from training-curve.csv
 /// (iteration, batch mean, moving average over `window` iterations).
 std::string TrainingCurveScript(const std::string& title, int window);
-/// One test episode: states, fading and power per plant in three panels (Figs. 4, 8), from a
-/// trajectory CSV of `m` scalar-state plants named in `plants`.
-std::string EpisodeScript(const std::string& trajectory_csv, const std::vector<std::string>& plants, int state_dim_of_first,
-                          const std::string& title);
-/// The states of one episode under each policy, one panel per policy (Fig. 9).
+/// One test episode: states, fading and power per plant in three panels (Figs. 4, 8), from the
+/// rows of episode `episode` of a trajectory CSV (formats::TrajectoryCsv) of the plants named in
+/// `plants`, `state_columns[i]` the column of plant i's plotted state (its first component).
+std::string EpisodeScript(const std::string& trajectory_csv, const std::vector<std::string>& plants,
+                          const std::vector<std::string>& state_columns, unsigned long long episode, const std::string& title);
+/// The states (columns `state_columns`) of episode `episode` under each policy, one panel per
+/// policy (Fig. 9), from one trajectory CSV per policy.
 std::string StatesByPolicyScript(const std::vector<std::string>& trajectory_csvs, const std::vector<std::string>& titles,
-                                 const std::vector<std::string>& plants);
+                                 const std::vector<std::string>& state_columns, unsigned long long episode);
 /// Power given to plant 1 over a grid of its state and fading (Fig. 5), from slice.csv
 /// (columns x, h, p).
 std::string PolicySliceScript(const std::string& title);

@@ -5,6 +5,7 @@
 // seed, version, timing, the statistics tables, the figures and the resolved scenario.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wcs/rl/evaluate.h"
@@ -18,6 +19,14 @@ struct RunInfo {
   double seconds = 0.0;      ///< wall time of the evaluation
 };
 
+/// What a command adds to its report beyond the evaluation (wcs reproduce: its training).
+struct ReportExtras {
+  /// Further rows of the report's run table (label, text).
+  std::vector<std::pair<std::string, std::string>> details;
+  /// PNG figures already drawn into the run's folder, embedded after the report's own.
+  std::vector<std::string> figures;
+};
+
 /// One colour per policy (by its position in the run), the same in every figure of a run: the
 /// 10 colours of Tableau 10, repeating after 10. "#rrggbb".
 std::string PolicyColour(std::size_t k);
@@ -28,7 +37,7 @@ std::string PolicyColour(std::size_t k);
 /// with its interval) and fig-per-plant.png (mean cost and delivered share per plant); then
 /// report.html. Returns the names of the figures drawn.
 std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                                        const RunInfo& info, bool figures);
+                                        const RunInfo& info, bool figures, const ReportExtras& extras = {});
 
 /// The files WriteRunReport may write (for CheckOutputDirectory).
 extern const std::vector<std::string> kReportFiles;

@@ -1,7 +1,8 @@
 #pragma once
-// One of the paper's experiments end to end (wcs reproduce, docs/reproduce.md): training, the
-// evaluation of the learned policy against every built-in baseline on common random numbers,
-// example trajectories, the figure data and the figures.
+// A scenario's experiment end to end (wcs reproduce, docs/reproducing-the-paper.md): training, the
+// evaluation of the learned policy against every built-in baseline on common random numbers with
+// the paired statistics, example trajectories, the figures and report.html. The paper's two
+// experiments are the scenarios paper-clean and paper-noisy.
 
 #include <functional>
 #include <string>
@@ -21,31 +22,57 @@ std::vector<std::string> ScenarioSearchPath();
 /// scenarios/NAME.yaml when there is none.
 std::string FindScenario(const std::string& name);
 
+/// What `wcs reproduce ARG` runs: ARG is a scenario file when it names an existing file or ends in
+/// .yaml/.yml, else a scenario name looked up with FindScenario (paper-clean, paper-noisy, or any
+/// other shipped scenario). `name` is the file's stem (the default --out is runs/NAME).
+struct ReproduceTarget {
+  std::string path;  ///< the scenario file
+  std::string name;  ///< its stem: "paper-noisy" for scenarios/paper-noisy.yaml
+};
+ReproduceTarget ResolveReproduceTarget(const std::string& arg);
+
 struct ReproduceOptions {
-  std::string experiment;  ///< paper-clean or paper-noisy: the name in the outputs
+  std::string experiment;  ///< the name in the outputs (the scenario's name)
+  std::string scenario_file;  ///< where the scenario came from, for summary.json
   /// The scenario and learner, with learner.train.seed and .threads set. The evaluation uses the
   /// scenario's seed (independent of the training streams).
   TrainJob job;
   int test_episodes = 0;  ///< 0: the scenario's test.episodes
   int threads = 1;        ///< evaluation worker threads; results do not depend on it
   std::string out_dir;    ///< created if missing; files in it are overwritten
+  /// The paired statistics (their seed and threads are the evaluation's) and their reference
+  /// ("" : control-aware).
+  rl::StatisticsOptions statistics;
+  std::string reference;
+  bool figures = true;       ///< draw the figures (when gnuplot is available)
+  std::string command_line;  ///< for report.html
 };
 
 struct ReproduceResult {
   TrainResult trained;
   rl::Evaluation evaluation;  ///< learned first, then rl::BuiltinPolicyNames()
   bool figures = false;       ///< gnuplot drew the figures (else only their data and scripts)
+  double evaluation_seconds = 0.0;
 };
 
-/// Trains, evaluates and writes into options.out_dir: the training outputs (WriteTrainOutputs),
-/// eval.csv, summary.json, trajectory-POLICY.csv (test episode 0: step, time and per plant x0, h,
-/// p, success), training-curve.csv (iteration, mean_cost, moving average over 1/20 of the run),
-/// eval-wide.csv (one column of test costs per policy), slice.csv (the learned power to plant 1
-/// over x0 in x*0 +- 6 and h in [0, 3], the other plants at x*, h = 1/lambda; 61 x 61, gnuplot
-/// blocks) and the figures fig-*.gp/.png. `progress` (may be empty) receives one-line messages:
-/// the phases and the mean training cost every tenth of the iterations.
-ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<void(const std::string&)>& progress);
+/// The files Reproduce writes that an earlier run leaves (CheckOutputDirectory refuses a folder
+/// holding one of them without --force).
+extern const std::vector<std::string> kReproduceFiles;
 
+/// Trains (with pre-training when the learner has any), evaluates the learned policy against
+/// every built-in baseline on common random numbers with the paired statistics, and writes into
+/// options.out_dir: the training outputs (WriteTrainOutputs), eval.csv, summary.json,
+/// trajectory-POLICY.csv (test episode 0, formats::TrajectoryCsv), training-curve.csv
+/// (iteration, mean_cost, moving average over 1/20 of the run), eval-wide.csv (one column of test
+/// costs per policy), slice.csv (the learned power to plant 1 over its first state in
+/// x*_0 +- 6 sigma_0 (sigma_0 its initial standard deviation, 1 when zero) and its fading in
+/// [0, 3/lambda_1], the other plants at x*, h = 1/lambda; 61 x 61, gnuplot blocks), the figures
+/// fig-*.gp/.png, and through WriteRunReport the statistics figures and report.html.
+/// `progress` (may be empty) receives one-line messages: the phases, and, unless `iteration` is
+/// given, the mean training cost every tenth of the iterations; `iteration` (may be empty) is
+/// called after every training iteration.
+ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<void(const std::string&)>& progress,
+                          const std::function<void(const rl::IterationStats&)>& iteration = {});
 /// The terminal report: the training and test lines, the evaluation table, where the results are.
 std::string ReproduceReport(const ReproduceOptions& options, const ReproduceResult& result);
 
