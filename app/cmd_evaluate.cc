@@ -9,6 +9,7 @@
 
 #include "app/cli_util.h"
 #include "app/commands.h"
+#include "app/progress.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
@@ -38,9 +39,10 @@ int RunEvaluate(const Args& args) {
       ("horizon", po::value(&horizon), "test horizon [default: the scenario's test.horizon]")
       ("seed", po::value(&seed), "evaluation seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
-      ("out", po::value(&out_dir), "write eval.csv, summary.json, scenario.yaml, figures and report.html here")
+      ("out", po::value(&out_dir), "write eval.csv, trajectory-POLICY.csv, summary.json, scenario.yaml, figures and report.html here")
       ("allow-other-scenario", "evaluate a policy trained on another scenario of the same shape")
       ("force", "overwrite the results of an earlier run in --out")
+      ("quiet", "no progress display (shown on a terminal for runs longer than a second)")
       ("no-figures", "with --out: write report.html without figures (no gnuplot run)")
       ("json", "print the summary as JSON");
   std::string trajectories_arg = "0";
@@ -96,6 +98,9 @@ int RunEvaluate(const Args& args) {
   // Locked for the run; written into a staging folder beside --out, put in place at the end.
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);
+  ProgressLine bar("evaluate", so.episodes, ShowProgress(vm.count("quiet") > 0));
+  bar.SetDelay(1.0);
+  so.progress = [&bar](int done) { bar.Update(done); };
   const auto t0 = std::chrono::steady_clock::now();
   rl::Evaluation ev;
   try {
@@ -108,6 +113,7 @@ int RunEvaluate(const Args& args) {
                          "): its weights overflow the network (largest |parameter| " +
                          formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");
   }
+  bar.Finish();
   if (out) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::vector<studies::EpisodeTrajectories> trajectories = studies::RecordTrajectories(

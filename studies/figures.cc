@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 
@@ -128,8 +129,8 @@ bool GnuplotAvailable() {
 
 bool RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
   formats::WriteFileAtomic(dir + "/" + name + ".gp", script);
-  // gnuplot writes its outputs in place: in a staging folder they may be hard links to the
-  // earlier result's files (formats::OutputDirectory), which must stay as they were.
+  // gnuplot and the shell write into the files they open: in a staging folder (OutputDirectory)
+  // those may be hard links to the previous run's, which must stay as they were until Commit().
   std::remove((dir + "/" + name + ".png").c_str());
   std::remove((dir + "/" + name + ".gp.log").c_str());
   const std::string cmd = "cd '" + dir + "' && gnuplot '" + name + ".gp' 2>'" + name + ".gp.log' && rm -f '" + name + ".gp.log'";
@@ -149,38 +150,46 @@ std::string TrainingCurveScript(const std::string& title, int window) {
   return os.str();
 }
 
-std::string EpisodeScript(const std::string& csv, const std::vector<std::string>& plants, int dim, const std::string& title) {
+// `using 'time':(COLUMN of episode E, else NaN)`: one episode of a trajectory CSV that may hold
+// several (the episode column), the k = T row's empty cells missing.
+static std::string EpisodeColumn(const std::string& column, unsigned long long episode) {
+  return "(column('episode') == " + std::to_string(episode) + " ? column(" + Quote(column) + ") : NaN)";
+}
+
+std::string EpisodeScript(const std::string& csv, const std::vector<std::string>& plants, const std::vector<std::string>& state_columns,
+                          unsigned long long episode, const std::string& title) {
   // Three panels with the same margins (aligned time axes), plant i in SeriesStyle(i) in all of
   // them, the key of the plants once, right of the panels.
   std::ostringstream os;
-  os << "set terminal pngcairo size 1000,900 enhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
-     << "set output 'fig-episode.png'\nset multiplot title " << Quote(title) << "\n";
+  os << "set terminal pngcairo size 1000,900 enhanced font 'Sans,10'\nset datafile separator ','\nset datafile missing ''\n"
+     << "set grid\nset output 'fig-episode.png'\nset multiplot title " << Quote(title) << "\n";
   int row = 0;
-  auto panel = [&](const std::string& ylabel, const std::string& suffix, bool steps) {
+  auto panel = [&](const std::string& ylabel, const std::function<std::string(std::size_t)>& column, bool steps) {
     os << PanelMargins(row, 0, 3, 1, 0.09, 0.84, 0.07, 0.93, 0.0, 0.04)
        << (row == 2 ? "set xlabel 'time (s)'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n")
        << (row == 0 ? "set key at screen 0.86,0.93 left top Left reverse samplen 2\n" : "unset key\n")
        << "set ylabel " << Quote(ylabel) << "\nplot ";
     for (std::size_t i = 0; i < plants.size(); ++i)
-      os << (i ? ", \\\n     " : "") << Quote(csv) << " using 'time':'" << plants[i] << suffix << "' with "
-         << (steps ? "steps" : "lines") << " lw 1.5 " << SeriesStyle(i) << " title " << Quote(plants[i]);
+      os << (i ? ", \\\n     " : "") << Quote(csv) << " using (column('time')):" << EpisodeColumn(column(i), episode)
+         << " with " << (steps ? "steps" : "lines") << " lw 1.5 " << SeriesStyle(i) << " title " << Quote(plants[i]);
     os << "\n";
     ++row;
   };
-  panel(dim == 1 ? "state x" : "state x_0", ".x0", false);
-  panel("fading h", ".h", true);
-  panel("power p", ".p", true);
+  panel("state", [&](std::size_t i) { return state_columns[i]; }, false);
+  panel("fading h", [&](std::size_t i) { return plants[i] + ".h"; }, true);
+  panel("power p", [&](std::size_t i) { return plants[i] + ".p"; }, true);
   os << "unset multiplot\n";
   return os.str();
 }
 
 std::string StatesByPolicyScript(const std::vector<std::string>& csvs, const std::vector<std::string>& titles,
-                                 const std::vector<std::string>& plants) {
+                                 const std::vector<std::string>& plants, const std::vector<std::string>& state_columns,
+                                 unsigned long long episode) {
   // One panel per policy with the same margins and the same plant styles; the key once.
   const int n = static_cast<int>(csvs.size());
   std::ostringstream os;
   os << "set terminal pngcairo size 1000," << 260 * csvs.size() + 60 << " enhanced font 'Sans,10'\n"
-     << "set datafile separator ','\nset grid\nset output 'fig-states-by-policy.png'\n"
+     << "set datafile separator ','\nset datafile missing ''\nset grid\nset output 'fig-states-by-policy.png'\n"
      << "set multiplot title 'states of one test episode under each policy (same random draws)'\n"
      << "set ylabel 'x'\n";
   const double top = 1.0 - 75.0 / (260.0 * n + 60), bottom = 45.0 / (260.0 * n + 60);
@@ -189,9 +198,10 @@ std::string StatesByPolicyScript(const std::vector<std::string>& csvs, const std
        << (k == n - 1 ? "set xlabel 'time (s)'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n")
        << (k == 0 ? "set key at screen 0.86," + formats::FormatDouble(top) + " left top Left reverse samplen 2\n" : std::string("unset key\n"))
        << "set title " << Quote(titles[static_cast<std::size_t>(k)]) << "\nplot ";
-    for (std::size_t i = 0; i < plants.size(); ++i)
-      os << (i ? ", " : "") << Quote(csvs[static_cast<std::size_t>(k)]) << " using 'time':'" << plants[i] << ".x0' with lines lw 1.5 "
-         << SeriesStyle(i) << " title " << Quote(plants[i]);
+    for (std::size_t i = 0; i < state_columns.size(); ++i)
+      os << (i ? ", " : "") << Quote(csvs[static_cast<std::size_t>(k)]) << " using (column('time')):"
+         << EpisodeColumn(state_columns[i], episode) << " with lines lw 1.5 " << SeriesStyle(i) << " title "
+         << Quote(i < plants.size() ? plants[i] : state_columns[i]);
     os << "\n";
   }
   os << "unset multiplot\n";

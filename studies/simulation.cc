@@ -125,11 +125,22 @@ void WriteTrajectories(const std::string& dir, const rl::System& system, const r
       const rl::SimulationResult& r = ev.policies[k].result;
       index << "," << (r.diverged[et.chosen.episode] ? std::string("inf") : formats::FormatDouble(r.cost[et.chosen.episode]));
       formats::WriteFileAtomic(dir + "/" + TrajectoryFileName(ev.policies[k].name, et.chosen.episode),
-                               formats::TrajectoryCsv(system, et.trajectories[k]));
+                               formats::TrajectoryCsv(system, et.trajectories[k], ev.options.first_episode + static_cast<std::uint64_t>(et.chosen.episode)));
     }
     index << "\n";
   }
   formats::WriteFileAtomic(dir + "/trajectories.csv", index.str());
+}
+
+std::vector<std::string> WriteTrajectories(const std::string& dir, const rl::System& system, const rl::Evaluation& ev) {
+  std::vector<std::string> files;
+  for (const rl::PolicyEvaluation& pe : ev.policies)
+    if (pe.result.trajectory) {
+      files.push_back("trajectory-" + pe.name + ".csv");
+      formats::WriteFileAtomic(dir + "/" + files.back(),
+                               formats::TrajectoryCsv(system, *pe.result.trajectory, ev.options.first_episode));
+    }
+  return files;
 }
 
 void WriteSimulationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev) {
@@ -149,9 +160,7 @@ void WriteSimulationOutputs(const std::string& dir, const rl::System& system, co
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/costs.csv", formats::CostsCsv(ev));
-  for (const rl::PolicyEvaluation& pe : ev.policies)
-    if (pe.result.trajectory)
-      formats::WriteFileAtomic(dir + "/trajectory-" + pe.name + ".csv", formats::TrajectoryCsv(system, *pe.result.trajectory));
+  WriteTrajectories(dir, system, ev);
   formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 
@@ -172,6 +181,7 @@ void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, co
   formats::EnsureDirectory(dir);
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(system.spec()));
   formats::WriteFileAtomic(dir + "/eval.csv", formats::EvaluationCsv(ev));
+  WriteTrajectories(dir, system, ev);
   formats::WriteFileAtomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 

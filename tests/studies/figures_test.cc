@@ -139,15 +139,18 @@ TEST(EpisodeScripts, DrawFromATrajectoryFileWithOneKeyAndThePlantStyles) {
   o.record_trajectory = true;
   const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, nullptr, {"equal", "control-aware"}, o);
   wcs::testing::TempDir tmp;
-  std::vector<std::string> plants, csvs, titles;
-  for (const auto& pm : system.plants()) plants.push_back(pm.name);
+  std::vector<std::string> plants, state_columns, csvs, titles;
+  for (const auto& pm : system.plants()) {
+    plants.push_back(pm.name);
+    state_columns.push_back(formats::TrajectoryStateColumns(pm).front());
+  }
   for (const auto& pe : ev.policies) {
     csvs.push_back("trajectory-" + pe.name + ".csv");
     titles.push_back(pe.name);
     formats::WriteFileAtomic(tmp / csvs.back(), formats::TrajectoryCsv(system, *pe.result.trajectory));
   }
-  const std::string episode = EpisodeScript(csvs[0], plants, 1, "episode 0");
-  const std::string states = StatesByPolicyScript(csvs, titles, plants);
+  const std::string episode = EpisodeScript(csvs[0], plants, state_columns, 0, "episode 0");
+  const std::string states = StatesByPolicyScript(csvs, titles, plants, state_columns, 0);
   for (const std::string* script : {&episode, &states}) {
     std::size_t keys = 0;
     for (std::size_t at = script->find("set key at screen"); at != std::string::npos; at = script->find("set key at screen", at + 1)) ++keys;

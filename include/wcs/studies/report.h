@@ -5,6 +5,7 @@
 // seed, version, timing, the statistics tables, the figures and the resolved scenario.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wcs/rl/evaluate.h"
@@ -20,6 +21,14 @@ struct RunInfo {
   double seconds = 0.0;      ///< wall time of the evaluation
 };
 
+/// What a command adds to its report beyond the evaluation (wcs reproduce: its training).
+struct ReportExtras {
+  /// Further rows of the report's run table (label, text).
+  std::vector<std::pair<std::string, std::string>> details;
+  /// PNG figures already drawn into the run's folder, embedded after the report's own.
+  std::vector<std::string> figures;
+};
+
 /// Writes into `dir` the figure data (fig-costs.csv, fig-paired.csv, fig-plants.csv,
 /// fig-trajectory-E.csv per episode of `episodes`), and, when `figures` and gnuplot is available,
 /// the figures fig-cost-distribution.png (ECDF of the episode costs per policy on a log axis),
@@ -27,10 +36,13 @@ struct RunInfo {
 /// (mean cost and delivered share per plant) and fig-trajectory-E.png per chosen episode E (state
 /// deviation, power and fading of every plant, one column per policy); then report.html. Every
 /// figure gives policy k the colour PolicyColours(names)[k] and plant i SeriesStyle(i)
-/// (studies/figures.h). Returns the names of the figures drawn.
+/// (studies/figures.h). `extras` adds rows to the run table and embeds figures already drawn
+/// into `dir` after the report's own (wcs reproduce: its training). Returns the names of the
+/// figures drawn.
 std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
                                         const RunInfo& info, bool figures,
-                                        const std::vector<EpisodeTrajectories>& episodes = {});
+                                        const std::vector<EpisodeTrajectories>& episodes = {},
+                                        const ReportExtras& extras = {});
 
 /// The figures and report of a training run (wcs train, unless --no-figures): evaluates the
 /// trained policy and the built-in policies (equal, control-aware, myopic-optimal) on the measure
