@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "wcs/common/check.h"
+#include "wcs/formats/output.h"
 #include "wcs/rl/policy_registry.h"
 
 namespace wcs::app {
@@ -74,7 +75,8 @@ void AddStatisticsOptions(po::options_description& options, StatisticsFlags* fla
       ("interval", po::value(&flags->interval)->default_value(flags->interval),
        "bootstrap interval: percentile or bca")
       ("resamples", po::value(&flags->resamples)->default_value(flags->resamples), "bootstrap resamples of the episodes")
-      ("level", po::value(&flags->level)->default_value(flags->level), "confidence level of every interval")
+      ("level", po::value(&flags->level)->default_value(flags->level, formats::FormatDouble(flags->level)),
+       "confidence level of every interval")
       ("per-plant", "print the per-plant breakdown (mean cost, delivered packets, power, diverged) too");
 }
 
