@@ -79,7 +79,7 @@ int RunLinearisationStudy(const Args& args) {
       ("horizon", po::value(&horizon), "steps per episode T [default: the scenario's test.horizon]")
       ("seed", po::value(&seed), "random seed [default: the scenario's seed]")
       ("threads", po::value(&threads)->default_value(threads), "worker threads (results do not depend on it)")
-      ("out", po::value(&out_dir)->required(), "write study.csv, crosscheck.csv, summary.json, scenario.yaml and the figure here")
+      ("out", po::value(&out_dir)->required(), "write study.csv, crosscheck.csv, summary.json, scenario.yaml, the figure and report.html here")
       ("force", "overwrite the results of an earlier run in --out")
       ("crosscheck", "also run the learning cross-check: two trainings (minutes; the expected time is printed), written after the study's results")
       ("no-crosscheck", "no learning cross-check (the default since 0.2.0; kept for old command lines)")
@@ -190,7 +190,7 @@ int RunLinearisationStudy(const Args& args) {
     job_lin.scenario.spec = studies::StudyVariant(scenario.spec, rl::Dynamics::kLinearised, 1.0);
     job_lin.learner = learner;
   }
-  formats::CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png"}, vm.count("force") > 0);
+  formats::CheckOutputDirectory(out_dir, {"study.csv", "crosscheck.csv", "summary.json", "fig-linearisation.png", "report.html"}, vm.count("force") > 0);
   // Locked for the run; written into a staging folder beside --out and put in place in one step
   // (docs/reliability.md), once for the study and once more with the cross-check.
   formats::OutputDirectory out(out_dir, /*staged=*/true);
@@ -240,13 +240,18 @@ int RunLinearisationStudy(const Args& args) {
   studies::LinearisationStudyResult result = studies::RunLinearisationStudy(study_only, progress);
   const double study_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   studies::WriteLinearisationStudy(out.path(), study_only, &result);
+  const std::string command_line = CommandLine("linearisation-study", args);
+  studies::WriteLinearisationReport(out.path(), out_dir, study_only, result, command_line, {study_seconds});
   out.Commit();
   if (crosscheck) {
     progress("linearisation-study: study results written to " + out_dir);
+    const auto t1 = std::chrono::steady_clock::now();
     studies::RunCrossCheck(config, study_seconds, &result, progress);
+    const double crosscheck_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     out.Stage();
     drop_crosscheck();
     studies::WriteLinearisationStudy(out.path(), config, &result);
+    studies::WriteLinearisationReport(out.path(), out_dir, config, result, command_line, {study_seconds, crosscheck_seconds});
     out.Commit();
   }
   bar.Finish();

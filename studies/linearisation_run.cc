@@ -12,6 +12,7 @@
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/policy_registry.h"
 #include "wcs/studies/figures.h"
+#include "wcs/studies/report.h"
 #include "wcs/version.h"
 
 namespace wcs::studies {
@@ -380,6 +381,37 @@ std::string LinearisationStudyReport(const std::string& dir, const Linearisation
   }
   out += "results written to " + dir + (r.figure ? " (figure fig-linearisation.png)" : "") + "\n";
   return out;
+}
+
+void WriteLinearisationReport(const std::string& dir, const std::string& shown_dir, const LinearisationStudyConfig& config,
+                              const LinearisationStudyResult& result, const std::string& command_line,
+                              const std::vector<double>& seconds) {
+  const rl::System& system = *config.system;
+  const StudyOptions& so = config.options;
+  ReportPage page;
+  page.title = "wcs linearisation-study: " + system.spec().name;
+  page.command_line = command_line;
+  std::string amplitudes, scales;
+  for (double a : so.amplitudes) amplitudes += (amplitudes.empty() ? "" : ",") + formats::FormatDouble(a);
+  for (double s : so.noise_scales) scales += (scales.empty() ? "" : ",") + formats::FormatDouble(s);
+  page.details = {
+      {"scenario", system.spec().name + " (hash " + formats::ScenarioHash(system.spec()) + "), " + std::to_string(system.m()) + " plants"},
+      {"seed", std::to_string(so.seed)},
+      {"points", std::to_string(so.amplitudes.size()) + " amplitudes (" + amplitudes + ") x " + std::to_string(so.noise_scales.size()) +
+                     " noise scales (" + scales + ")"},
+      {"episodes x steps", std::to_string(so.episodes) + " x " + std::to_string(so.horizon) + " per point"},
+      {"policy", config.policy_label + ", allocation " + ToString(so.allocation)}};
+  std::string when;
+  if (!seconds.empty()) when = Printf("%.2f s (study, %d threads)", seconds[0], so.threads);
+  if (seconds.size() > 1) when += Printf(", %.2f s (cross-check)", seconds[1]);
+  page.details.emplace_back("time", when);
+  const std::string text = LinearisationStudyReport(shown_dir, config, result);
+  const std::size_t cut = config.crosscheck ? text.find("cross-check on the nonlinear plant") : std::string::npos;
+  page.tables.push_back({"study", "Nonlinear against linearised loop", text.substr(0, cut)});
+  if (cut != std::string::npos) page.tables.push_back({"crosscheck", "Learning cross-check", text.substr(cut)});
+  page.figures = {"fig-linearisation.png"};
+  page.inputs.push_back({"scenario", "Resolved scenario", formats::ResolvedScenarioYaml(system.spec())});
+  WriteReportPage(dir, page);
 }
 
 }  // namespace wcs::studies

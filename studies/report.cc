@@ -554,4 +554,33 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
   return drawn;
 }
 
+void WriteReportPage(const std::string& dir, const ReportPage& page) {
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>" << Html(page.title)
+    << "</title>\n<style>\n"
+    << "body{font-family:sans-serif;margin:2em;max-width:1200px}pre{background:#f6f6f6;padding:.6em;overflow-x:auto}"
+    << "table.meta td{padding:.1em 1em .1em 0}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}\n"
+    << "</style></head><body>\n<h1>" << Html(page.title) << "</h1>\n"
+    << "<table class=\"meta\" id=\"run\">\n"
+    << "<tr><td>command line</td><td><code>" << Html(page.command_line) << "</code></td></tr>\n"
+    << "<tr><td>wcs version</td><td>" << Html(WCS_VERSION) << "</td></tr>\n";
+  for (const auto& [label, text] : page.details) h << "<tr><td>" << Html(label) << "</td><td>" << Html(text) << "</td></tr>\n";
+  h << "</table>\n";
+  for (const ReportBlock& b : page.tables)
+    h << "<h2>" << Html(b.heading) << "</h2>\n<pre id=\"" << Html(b.id) << "\">" << Html(b.text) << "</pre>\n";
+  std::vector<std::string> present;
+  for (const std::string& f : page.figures)
+    if (std::ifstream(dir + "/" + f, std::ios::binary)) present.push_back(f);
+  if (!present.empty()) h << "<h2>Figures</h2>\n";
+  for (const std::string& f : present) {
+    const std::string stem = f.size() > 4 && f.compare(f.size() - 4, 4, ".png") == 0 ? f.substr(0, f.size() - 4) : f;
+    h << "<figure id=\"" << Html(stem) << "\"><img alt=\"" << Html(f) << "\" src=\"data:image/png;base64,"
+      << Base64(ReadBinary(dir + "/" + f)) << "\"></figure>\n";
+  }
+  for (const ReportBlock& b : page.inputs)
+    h << "<h2>" << Html(b.heading) << "</h2>\n<pre id=\"" << Html(b.id) << "\">" << Html(b.text) << "</pre>\n";
+  h << "</body></html>\n";
+  formats::WriteFileAtomic(dir + "/report.html", h.str());
+}
+
 }  // namespace wcs::studies

@@ -168,5 +168,36 @@ TEST(LinearisationStudyRun, WithoutCrossCheckWritesTheStudySummaryAndReport) {
   fs::remove_all(dir);
 }
 
+TEST(LinearisationStudyRun, ReportHtmlIsSelfContainedWithTheStudyTableAndTheResolvedScenario) {
+  const rl::System system = NonlinearPendulums();
+  const auto aware = rl::MakePolicy("control-aware", system);
+  LinearisationStudyConfig config;
+  config.system = &system;
+  config.policy = aware.get();
+  config.policy_label = "control-aware";
+  config.region = DefaultValidityRegion(system);
+  config.options = SmallStudy();
+  config.sigma_ref = InitialScaleReference(system);
+  config.crosscheck = false;
+  LinearisationStudyResult r = RunLinearisationStudy(config, {});
+  const fs::path dir = fs::temp_directory_path() / ("wcs-linrun-report-test-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  WriteLinearisationStudy(dir.string(), config, &r);
+  WriteLinearisationReport(dir.string(), "OUT", config, r, "wcs linearisation-study x.yaml --amplitudes 0.05,0.2", {1.5});
+  ASSERT_TRUE(fs::exists(dir / "report.html"));
+  const std::string html = wcs::testing::ReadFile((dir / "report.html").string());
+  for (const char* id : {"id=\"run\"", "id=\"study\"", "id=\"scenario\""}) EXPECT_NE(html.find(id), std::string::npos) << id;
+  EXPECT_EQ(html.find("id=\"crosscheck\""), std::string::npos);
+  EXPECT_NE(html.find("wcs linearisation-study x.yaml --amplitudes 0.05,0.2"), std::string::npos);
+  EXPECT_NE(html.find("1.50 s (study"), std::string::npos);
+  EXPECT_NE(html.find("J nl / J lin"), std::string::npos);
+  EXPECT_NE(html.find("results written to OUT"), std::string::npos);
+  // Every src is a data URI; the figure is embedded exactly when it was drawn.
+  for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
+    EXPECT_EQ(html.compare(at, 10, "src=\"data:"), 0) << html.substr(at, 40);
+  EXPECT_EQ(html.find("id=\"fig-linearisation\"") != std::string::npos, r.figure);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace wcs::studies

@@ -70,5 +70,27 @@ TEST(WriteRunReport, WithoutFiguresDrawsNoneAndStillWritesTheReport) {
   EXPECT_FALSE(std::filesystem::exists(tmp / "fig-cost-distribution.png"));
 }
 
+TEST(WriteReportPage, EmbedsTheFiguresThatExistAndEscapesTheBlocks) {
+  wcs::testing::TempDir tmp;
+  { std::ofstream(tmp / "fig-a.png", std::ios::binary) << "abc"; }  // "abc" is "YWJj" in base64
+  ReportPage page;
+  page.title = "wcs test: <x>";
+  page.command_line = "wcs test --a 1";
+  page.details = {{"seed", "7"}, {"time", "1.00 s"}};
+  page.tables = {{"summary", "Summary", "a < b & c"}};
+  page.figures = {"fig-a.png", "fig-missing.png"};
+  page.inputs = {{"sweep", "Sweep file", "name: s"}};
+  WriteReportPage(tmp.path(), page);
+  const std::string html = Read(tmp / "report.html");
+  EXPECT_NE(html.find("<title>wcs test: &lt;x&gt;</title>"), std::string::npos);
+  EXPECT_NE(html.find("<code>wcs test --a 1</code>"), std::string::npos);
+  EXPECT_NE(html.find("<tr><td>seed</td><td>7</td></tr>"), std::string::npos);
+  EXPECT_NE(html.find("<pre id=\"summary\">a &lt; b &amp; c</pre>"), std::string::npos);
+  EXPECT_NE(html.find("<figure id=\"fig-a\"><img alt=\"fig-a.png\" src=\"data:image/png;base64,YWJj\">"), std::string::npos);
+  EXPECT_EQ(html.find("fig-missing"), std::string::npos);
+  EXPECT_LT(html.find("id=\"fig-a\""), html.find("<pre id=\"sweep\">name: s</pre>"));
+  EXPECT_NE(html.find("id=\"run\""), std::string::npos);
+}
+
 }  // namespace
 }  // namespace wcs::studies

@@ -97,4 +97,13 @@ void WriteLinearisationStudy(const std::string& dir, const LinearisationStudyCon
 std::string LinearisationStudyReport(const std::string& dir, const LinearisationStudyConfig& config,
                                      const LinearisationStudyResult& result);
 
+/// report.html in `dir` (WriteReportPage, after WriteLinearisationStudy): the command line, version,
+/// scenario and hash, seed, points and episodes, timing (`seconds`: the study's wall time, then the
+/// cross-check's when config.crosscheck), the terminal report (LinearisationStudyReport with
+/// `shown_dir`) split into the blocks "study" and, with the cross-check, "crosscheck", the figure
+/// fig-linearisation.png and the resolved scenario ("scenario").
+void WriteLinearisationReport(const std::string& dir, const std::string& shown_dir, const LinearisationStudyConfig& config,
+                              const LinearisationStudyResult& result, const std::string& command_line,
+                              const std::vector<double>& seconds);
+
 }  // namespace wcs::studies

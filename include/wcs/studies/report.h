@@ -60,6 +60,30 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
 std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob& job, const TrainResult& result,
                                           const RunInfo& info, bool figures);
 
+/// A preformatted block of a report: its element id, heading and text (shown in a <pre>).
+struct ReportBlock {
+  std::string id;
+  std::string heading;
+  std::string text;
+};
+
+/// A report page of any command (wcs linearisation-study, sweeps): the title, the run table
+/// (command line, wcs version, then `details` in order: seed, timing, ...), the tables as the
+/// command prints them, every figure and the input files.
+struct ReportPage {
+  std::string title;         ///< "wcs linearisation-study: paper-noisy"
+  std::string command_line;  ///< as typed
+  std::vector<std::pair<std::string, std::string>> details;
+  std::vector<ReportBlock> tables;    ///< under their headings, in order
+  std::vector<std::string> figures;   ///< PNG files in the folder, embedded as data URIs, element id the file's stem
+  std::vector<ReportBlock> inputs;    ///< the resolved scenario, the sweep file, ... (after the figures)
+};
+
+/// Writes `dir`/report.html atomically: one self-contained page (no network, no other file) in
+/// the style of WriteRunReport's, with the element ids "run" (the run table), each block's id and
+/// each figure's stem (fig-NAME for fig-NAME.png). A figure missing from `dir` is left out.
+void WriteReportPage(const std::string& dir, const ReportPage& page);
+
 /// The files WriteRunReport may write (for CheckOutputDirectory).
 extern const std::vector<std::string> kReportFiles;
 
