@@ -85,7 +85,7 @@ SweepLocks LockSweep(const std::string& dir, const Shard& shard) {
 }
 
 int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
-             bool quiet, bool figures) {
+             bool quiet, bool figures, const std::string& command_line) {
   const SweepLocks locks = LockSweep(dir, shard);
   studies::LocalSweepOptions o;
   o.shard = shard.index;
@@ -94,6 +94,7 @@ int RunLocal(const std::string& dir, const studies::SweepPlan& plan, const Shard
   o.threads = threads;
   o.force = force;
   o.figures = figures;
+  o.command_line = command_line;
   // On a terminal one line redrawn: runs finished of those to run, elapsed, ETA, the last run;
   // failures are printed whatever stderr is.
   ProgressLine bar("sweep " + plan.spec.name, 0, ShowProgress(quiet));
@@ -149,7 +150,7 @@ void Wait(MPI_Request* req) {
 // on runs itself with `jobs` threads; the other ranks ask for a run whenever a thread is free.
 // Rank 0 merges sweep.csv once every rank has been told there is nothing left.
 int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& shard, int jobs, int threads, bool force,
-           bool quiet, bool figures) {
+           bool quiet, bool figures, const std::string& command_line) {
   int provided = 0;
   MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
   int rank = 0, size = 1;
@@ -263,7 +264,7 @@ int RunMpi(const std::string& dir, const studies::SweepPlan& plan, const Shard& 
   int total_failed = 0;
   MPI_Reduce(&failed, &total_failed, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD);
   if (rank != 0) return failed ? 1 : 0;
-  const int done = studies::MergeSweep(dir, figures);
+  const int done = studies::MergeSweep(dir, figures, command_line);
   if (!quiet)
     std::printf("sweep %s: %d of %zu runs done on %d ranks%s; %s/sweep.csv\n", plan.spec.name.c_str(), done,
                 plan.runs.size(), size,
@@ -282,7 +283,7 @@ int RunSweep(const Args& args) {
   std::vector<std::string> overrides;
   options.add_options()
       ("sweep", po::value(&sweep_path), "sweep file (YAML, docs/sweeps.md)")
-      ("out", po::value(&out_dir), "output folder (plan.json, runs/, sweep.csv, summary.csv, figures)")
+      ("out", po::value(&out_dir), "output folder (plan.json, runs/, sweep.csv, summary.csv, figures, report.html)")
       ("jobs", po::value(&jobs)->default_value(jobs), "runs executed at the same time (per process or MPI rank)")
       ("threads", po::value(&threads)->default_value(threads),
        "worker threads of each run (results do not depend on it); a process uses up to jobs x threads cores")
@@ -311,7 +312,7 @@ int RunSweep(const Args& args) {
     return 0;
   }
   if (vm.count("merge")) {
-    const int done = studies::MergeSweep(merge_dir, figures);
+    const int done = studies::MergeSweep(merge_dir, figures, CommandLine("sweep", args));
     std::printf("merged %d done runs into %s/sweep.csv\n", done, merge_dir.c_str());
     return 0;
   }
@@ -327,9 +328,9 @@ int RunSweep(const Args& args) {
   }
   const studies::SweepPlan plan = studies::PlanSweep(spec);
 #ifdef WCS_HAVE_MPI
-  if (UnderMpirun()) return RunMpi(out_dir, plan, shard, jobs, threads, vm.count("force") > 0, quiet, figures);
+  if (UnderMpirun()) return RunMpi(out_dir, plan, shard, jobs, threads, vm.count("force") > 0, quiet, figures, CommandLine("sweep", args));
 #endif
-  return RunLocal(out_dir, plan, shard, jobs, threads, vm.count("force") > 0, quiet, figures);
+  return RunLocal(out_dir, plan, shard, jobs, threads, vm.count("force") > 0, quiet, figures, CommandLine("sweep", args));
 }
 
 }  // namespace wcs::app

@@ -8,7 +8,8 @@
 # exist; the expected number of figures is embedded; and it takes a screenshot of the element
 # #statistics alone (fails if it is missing) and of the top of the page. mix-24's simulate report
 # also gives screenshots of its #fig-per-plant and #fig-trajectory-1 (the 24-colour palette), the
-# train report of #fig-learning-curve. No src outside the file, no http(s) link.
+# train report of #fig-learning-curve. `wcs linearisation-study` on pendulum-nonlinear (three
+# amplitudes, 100 episodes) gives a screenshot of its #study. No src outside the file, no http(s) link.
 # Screenshots land in $SHOTS (default: a temporary dir).
 #   BUILD_DIR=build SHOTS=docs/figures bash scripts/check_report.sh
 set -euo pipefail
@@ -57,6 +58,13 @@ static_checks "$tmp/paper-noisy-train/report.html" paper-noisy-train
 job "$tmp/paper-noisy-train/report.html" run,statistics,scenario statistics "$shots/report-paper-noisy-train-statistics.png" \
     "$shots/report-paper-noisy-train.png" 1
 job "$tmp/paper-noisy-train/report.html" "" fig-learning-curve "$shots/report-paper-noisy-train-learning-curve.png" - -1
+
+# linearisation-study: the study's table, the figure, the resolved scenario.
+"$wcs" linearisation-study scenarios/pendulum-nonlinear.yaml --amplitudes 0.05,0.2,0.5 --episodes 100 --horizon 100 \
+       --quiet --out "$tmp/pendulum-linearisation" >/dev/null
+static_checks "$tmp/pendulum-linearisation/report.html" pendulum-linearisation
+job "$tmp/pendulum-linearisation/report.html" run,study,scenario,fig-linearisation study \
+    "$shots/report-pendulum-linearisation-study.png" "$shots/report-pendulum-linearisation.png" 1
 
 SHOT_PROFILE="$tmp/chromium-profile" timeout 300 /usr/bin/python3 scripts/report_shot.py --browser "$browser" "$jobs" ||
   fail "headless chromium: a report failed its check (above)"

@@ -573,7 +573,8 @@ void WriteReportPage(const std::string& dir, const ReportPage& page) {
     if (std::ifstream(dir + "/" + f, std::ios::binary)) present.push_back(f);
   if (!present.empty()) h << "<h2>Figures</h2>\n";
   for (const std::string& f : present) {
-    const std::string stem = f.size() > 4 && f.compare(f.size() - 4, 4, ".png") == 0 ? f.substr(0, f.size() - 4) : f;
+    std::string stem = f.size() > 4 && f.compare(f.size() - 4, 4, ".png") == 0 ? f.substr(0, f.size() - 4) : f;
+    if (stem.rfind("fig-", 0) != 0) stem = "fig-" + stem;
     h << "<figure id=\"" << Html(stem) << "\"><img alt=\"" << Html(f) << "\" src=\"data:image/png;base64,"
       << Base64(ReadBinary(dir + "/" + f)) << "\"></figure>\n";
   }

@@ -25,6 +25,7 @@
 #include "wcs/rl/policy_registry.h"
 #include "wcs/rl/presets.h"
 #include "wcs/studies/figures.h"
+#include "wcs/studies/report.h"
 #include "wcs/studies/training.h"
 #include "wcs/version.h"
 
@@ -458,7 +459,7 @@ std::string SweepFigureScript(const std::string& output, const std::string& titl
 
 }  // namespace
 
-int MergeSweep(const std::string& dir, bool figures) {
+int MergeSweep(const std::string& dir, bool figures, const std::string& command_line) {
   const PlanFile pf = ReadPlan(dir);
   // One merge at a time (shards finishing together, a --merge): each waits for the other.
   const formats::FileLock merging(formats::BesidePath(dir, ".merge.lock"), formats::FileLock::Mode::kExclusive, /*wait=*/true);
@@ -539,6 +540,7 @@ int MergeSweep(const std::string& dir, bool figures) {
     lines.push_back({xv, y, line.str()});
   }
   formats::WriteFileAtomic(dir + "/summary.csv", summary.str());
+  std::vector<std::string> drawn;
   if (figures && numeric && !by_point.empty() && GnuplotAvailable()) {
     const std::string name = pf.j.at("name").get<std::string>();
     // A zip axis is labelled by its first key.
@@ -575,7 +577,50 @@ int MergeSweep(const std::string& dir, bool figures) {
       RunGnuplot(dir, "sweep-ratio",
                  SweepFigureScript("sweep-ratio.png", name + ": cost relative to control-aware", xlabel, slabel, policies,
                                    series, true, logx, not_ca, xs));
+    drawn = {"sweep-cost.png"};
+    if (!not_ca.empty()) drawn.push_back("sweep-ratio.png");
   }
+
+  // report.html: the status, summary.csv and sweep.csv as written, the figures of this merge, the
+  // sweep file and the base scenario resolved with the sweep's fixed overrides.
+  ReportPage page;
+  page.title = "wcs sweep: " + pf.j.at("name").get<std::string>();
+  page.command_line = command_line.empty() ? "wcs sweep --merge " + dir : command_line;
+  std::string seeds;
+  std::set<std::uint64_t> seen;
+  for (const SweepRun& r : pf.runs)
+    if (seen.insert(r.seed).second) seeds += (seeds.empty() ? "" : ",") + std::to_string(r.seed);
+  double seconds = 0;
+  const std::size_t seconds_col =
+      static_cast<std::size_t>(std::find(columns.begin(), columns.end(), "seconds") - columns.begin());
+  for (const auto& [point, rows] : by_point)
+    for (const auto& r : rows) {
+      double d;
+      if (seconds_col < r.size() && ParseNumber(r[seconds_col], &d)) seconds += d;
+    }
+  char when[64];
+  std::snprintf(when, sizeof when, "%.2f s (sum over the %d done runs)", seconds, done);
+  const std::vector<std::string> fixed = pf.j.at("overrides").get<std::vector<std::string>>();
+  std::string fixed_text;
+  for (const auto& f : fixed) fixed_text += (fixed_text.empty() ? "" : ", ") + f;
+  page.details = {{"base scenario", pf.j.at("base").get<std::string>() + (fixed.empty() ? "" : " with " + fixed_text)},
+                  {"run", pf.j.at("run").get<std::string>()},
+                  {"plan", pf.j.at("hash").get<std::string>()},
+                  {"seeds", seeds},
+                  {"runs done", std::to_string(done) + " of " + std::to_string(pf.runs.size())},
+                  {"time", when}};
+  page.tables = {{"status", "Status", SweepStatus(dir, 1)},
+                 {"summary", "Summary per point (summary.csv)", summary.str()},
+                 {"runs", "Runs (sweep.csv)", csv}};
+  page.figures = drawn;
+  page.inputs.push_back({"sweep-file", "Sweep file", formats::TryReadTextFile(dir + "/sweep.yaml", formats::kMaxSmallFileBytes).value_or("")});
+  try {
+    page.inputs.push_back({"scenario", "Resolved base scenario",
+                           formats::ResolvedScenarioYaml(formats::LoadScenario(pf.j.at("base").get<std::string>(), fixed).spec)});
+  } catch (const std::exception&) {
+    // The base scenario is not readable from here (a --merge elsewhere): the sweep file names it.
+  }
+  WriteReportPage(dir, page);
   return done;
 }
 

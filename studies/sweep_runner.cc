@@ -83,7 +83,7 @@ LocalSweepResult RunSweepLocally(const std::string& dir, const SweepPlan& plan, 
   for (auto& t : pool) t.join();
   if (!write_failure.empty()) throw std::runtime_error(write_failure);
   LocalSweepResult r;
-  r.done = MergeSweep(dir, options.figures);
+  r.done = MergeSweep(dir, options.figures, options.command_line);
   r.failed = failed;
   return r;
 }

@@ -139,6 +139,29 @@ TEST(Sweep, PointsMatchSimulateOfTheSameScenarioAndSeed) {
   EXPECT_EQ(ReadFile(out + "/sweep.csv"), before);
 }
 
+TEST(Sweep, EveryMergeWritesASelfContainedReportWithTheTablesFiguresAndSweepFile) {
+  SmallSweep s;
+  const std::string out = s.dir / "out";
+  const auto r = RunWcs("sweep '" + s.sweep + "' --out '" + out + "' --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(out + "/report.html"));
+  std::string html = ReadFile(out + "/report.html");
+  for (const char* id : {"run", "status", "summary", "runs", "sweep-file", "scenario"})
+    EXPECT_NE(html.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
+  EXPECT_NE(html.find("<code>wcs sweep " + s.sweep), std::string::npos);
+  EXPECT_NE(html.find("12 of 12"), std::string::npos);
+  EXPECT_NE(html.find("power_budget: [2, 4, 8]"), std::string::npos);  // the sweep file
+  for (std::size_t at = html.find("src=\""); at != std::string::npos; at = html.find("src=\"", at + 1))
+    EXPECT_EQ(html.compare(at, 10, "src=\"data:"), 0) << html.substr(at, 40);
+  EXPECT_EQ(html.find("id=\"fig-sweep-cost\"") != std::string::npos, fs::exists(out + "/sweep-cost.png"));
+  // --merge rewrites it, naming its own command line; without figures none is embedded.
+  ASSERT_EQ(RunWcs("sweep --merge '" + out + "' --no-figures").exit_code, 0);
+  html = ReadFile(out + "/report.html");
+  EXPECT_NE(html.find("<code>wcs sweep --merge " + out), std::string::npos);
+  EXPECT_EQ(html.find("<figure"), std::string::npos);
+  EXPECT_NE(html.find("id=\"summary\""), std::string::npos);
+}
+
 TEST(Sweep, ShardsAreDisjointCoverTheRunsAndMergeIntoTheUnshardedResult) {
   SmallSweep s;
   const std::string whole = s.dir / "whole", sharded = s.dir / "sharded";

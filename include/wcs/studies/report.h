@@ -75,13 +75,13 @@ struct ReportPage {
   std::string command_line;  ///< as typed
   std::vector<std::pair<std::string, std::string>> details;
   std::vector<ReportBlock> tables;    ///< under their headings, in order
-  std::vector<std::string> figures;   ///< PNG files in the folder, embedded as data URIs, element id the file's stem
+  std::vector<std::string> figures;   ///< PNG files in the folder, embedded as data URIs
   std::vector<ReportBlock> inputs;    ///< the resolved scenario, the sweep file, ... (after the figures)
 };
 
 /// Writes `dir`/report.html atomically: one self-contained page (no network, no other file) in
 /// the style of WriteRunReport's, with the element ids "run" (the run table), each block's id and
-/// each figure's stem (fig-NAME for fig-NAME.png). A figure missing from `dir` is left out.
+/// each figure's "fig-" stem (fig-NAME for fig-NAME.png and for NAME.png). A figure missing from `dir` is left out.
 void WriteReportPage(const std::string& dir, const ReportPage& page);
 
 /// The files WriteRunReport may write (for CheckOutputDirectory).

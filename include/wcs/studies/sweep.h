@@ -55,8 +55,13 @@ bool RunIsDone(const std::string& dir, const std::string& run_dir, const std::st
 double ExecuteRun(const std::string& dir, const SweepPlan& plan, const SweepRun& run, int threads);
 
 /// Rebuilds dir/sweep.csv (and summary.csv and the figures when the sweep has one or two axes)
-/// from plan.json and the done runs. Returns the number of done runs.
-int MergeSweep(const std::string& dir, bool figures);
+/// from plan.json and the done runs, then report.html (WriteReportPage: `command_line`, else
+/// "wcs sweep --merge DIR", the plan, seeds, runs done and their summed time, the blocks "status",
+/// "summary" (summary.csv) and "runs" (sweep.csv), the figures drawn by this merge with ids
+/// fig-sweep-cost and fig-sweep-ratio, the sweep file "sweep-file" and the base scenario resolved
+/// with the fixed overrides "scenario"), every file written atomically. Returns the number of
+/// done runs.
+int MergeSweep(const std::string& dir, bool figures, const std::string& command_line = "");
 
 /// What is done, pending and failed, from plan.json and the markers; per shard with `shards` > 1.
 std::string SweepStatus(const std::string& dir, int shards);

@@ -36,6 +36,7 @@ struct LocalSweepOptions {
   int threads = 1;            ///< worker threads per run (results do not depend on it)
   bool force = false;         ///< PrepareSweepDirectory's force
   bool figures = true;        ///< MergeSweep's figures
+  std::string command_line;   ///< for report.html (MergeSweep)
 };
 
 struct LocalSweepResult {
