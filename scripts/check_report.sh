@@ -9,7 +9,8 @@
 # #statistics alone (fails if it is missing) and of the top of the page. mix-24's simulate report
 # also gives screenshots of its #fig-per-plant and #fig-trajectory-1 (the 24-colour palette), the
 # train report of #fig-learning-curve. `wcs linearisation-study` on pendulum-nonlinear (three
-# amplitudes, 100 episodes) gives a screenshot of its #study. No src outside the file, no http(s) link.
+# amplitudes, 100 episodes) gives a screenshot of its #study, a tiny baselines `wcs sweep` (3
+# budgets x 2 seeds) of its #summary and #fig-sweep-cost. No src outside the file, no http(s) link.
 # Screenshots land in $SHOTS (default: a temporary dir).
 #   BUILD_DIR=build SHOTS=docs/figures bash scripts/check_report.sh
 set -euo pipefail
@@ -65,6 +66,24 @@ job "$tmp/paper-noisy-train/report.html" "" fig-learning-curve "$shots/report-pa
 static_checks "$tmp/pendulum-linearisation/report.html" pendulum-linearisation
 job "$tmp/pendulum-linearisation/report.html" run,study,scenario,fig-linearisation study \
     "$shots/report-pendulum-linearisation-study.png" "$shots/report-pendulum-linearisation.png" 1
+
+# A tiny baselines sweep (3 budgets x 2 seeds on paper-noisy, 200 episodes): its tables, both
+# figures, the sweep file and the resolved base scenario.
+cat >"$tmp/tiny-sweep.yaml" <<EOF
+name: tiny-budget
+base: $PWD/scenarios/paper-noisy.yaml
+run: baselines
+grid:
+  power_budget: [2, 4, 8]
+seeds: 2
+set:
+  test.episodes: 200
+EOF
+"$wcs" sweep "$tmp/tiny-sweep.yaml" --out "$tmp/tiny-sweep" --quiet >/dev/null
+static_checks "$tmp/tiny-sweep/report.html" tiny-sweep
+job "$tmp/tiny-sweep/report.html" run,status,summary,runs,sweep-file,scenario,fig-sweep-cost,fig-sweep-ratio summary \
+    "$shots/report-tiny-sweep-summary.png" "$shots/report-tiny-sweep.png" 2
+job "$tmp/tiny-sweep/report.html" "" fig-sweep-cost "$shots/report-tiny-sweep-cost.png" - -1
 
 SHOT_PROFILE="$tmp/chromium-profile" timeout 300 /usr/bin/python3 scripts/report_shot.py --browser "$browser" "$jobs" ||
   fail "headless chromium: a report failed its check (above)"
