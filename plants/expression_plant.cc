@@ -227,6 +227,14 @@ class Checker {
     const std::string where = site.Name() + " = " + Quote(expr);
     if (expr.find_first_not_of(" \t") == std::string::npos)
       Fail(site.field, site.row, site.col, "expected an expression, got an empty string");
+    // muparser reads an expression as a C string: a NUL (or another control byte) would end it
+    // early here but not once the expressions are joined, so no control character is accepted.
+    for (std::size_t i = 0; i < expr.size(); ++i)
+      if (static_cast<unsigned char>(expr[i]) < 0x20 && expr[i] != ' ' && expr[i] != '\t')
+        Fail(site.field, site.row, site.col,
+             "expected an expression of printable characters, got a control character (byte " +
+                 std::to_string(static_cast<unsigned>(static_cast<unsigned char>(expr[i]))) + ") at character " +
+                 std::to_string(i + 1));
     if (const std::size_t a = AssignmentPosition(expr); a != std::string::npos)
       Fail(site.field, site.row, site.col,
            "in " + Quote(expr) + " at character " + std::to_string(a + 1) +
