@@ -68,6 +68,13 @@ void AddStatistics(const rl::Evaluation& ev, const rl::Statistics& st, std::size
   paired["win_rate"] = JsonValue(ps.win_rate);
   p["paired"] = std::move(paired);
   if (ev.policies[k].result.plants) p["plants"] = Json::parse(PlantBreakdownJson(ev, k));
+  if (const auto& sat = ev.policies[k].result.saturation) {  // only for scenarios with input_limits
+    Json j;
+    j["clipped"] = sat->clipped;
+    j["applied"] = sat->applied;
+    j["fraction"] = JsonValue(sat->fraction());
+    p["saturation"] = std::move(j);
+  }
 }
 
 }  // namespace
@@ -158,6 +165,19 @@ std::string IntervalText(const rl::Interval& i, int digits) {
   return "[" + Fixed(i.lower, digits) + ", " + Fixed(i.upper, digits) + "]";
 }
 
+// Scenarios with input_limits: one line with every policy's share of clipped inputs.
+std::string SaturationNote(const rl::Evaluation& ev) {
+  std::ostringstream os;
+  for (const auto& pe : ev.policies) {
+    if (!pe.result.saturation) return "";
+    const rl::SaturationCount& s = *pe.result.saturation;
+    os << (os.tellp() == 0 ? "inputs clipped by input_limits: " : "; ") << pe.name << " " << Fixed(100 * s.fraction(), 2)
+       << "% (" << s.clipped << " of " << s.applied << ")";
+  }
+  os << "\n";
+  return os.str();
+}
+
 std::string LevelText(const rl::Statistics& st) { return Fixed(100 * st.options.level, 0) + "%"; }
 
 // The footnote under every statistics table: how the intervals were computed.
@@ -187,7 +207,7 @@ std::string EvaluationTable(const rl::Evaluation& ev, const std::string& ratio_t
            Fixed(c.quantile_99, 2), Fixed(c.worst_1pct_share, 3), ref ? Fixed(s.mean / ref->summary.mean, 3) : "-",
            Fixed(p.ratio, 3) + " " + IntervalText(p.ratio_ci, 3), Fixed(ev.wins[j], 3), std::to_string(s.diverged)});
   }
-  return t.str() + IntervalNote(ev, st);
+  return t.str() + SaturationNote(ev) + IntervalNote(ev, st);
 }
 
 std::string PairedTable(const rl::Evaluation& ev) {
@@ -283,7 +303,7 @@ std::string SimulationTable(const rl::System& system, const rl::Evaluation& ev) 
   }
   os << t.str();
   if (ev.policies.size() > 1) os << PairedTable(ev);
-  os << IntervalNote(ev, st);
+  os << SaturationNote(ev) << IntervalNote(ev, st);
   return os.str();
 }
 

@@ -24,10 +24,10 @@ namespace {
 
 const std::vector<std::string> kTopKeys = {
     "name", "sample_period", "dynamics", "power_budget", "seed", "plant_defaults", "plants",
-    "observation", "loss_action", "discount", "train", "test", "integrator",
+    "observation", "loss_action", "discount", "train", "test", "integrator", "channel",
     "learner"};  // learner: options of wcs train, read by formats/learner_section.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
-                                                "cost", "fading_rate"};
+                                                "cost", "fading_rate", "input_limits"};
 const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole", "expression"};
 
 std::vector<std::string> ModelParameters(const std::string& model) {
@@ -85,11 +85,20 @@ class ScenarioParser {
 
     if (auto s = L_.Get(top, "observation")) {
       static const std::vector<std::string> keys = {"state_variance", "fading_variance",
-                                                    "controller_uses_observation"};
+                                                    "controller_uses_observation", "estimator"};
       const MapView m = L_.ReadMap(*s, &keys);
       if (auto v = L_.Get(m, "state_variance")) spec.observation_state_variance = L_.Number(Rec("observation.state_variance", *v));
       if (auto v = L_.Get(m, "fading_variance")) spec.observation_fading_variance = L_.Number(Rec("observation.fading_variance", *v));
       if (auto v = L_.Get(m, "controller_uses_observation")) spec.controller_uses_observation = L_.Bool(*v);
+      if (auto v = L_.Get(m, "estimator"))
+        spec.estimator = L_.OneOf(Rec("observation.estimator", *v), {"none", "kalman"}) == "kalman" ? rl::Estimator::kKalman
+                                                                                                     : rl::Estimator::kNone;
+    }
+    // channel: the control side's key (the packet delay).
+    if (auto s = L_.Get(top, "channel")) {
+      static const std::vector<std::string> keys = {"delay"};
+      const MapView m = L_.ReadMap(*s, &keys);
+      if (auto v = L_.Get(m, "delay")) spec.channel_delay = static_cast<int>(L_.Integer(Rec("channel.delay", *v), 0, 1));
     }
     if (auto s = L_.Get(top, "loss_action")) {
       spec.loss_action = L_.OneOf(*s, {"operating-point", "hold"}) == "hold" ? rl::LossAction::kHold
@@ -322,6 +331,7 @@ class ScenarioParser {
     ps.initial_covariance = square("initial_state");
     ps.cost_Q = square("cost");
     if (const auto s = lookup("fading_rate")) ps.fading_rate = L_.Number(Rec(at + ".fading_rate", *s));
+    if (const auto s = lookup("input_limits")) ps.input_limits = InputLimits(Rec(at + ".input_limits", *s), q, ctx_q);
 
     // Controller: {Q, R} (LQR weights) or {K} (a given gain). Q and R are looked up one by one:
     // the plant's own, else plant_defaults', else I. A K on the plant wins; a K in plant_defaults
@@ -489,6 +499,19 @@ class ScenarioParser {
       }
       L_.Fail(at, e.what());
     }
+  }
+
+  // input_limits: [lo, hi] for every input, or one row [lo, hi] per input (q x 2).
+  Matrix InputLimits(const Src& s, int q, const std::string& ctx_q) const {
+    const YamlReader::Written w = L_.ReadWritten(s);
+    const std::string want = "[lo, hi] or one row [lo, hi] per input (" + ctx_q + ")";
+    if (w.kind == YamlReader::Written::kDiagonal && w.value.rows() == 2)
+      return Matrix::Ones(q, 1) * w.value.col(0).transpose();
+    if (w.kind == YamlReader::Written::kFull && w.value.rows() == q && w.value.cols() == 2) return w.value;
+    L_.Fail(s, "expected " + want + ", got " +
+                   (w.kind == YamlReader::Written::kScalar    ? std::string("a single number")
+                    : w.kind == YamlReader::Written::kDiagonal ? "a list of " + std::to_string(w.value.rows()) + " numbers"
+                                                               : "a " + Size(w.value.rows(), w.value.cols()) + " matrix"));
   }
 
   Matrix FullMatrix(const Src& s, const std::string& example) const {

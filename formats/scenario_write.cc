@@ -129,6 +129,10 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
     out << YAML::Key << "cost" << YAML::Value;
     EmitMatrix(out, ps.cost_Q);
     EmitNumber(out, "fading_rate", ps.fading_rate);
+    if (ps.input_limits.size() != 0) {  // written only when set: scenarios without keep their hash
+      out << YAML::Key << "input_limits" << YAML::Value;
+      EmitMatrix(out, ps.input_limits);
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
@@ -137,7 +141,12 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   EmitNumber(out, "fading_variance", spec.observation_fading_variance);
   out << YAML::Key << "controller_uses_observation" << YAML::Value
       << (spec.controller_uses_observation ? "true" : "false");
+  if (spec.estimator != rl::Estimator::kNone)
+    out << YAML::Key << "estimator" << YAML::Value << rl::ToString(spec.estimator);
   out << YAML::EndMap;
+  if (spec.channel_delay != 0)
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap << YAML::Key << "delay" << YAML::Value
+        << std::to_string(spec.channel_delay) << YAML::EndMap;
   out << YAML::Key << "loss_action" << YAML::Value << rl::ToString(spec.loss_action);
   EmitNumber(out, "discount", spec.discount);
   out << YAML::Key << "train" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "episodes"

@@ -122,6 +122,15 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   WCS_REQUIRE(spec.loss_action == LossAction::kOperatingPoint,
               where << ": loss_action: expected operating-point (wcs dp: under hold the last input is part of the state), got "
                     << ToString(spec.loss_action));
+  WCS_REQUIRE(spec.estimator == Estimator::kNone,
+              where << ": observation.estimator: expected none (wcs dp needs exact observations), got " << ToString(spec.estimator));
+  WCS_REQUIRE(spec.channel_delay == 0,
+              where << ": channel.delay: expected 0 (wcs dp: under a delay the packet in flight is part of the state), got "
+                    << spec.channel_delay);
+  for (int i = 0; i < system.m(); ++i)
+    WCS_REQUIRE(system.plants()[i].input_limits.size() == 0,
+                where << ": plants[" << i << "].input_limits: expected none (wcs dp: its value function assumes "
+                                            "unsaturated inputs), got limits on plant '" << system.plants()[i].name << "'");
   std::vector<policy::DpPlant> out;
   for (int i = 0; i < system.m(); ++i) {
     const PlantModel& pm = system.plants()[i];

@@ -69,6 +69,21 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedCh
       throw InputError("plants[" + std::to_string(i) + "]",
                        std::string(e.what()) + " (the plant's constants cannot be discretised)");
     }
+    pm.input_limits = ps.input_limits;
+    if (spec_.estimator == Estimator::kKalman) {
+      // The filter DARE is the LQR DARE of the dual system (A', I, W, r I): its P is the prior
+      // error covariance (docs/model.md, "Estimator").
+      const double r = spec_.observation_state_variance;
+      const Matrix R = r * Matrix::Identity(pm.n, pm.n);
+      try {
+        pm.kalman_P = plants::SolveDiscreteLqr(pm.discretisation.A.transpose(), Matrix::Identity(pm.n, pm.n),
+                                               ps.process_noise, R, ps.name + " (Kalman filter)")
+                          .P;
+      } catch (const InputError& e) {
+        throw e.Under("plants[" + std::to_string(i) + "]");
+      }
+      pm.kalman_gain = (pm.kalman_P + R).transpose().ldlt().solve(pm.kalman_P.transpose()).transpose();
+    }
     pm.W_factor = PsdFactor(ps.process_noise);
     pm.S0_factor = PsdFactor(ps.initial_covariance);
     pm.cost_Q = ps.cost_Q;
@@ -101,7 +116,18 @@ Environment::Environment(const System& system, int capacity)
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
   key_noise_.resize(capacity);
-  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear;
+  clipped_.assign(capacity, 0);
+  limited_.assign(capacity, 0);
+  for (const PlantModel& pm : sys_.plants())
+    if (pm.input_limits.size() != 0) limited_per_step_ += pm.q;
+  const bool kalman = sys_.spec().estimator == Estimator::kKalman;
+  x_hat_.setZero(kalman ? nx : 0, kalman ? capacity : 0);
+  x_pred_.setZero(kalman ? nx : 0, kalman ? capacity : 0);
+  const bool delay = sys_.spec().channel_delay > 0;
+  pending_cmd_.setZero(delay ? nu : 0, delay ? capacity : 0);
+  pending_ok_.setZero(delay ? m : 0, delay ? capacity : 0);
+  // The options of the control side take the general path.
+  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear && limited_per_step_ == 0 && !kalman && !delay;
   for (const PlantModel& pm : sys_.plants()) {
     scalar_discrete_ = scalar_discrete_ && pm.n == 1 && pm.q == 1;
     if (pm.n != 1 || pm.q != 1) continue;
@@ -169,6 +195,12 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
       u_last_.col(e).segment(pm.input_offset, pm.q) = pm.u_op;
     }
     diverged_[e] = 0;
+    clipped_[e] = limited_[e] = 0;
+    for (const PlantModel& pm : sys_.plants()) {
+      if (x_pred_.size() != 0) x_pred_.col(e).segment(pm.offset, pm.n) = pm.x_op;  // the prior mean of x_0
+      if (pending_cmd_.size() != 0) pending_cmd_.col(e).segment(pm.input_offset, pm.q) = pm.u_op;
+    }
+    if (pending_ok_.size() != 0) pending_ok_.col(e).setZero();  // no packet in flight at k = 0
   }
   cost_.head(n).setZero();
   success_.leftCols(n).setZero();
@@ -222,12 +254,14 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   WCS_CHECK(p.rows() == m && p.cols() == n_, "allocation must be " << m << "x" << n_ << ", got " << p.rows() << "x" << p.cols());
   const ScenarioSpec& spec = sys_.spec();
   const auto& pms = sys_.plants();
-  const auto& xc = spec.controller_uses_observation ? x_obs_ : x_;
 
   if (scalar_discrete_) {
     StepScalarDiscrete(p);
     return;
   }
+  const bool kalman = spec.estimator == Estimator::kKalman;
+  if (kalman) KalmanUpdate();
+  const Matrix& xc = kalman ? x_hat_ : spec.controller_uses_observation ? x_obs_ : x_;
   const int nu = sys_.input_dim();
   // Scalar plants (n = q = 1) take loops over their row with scalar coefficients: Eigen's
   // dynamic-size products of 1 x 1 matrices were a sixth of a step's instructions (callgrind).
@@ -252,14 +286,19 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   // The draw is taken whatever the allocation, so policies compared on common random numbers
   // see the same draws.
   const Matrix& packet_draw = PacketAndNoiseDraws();
+  // With channel.delay = 1 the plants apply the packet sent at the previous step (if it arrived):
+  // `arrived` and `sent` are the packet in flight; this step's packet goes in flight below.
   channel::Channel::PacketOutcomes(h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
+  const bool delay = spec.channel_delay > 0;
+  const Matrix& arrived = delay ? pending_ok_ : success_;
+  const Matrix& sent = delay ? pending_cmd_ : u_cmd_;
   for (int e = 0; e < n_; ++e) {
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];
-      const bool ok = success_(i, e) != 0.0;
+      const bool ok = arrived(i, e) != 0.0;
       if (pm.q == 1) {  // selects instead of branches and segment copies (outcomes are coin flips)
         const Eigen::Index j = Eigen::Index{e} * nu + pm.input_offset;
-        const double cmd = u_cmd_.data()[j], last = u_last_.data()[j];
+        const double cmd = sent.data()[j], last = u_last_.data()[j];
         const double lost = spec.loss_action == LossAction::kHold ? last : pm.u_op[0];
         u_applied_.data()[j] = ok ? cmd : lost;
         u_last_.data()[j] = ok ? cmd : last;
@@ -267,7 +306,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       }
       auto applied = u_applied_.col(e).segment(pm.input_offset, pm.q);
       if (ok) {
-        applied = u_cmd_.col(e).segment(pm.input_offset, pm.q);
+        applied = sent.col(e).segment(pm.input_offset, pm.q);
         u_last_.col(e).segment(pm.input_offset, pm.q) = applied;
       } else if (spec.loss_action == LossAction::kHold) {
         applied = u_last_.col(e).segment(pm.input_offset, pm.q);
@@ -276,6 +315,11 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       }
     }
   }
+  if (delay) {
+    pending_ok_.leftCols(n_) = success_.leftCols(n_);
+    pending_cmd_.leftCols(n_) = u_cmd_.leftCols(n_);
+  }
+  if (limited_per_step_ > 0) Saturate();
   // Dynamics over one sample period.
   if (spec.dynamics == Dynamics::kNonlinear) {
     const double t0 = t_ * spec.sample_period;
@@ -365,7 +409,58 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
       cost_[e] = std::numeric_limits<double>::infinity();
     }
   }
+  if (kalman) KalmanPredict();
   ++t_;
+}
+
+// Actuator saturation: every applied input of a plant with limits clipped to [lo, hi], and the
+// clipped entries of live episodes counted. The held input u_last_ stays as received (clipping
+// it again gives the same value).
+void Environment::Saturate() {
+  const int nu = sys_.input_dim();
+  for (int e = 0; e < n_; ++e) {
+    if (diverged_[e]) continue;
+    double* u = u_applied_.data() + Eigen::Index{e} * nu;
+    long long clipped = 0;
+    for (const PlantModel& pm : sys_.plants()) {
+      if (pm.input_limits.size() == 0) continue;
+      for (int j = 0; j < pm.q; ++j) {
+        double& v = u[pm.input_offset + j];
+        const double c = std::min(std::max(v, pm.input_limits(j, 0)), pm.input_limits(j, 1));
+        clipped += c != v ? 1 : 0;
+        v = c;
+      }
+    }
+    clipped_[e] += clipped;
+    limited_[e] += limited_per_step_;
+  }
+}
+
+// The filter's measurement update of step t: x_hat = x_pred + L (x_obs - x_pred).
+void Environment::KalmanUpdate() {
+  for (const PlantModel& pm : sys_.plants()) {
+    auto d = dx_.block(pm.offset, 0, pm.n, n_);
+    auto xp = x_pred_.block(pm.offset, 0, pm.n, n_);
+    auto xh = x_hat_.block(pm.offset, 0, pm.n, n_);
+    d = x_obs_.block(pm.offset, 0, pm.n, n_) - xp;
+    xh = xp;
+    xh.noalias() += pm.kalman_gain * d;
+  }
+}
+
+// The filter's prediction of x_{t+1} with the input the plant applied (the controller knows it:
+// docs/model.md, "Estimator"): x_pred = x* + A (x_hat - x*) + B (u - u*).
+void Environment::KalmanPredict() {
+  for (const PlantModel& pm : sys_.plants()) {
+    auto d = next_.block(pm.offset, 0, pm.n, n_);
+    auto xp = x_pred_.block(pm.offset, 0, pm.n, n_);
+    auto du = u_cmd_.block(pm.input_offset, 0, pm.q, n_);  // free at the end of a step
+    d = x_hat_.block(pm.offset, 0, pm.n, n_).colwise() - pm.x_op;
+    du = u_applied_.block(pm.input_offset, 0, pm.q, n_).colwise() - pm.u_op;
+    xp.noalias() = pm.discretisation.A * d;
+    xp.noalias() += pm.discretisation.B * du;
+    xp.colwise() += pm.x_op;
+  }
 }
 
 // a * b + c as the general path's `a * b + c` compiles: one fused multiply-add where the target

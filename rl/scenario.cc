@@ -27,6 +27,14 @@ const char* ToString(LossAction a) {
   return "?";
 }
 
+const char* ToString(Estimator e) {
+  switch (e) {
+    case Estimator::kNone: return "none";
+    case Estimator::kKalman: return "kalman";
+  }
+  return "?";
+}
+
 namespace {
 
 std::string Num(double v) { return ShortestNumber(v); }
@@ -85,6 +93,19 @@ void PlantSpec::Validate() const {
   RequireWeight("cost", cost_Q, false, "a weight");
   WCS_REQUIRE_AT("fading_rate", std::isfinite(fading_rate) && fading_rate > 0,
                  "expected a number > 0 (the rate lambda of h ~ Exp(lambda)), got " << Num(fading_rate));
+  if (input_limits.size() != 0) {
+    RequireShape("input_limits", input_limits, q, 2, "one row [lo, hi] per input: " + ctx_q);
+    const Vector u0 = plant->u_op();
+    for (int j = 0; j < q; ++j) {
+      const double lo = input_limits(j, 0), hi = input_limits(j, 1);
+      const std::string which = q == 1 ? "" : " of input " + std::to_string(j);
+      WCS_REQUIRE_AT("input_limits", lo < hi,
+                     "expected limits [lo, hi] with lo < hi" << which << ", got [" << Num(lo) << ", " << Num(hi) << "]");
+      WCS_REQUIRE_AT("input_limits", lo <= u0[j] && u0[j] <= hi,
+                     "expected limits [lo, hi] containing the operating input u* = " << Num(u0[j]) << which << ", got ["
+                                                                                      << Num(lo) << ", " << Num(hi) << "]");
+    }
+  }
   const Vector f0 = plant->Evaluate(plant->x_op(), plant->u_op());
   WCS_REQUIRE_AT("", f0.allFinite() && f0.norm() <= 1e-9 * std::max(1.0, plant->x_op().norm()),
                  "plant '" << name << "': the operating point is not an equilibrium, |f(x*, u*)| = " << f0.norm());
@@ -118,6 +139,15 @@ void ScenarioSpec::Validate() const {
                  "expected a number >= 0, got " << Num(observation_state_variance));
   WCS_REQUIRE_AT("observation.fading_variance", std::isfinite(observation_fading_variance) && observation_fading_variance >= 0,
                  "expected a number >= 0, got " << Num(observation_fading_variance));
+  if (estimator == Estimator::kKalman) {
+    WCS_REQUIRE_AT("observation.estimator", controller_uses_observation,
+                   "expected none because observation.controller_uses_observation is false (the controller sees "
+                   "the true state), got kalman");
+    WCS_REQUIRE_AT("observation.estimator", observation_state_variance > 0,
+                   "expected none because observation.state_variance is 0 (exact observations), got kalman");
+  }
+  WCS_REQUIRE_AT("channel.delay", channel_delay == 0 || channel_delay == 1,
+                 "expected 0 or 1 (sample periods), got " << channel_delay);
   WCS_REQUIRE_AT("discount", discount > 0 && discount <= 1, "expected a number in (0, 1], got " << Num(discount));
   WCS_REQUIRE_AT("train.episodes", train_episodes > 0, "expected an integer >= 1, got " << train_episodes);
   WCS_REQUIRE_AT("train.horizon", train_horizon > 0, "expected an integer >= 1, got " << train_horizon);

@@ -105,6 +105,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   // Per-plant sums of each chunk (added in chunk order at the end, so independent of threads):
   // rows cost, delivered, power, diverged, and column m holds the chunk's non-diverged episodes.
   std::vector<std::vector<Matrix>> plant_sums(options.per_plant ? P : 0, std::vector<Matrix>(chunks));
+  std::vector<SaturationCount> saturation(P);  // integer sums: the same in any order
 
 #pragma omp parallel num_threads(options.threads)
   {
@@ -164,6 +165,18 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
         }
         for (int k = 0; k < P; ++k) {
           for (int e = 0; e < n; ++e) results[k].diverged[first + e] = envs[k].diverged(e) ? 1 : 0;
+          if (envs[k].has_input_limits()) {
+            SaturationCount chunk;
+            for (int e = 0; e < n; ++e) {
+              chunk.clipped += envs[k].clipped_inputs(e);
+              chunk.applied += envs[k].limited_inputs(e);
+            }
+#pragma omp critical(wcs_simulate_saturation)
+            {
+              saturation[k].clipped += chunk.clipped;
+              saturation[k].applied += chunk.applied;
+            }
+          }
           if (options.per_plant) {
             Matrix& sums = plant_sums[k][c];
             for (int e = 0; e < n; ++e) {
@@ -195,7 +208,10 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
     }
   }
   if (failure) std::rethrow_exception(failure);
+  bool limits = false;
+  for (const PlantModel& pm : system.plants()) limits = limits || pm.input_limits.size() != 0;
   for (int k = 0; k < P; ++k) {
+    if (limits) results[k].saturation = saturation[k];
     for (const auto& s : stats[k]) {
       results[k].integrator.steps += s.steps;
       results[k].integrator.rhs_evals += s.rhs_evals;

@@ -33,6 +33,14 @@ struct PlantModel {
   Matrix S0_factor;             ///< L with L L' = S0 (initial state)
   Matrix cost_Q;                ///< stage cost weight
   double fading_rate = 1.0;     ///< lambda of this plant's fading (also in System::channel())
+  /// Actuator saturation (PlantSpec::input_limits): q x 2 rows [lo, hi], or empty (no limits).
+  Matrix input_limits;
+  /// Steady-state Kalman filter of x_obs = x + v, v ~ N(0, r I), r = observation.state_variance
+  /// (ScenarioSpec::estimator == kKalman only; empty otherwise). kalman_P (n x n) is the prior
+  /// (predicted) error covariance, the stabilising solution of the filter DARE
+  ///   P = A P A' - A P (P + r I)^{-1} P A' + W,
+  /// and kalman_gain = P (P + r I)^{-1} (n x n) the measurement update's gain.
+  Matrix kalman_P, kalman_gain;
 };
 
 /// The constant model of a scenario (Pinocchio's "Model"): built once, shared by all threads.
@@ -108,6 +116,16 @@ class Environment {
   /// True for episodes whose state became non-finite or exceeded the divergence bound; they are
   /// no longer stepped.
   bool diverged(int e) const { return diverged_[e] != 0; }
+  /// The Kalman filter's estimate x_hat that the controllers used in the last Step
+  /// (Estimator::kKalman only; zeros otherwise): state_dim x n.
+  Columns x_hat() const { return x_hat_.leftCols(n_); }
+  /// Per episode since Reset: how many applied input entries of plants with input_limits were
+  /// clipped, and how many were applied (steps while the episode was live, times the inputs
+  /// of plants with limits). Both 0 without limits.
+  long long clipped_inputs(int e) const { return clipped_[e]; }
+  long long limited_inputs(int e) const { return limited_[e]; }
+  /// True when some plant has input_limits.
+  bool has_input_limits() const { return limited_per_step_ > 0; }
   /// Integrator statistics summed over all plants (nonlinear mode).
   plants::IntegratorStats integrator_stats() const;
 
@@ -155,6 +173,14 @@ class Environment {
   // step is redone plant by plant with integrators_, which names the culprit.
   std::unique_ptr<plants::CvodeBatchIntegrator> batch_;
   std::vector<unsigned char> skip_;
+  // Control-side options (docs/model.md): saturation counts, the Kalman filter's estimate and
+  // prediction, the packet in flight under channel.delay = 1 (its command and whether it arrives).
+  int limited_per_step_ = 0;
+  std::vector<long long> clipped_, limited_;
+  Matrix x_hat_, x_pred_, pending_cmd_, pending_ok_;
+  void KalmanUpdate();
+  void KalmanPredict();
+  void Saturate();
 };
 
 }  // namespace wcs::rl

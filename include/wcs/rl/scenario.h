@@ -29,8 +29,15 @@ enum class LossAction {
   kHold,            ///< the last input that arrived (u* before the first)
 };
 
+/// How a controller that uses observations estimates the state (docs/model.md, "Estimator").
+enum class Estimator {
+  kNone,    ///< the controller uses the raw observation x_obs = x + v
+  kKalman,  ///< a steady-state Kalman filter of x_obs, predicted with the applied input
+};
+
 const char* ToString(Dynamics d);
 const char* ToString(LossAction a);
+const char* ToString(Estimator e);
 
 /// One plant of the system with its controller, noise, cost and channel.
 struct PlantSpec {
@@ -43,6 +50,9 @@ struct PlantSpec {
   Matrix initial_covariance; ///< x_0 ~ N(x*, S0), S0 n x n
   Matrix cost_Q;             ///< Q (n x n) of the stage cost (x - x*)' Q (x - x*)
   double fading_rate = 1.0;  ///< lambda: h ~ Exp(lambda)
+  /// Actuator saturation: q x 2, row j = [lo_j, hi_j]; every applied input is clipped to
+  /// lo_j <= u_j <= hi_j (lo_j <= u*_j <= hi_j). Empty (0 x 0): no limits.
+  Matrix input_limits;
 
   /// Throws wcs::InputError naming the plant and the field.
   void Validate() const;
@@ -59,6 +69,12 @@ struct ScenarioSpec {
   double observation_fading_variance = 0.0;
   bool controller_uses_observation = false;  ///< default: controller sees the true state
   LossAction loss_action = LossAction::kOperatingPoint;
+  /// The controller's estimator when controller_uses_observation (kKalman needs it, and
+  /// observation_state_variance > 0).
+  Estimator estimator = Estimator::kNone;
+  /// Packet delay in sample periods: 0, the input computed at k is applied at k; 1, it arrives
+  /// and is applied at k + 1 (docs/model.md, "Packet delay").
+  int channel_delay = 0;
   double discount = 0.95;      ///< gamma of the training cost
   int train_episodes = 300;
   int train_horizon = 10;

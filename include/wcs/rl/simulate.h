@@ -47,6 +47,14 @@ struct Trajectory {
   Vector stage_cost;  ///< T: r_1 .. r_T
 };
 
+/// Actuator saturation over a simulation (scenarios with input_limits): input entries of plants
+/// with limits that were applied while their episode was live, and how many of them were clipped.
+struct SaturationCount {
+  long long clipped = 0;
+  long long applied = 0;
+  double fraction() const { return applied > 0 ? static_cast<double>(clipped) / static_cast<double>(applied) : 0.0; }
+};
+
 struct SimulationResult {
   Vector cost;             ///< per episode: sum_{t=1}^T r_t (undiscounted, the test cost)
   Vector discounted_cost;  ///< per episode: sum_{t=1}^T gamma^{t-1} r_t (the training cost)
@@ -54,6 +62,7 @@ struct SimulationResult {
   std::optional<Trajectory> trajectory; ///< episode first_episode, if recorded
   plants::IntegratorStats integrator;   ///< summed over threads (nonlinear mode)
   std::optional<PlantBreakdown> plants; ///< if options.per_plant
+  std::optional<SaturationCount> saturation;  ///< if some plant has input_limits
 };
 
 /// Runs `options.episodes` episodes of `options.horizon` steps under `policy`. Episodes are cut
