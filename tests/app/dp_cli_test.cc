@@ -65,6 +65,13 @@ TEST(DpCli, UnsupportedScenariosAreExitTwoNamingTheKey) {
   EXPECT_EQ(hold.exit_code, 2);
   EXPECT_NE(hold.err.find("loss_action: expected operating-point"), std::string::npos) << hold.err;
   EXPECT_EQ(RunWcs("dp " + Scenario("dp1") + " --nodes 2").exit_code, 2);
+  // The control side's options (docs/model.md): the value function has no state for them.
+  const CommandResult delay = RunWcs("dp " + Scenario("dp1") + " --set channel.delay=1");
+  EXPECT_EQ(delay.exit_code, 2);
+  EXPECT_NE(delay.err.find("dp1.yaml: channel.delay: expected 0"), std::string::npos) << delay.err;
+  const CommandResult limits = RunWcs("dp " + Scenario("dp2") + " --set plant_defaults.input_limits=[-5,5]");
+  EXPECT_EQ(limits.exit_code, 2);
+  EXPECT_NE(limits.err.find("dp2.yaml: plants[0].input_limits: expected none"), std::string::npos) << limits.err;
 }
 
 }  // namespace

@@ -144,5 +144,38 @@ TEST(ExampleScenarios, AffineExpressionsGiveTheLinearModelCostsInLinearMode) {
   }
 }
 
+// The control side's examples (docs/model.md, "Control-side options"): each runs, and its
+// option changes the result against the same scenario with the option off, on the same seed.
+json SimulateJson(const std::string& file, const std::string& extra) {
+  const CommandResult r = RunWcs("simulate " + Quoted(file) + " --episodes 64 --horizon 20 --seed 3 --policy equal,control-aware --json" + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return r.exit_code == 0 ? json::parse(r.out)["policies"] : json::array();
+}
+
+TEST(ExampleScenarios, ControlSideExamplesShowTheirOption) {
+  const json sat = SimulateJson(SourcePath("scenarios/input-saturation.yaml"), "");
+  ASSERT_EQ(sat.size(), 2u);
+  for (const json& p : sat) {
+    ASSERT_TRUE(p.contains("saturation")) << p.dump();
+    EXPECT_EQ(p["saturation"]["applied"].get<long long>(), 64 * 20 * 4);
+    EXPECT_GT(p["saturation"]["clipped"].get<long long>(), 0);
+  }
+  const json kalman = SimulateJson(SourcePath("scenarios/kalman-estimator.yaml"), "");
+  const json raw = SimulateJson(SourcePath("scenarios/kalman-estimator.yaml"), " --set observation.estimator=none");
+  const json delayed = SimulateJson(SourcePath("scenarios/packet-delay.yaml"), "");
+  const json prompt = SimulateJson(SourcePath("scenarios/packet-delay.yaml"), " --set channel.delay=0");
+  ASSERT_EQ(kalman.size(), 2u);
+  ASSERT_EQ(raw.size(), 2u);
+  ASSERT_EQ(delayed.size(), 2u);
+  ASSERT_EQ(prompt.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NE(kalman[k]["mean"].get<double>(), raw[k]["mean"].get<double>());
+    EXPECT_EQ(delayed[k]["diverged"].get<int>(), 0);
+    // A delayed input is older: on the same draws it costs more (a large effect, 64 episodes).
+    EXPECT_GT(delayed[k]["mean"].get<double>(), prompt[k]["mean"].get<double>());
+    EXPECT_FALSE(raw[k].contains("saturation"));
+  }
+}
+
 }  // namespace
 }  // namespace wcs::testing
