@@ -633,6 +633,28 @@ PYBIND11_MODULE(_core, m) {
                                for (const auto& pm : s.system->plants()) v.push_back(pm.n);
                                return v;
                              })
+      .def_property_readonly("input_limits",
+                             [](const Scenario& s) {
+                               // Per plant: a (q, 2) array of [lo, hi] rows, or None without limits.
+                               py::list v;
+                               for (const auto& pm : s.system->plants()) {
+                                 if (pm.input_limits.size() == 0) v.append(py::none());
+                                 else v.append(py::cast(Matrix(pm.input_limits)));
+                               }
+                               return v;
+                             })
+      .def_property_readonly("estimator", [](const Scenario& s) { return std::string(rl::ToString(s.system->spec().estimator)); })
+      .def_property_readonly("kalman_gains",
+                             [](const Scenario& s) {
+                               // Per plant: the steady-state Kalman gain (n, n), or None without the filter.
+                               py::list v;
+                               for (const auto& pm : s.system->plants()) {
+                                 if (pm.kalman_gain.size() == 0) v.append(py::none());
+                                 else v.append(py::cast(Matrix(pm.kalman_gain)));
+                               }
+                               return v;
+                             })
+      .def_property_readonly("channel_delay", [](const Scenario& s) { return s.system->spec().channel_delay; })
       .def_property_readonly("power_budget", [](const Scenario& s) { return s.system->spec().p_max; })
       .def_property_readonly("sample_period", [](const Scenario& s) { return s.system->spec().sample_period; })
       .def_property_readonly("dynamics", [](const Scenario& s) { return std::string(rl::ToString(s.system->spec().dynamics)); })
