@@ -68,6 +68,16 @@ void WriteCheckpoint(const std::string& dir, const TrainCheckpoint& c) {
                  {"normalisation_offset", VectorJson(c.norm_offset)},
                  {"normalisation_scale", VectorJson(c.norm_scale)}};
   j["adam"] = {{"steps", c.adam_steps}, {"m", VectorJson(c.adam_m)}, {"v", VectorJson(c.adam_v)}};
+  if (c.critic) {
+    const TrainCheckpoint::CriticState& k = *c.critic;
+    j["critic"] = {{"fitted", k.fitted},
+                   {"params", VectorJson(k.params)},
+                   {"normalisation_offset", VectorJson(k.norm_offset)},
+                   {"normalisation_scale", VectorJson(k.norm_scale)},
+                   {"target_offset", Num(k.target_offset)},
+                   {"target_scale", Num(k.target_scale)},
+                   {"adam", {{"steps", k.adam_steps}, {"m", VectorJson(k.adam_m)}, {"v", VectorJson(k.adam_v)}}}};
+  }
   json rows = json::array();
   for (const rl::IterationStats& s : c.history)
     rows.push_back({s.iteration, Num(s.mean_cost), Num(s.std_cost), Num(s.grad_norm), Num(s.exploration_std),
@@ -128,6 +138,29 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
     c.adam_steps = static_cast<long>(counter(adam.at("steps"), "adam.steps", 0, std::numeric_limits<long>::max()));
     c.adam_m = JsonVector(adam.at("m"));
     c.adam_v = JsonVector(adam.at("v"));
+    if (j.contains("critic")) {
+      const json& cr = get("critic");
+      key = "critic";
+      TrainCheckpoint::CriticState k;
+      WCS_REQUIRE(cr.is_object() && cr.contains("fitted") && cr.at("fitted").is_boolean(),
+                  path << ": critic.fitted: expected true or false");
+      k.fitted = cr.at("fitted").get<bool>();
+      k.params = JsonVector(cr.at("params"));
+      k.norm_offset = JsonVector(cr.at("normalisation_offset"));
+      k.norm_scale = JsonVector(cr.at("normalisation_scale"));
+      k.target_offset = ToDouble(cr.at("target_offset"));
+      k.target_scale = ToDouble(cr.at("target_scale"));
+      const json& ca = cr.at("adam");
+      k.adam_steps = static_cast<long>(counter(ca.at("steps"), "critic.adam.steps", 0, std::numeric_limits<long>::max()));
+      k.adam_m = JsonVector(ca.at("m"));
+      k.adam_v = JsonVector(ca.at("v"));
+      WCS_REQUIRE(k.params.allFinite() && k.adam_m.allFinite() && k.adam_v.allFinite() && (k.adam_v.array() >= 0).all(),
+                  path << ": critic: expected finite parameters and moments (second moments >= 0)");
+      WCS_REQUIRE(k.adam_m.size() == k.params.size() && k.adam_v.size() == k.params.size(),
+                  path << ": critic.adam: expected " << k.params.size() << " moments, got " << k.adam_m.size() << " and "
+                       << k.adam_v.size());
+      c.critic = std::move(k);
+    }
     const json& rows = get("history");
     key = "history";
     WCS_REQUIRE(rows.is_array() && static_cast<int>(rows.size()) == c.next_iteration,

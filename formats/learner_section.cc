@@ -30,7 +30,8 @@ class LearnerReader {
     static const std::vector<std::string> keys = {
         "iterations", "episodes", "horizon", "exploration_std", "learning_rate", "initial_scale", "returns",
         "state_scale_baseline", "normalise_advantages", "discount_weighting", "grad_clip", "pretrain_iterations",
-        "pretrain_learning_rate", "policy"};
+        "pretrain_learning_rate", "policy", "algorithm", "gae_lambda", "critic_hidden", "critic_learning_rate",
+        "critic_epochs", "critic_minibatches", "ppo_epochs", "ppo_minibatches", "ppo_clip"};
     if (!root.node.IsMap()) R_.Fail(root, "expected a map of learner options, got " + Describe(root.node));
     const YamlReader::MapView m = R_.ReadMap(root, &keys);
     for (const Entry& e : m.entries) {
@@ -62,6 +63,19 @@ class LearnerReader {
       else if (key == "grad_clip") s->train.grad_clip = R_.Number(v);
       else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v, 10000000);
       else if (key == "pretrain_learning_rate") s->train.pretrain_learning_rate = R_.Number(v);
+      else if (key == "algorithm") {
+        const std::string a = R_.OneOf(v, {"reinforce", "actor-critic", "ppo"});
+        s->train.ac.algorithm = a == "reinforce" ? rl::Algorithm::kReinforce
+                                : a == "ppo"     ? rl::Algorithm::kPpo
+                                                 : rl::Algorithm::kActorCritic;
+      } else if (key == "gae_lambda") s->train.ac.gae_lambda = R_.Number(v);
+      else if (key == "critic_hidden") s->train.ac.critic_hidden = Sizes(v);
+      else if (key == "critic_learning_rate") s->train.ac.critic_learning_rate = R_.Number(v);
+      else if (key == "critic_epochs") s->train.ac.critic_epochs = Int(v, 1000);
+      else if (key == "critic_minibatches") s->train.ac.critic_minibatches = Int(v, 100000);
+      else if (key == "ppo_epochs") s->train.ac.ppo_epochs = Int(v, 1000);
+      else if (key == "ppo_minibatches") s->train.ac.ppo_minibatches = Int(v, 100000);
+      else if (key == "ppo_clip") s->train.ac.ppo_clip = R_.Number(v);
       else ParsePolicy(v, &s->policy);  // "policy": ReadMap allowed no other key
     }
     try {
@@ -82,6 +96,10 @@ class LearnerReader {
         {"learner.std_initial", "exploration_std"}, {"learner.learning_rate", "learning_rate"},
         {"learner.grad_clip", "grad_clip"}, {"learner.initial_scale", "initial_scale"},
         {"learner.pretrain_iterations", "pretrain_iterations"}, {"learner.pretrain_learning_rate", "pretrain_learning_rate"},
+        {"learner.gae_lambda", "gae_lambda"}, {"learner.critic_hidden", "critic_hidden"},
+        {"learner.critic_learning_rate", "critic_learning_rate"}, {"learner.critic_epochs", "critic_epochs"},
+        {"learner.critic_minibatches", "critic_minibatches"}, {"learner.ppo_epochs", "ppo_epochs"},
+        {"learner.ppo_minibatches", "ppo_minibatches"}, {"learner.ppo_clip", "ppo_clip"},
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
         {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.architecture", "policy.architecture"}};
     for (const auto& [said, key] : kOptions) {
@@ -106,6 +124,16 @@ class LearnerReader {
     const long long n = R_.Integer(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max());
     if (n > cap) R_.Fail(v, "expected an integer <= " + std::to_string(cap) + " (the cap of " + v.path + "), got " + std::to_string(n));
     return static_cast<int>(n);
+  }
+
+  // A non-empty list of layer sizes.
+  std::vector<int> Sizes(const Src& x) const {
+    if (!x.node.IsSequence() || x.node.size() == 0)
+      R_.Fail(x, "expected a list of layer sizes, e.g. [64, 64], got " + Describe(x.node));
+    std::vector<int> out;
+    for (std::size_t i = 0; i < x.node.size(); ++i)
+      out.push_back(Int(Src{x.node[i], Index(x.path, i), R_.Line(x.node[i], x.line)}));
+    return out;
   }
 
   // A number (initial = final) or a list [initial, final].
@@ -186,8 +214,23 @@ std::string LearnerYaml(const LearnerSpec& s) {
      << "  discount_weighting: " << (t.discount_weighting ? "true" : "false") << "\n"
      << "  grad_clip: " << FormatDouble(t.grad_clip) << "\n"
      << "  pretrain_iterations: " << t.pretrain_iterations << "\n"
-     << "  pretrain_learning_rate: " << FormatDouble(t.pretrain_learning_rate) << "\n"
-     << "  policy:\n"
+     << "  pretrain_learning_rate: " << FormatDouble(t.pretrain_learning_rate) << "\n";
+  // The actor-critic and PPO keys only when used, so REINFORCE runs write what they always did.
+  if (t.ac.algorithm != rl::Algorithm::kReinforce) {
+    os << "  algorithm: " << rl::ToString(t.ac.algorithm) << "\n"
+       << "  gae_lambda: " << FormatDouble(t.ac.gae_lambda) << "\n"
+       << "  critic_hidden: [";
+    for (std::size_t i = 0; i < t.ac.critic_hidden.size(); ++i) os << (i ? ", " : "") << t.ac.critic_hidden[i];
+    os << "]\n"
+       << "  critic_learning_rate: " << FormatDouble(t.ac.critic_learning_rate) << "\n"
+       << "  critic_epochs: " << t.ac.critic_epochs << "\n"
+       << "  critic_minibatches: " << t.ac.critic_minibatches << "\n";
+    if (t.ac.algorithm == rl::Algorithm::kPpo)
+      os << "  ppo_epochs: " << t.ac.ppo_epochs << "\n"
+         << "  ppo_minibatches: " << t.ac.ppo_minibatches << "\n"
+         << "  ppo_clip: " << FormatDouble(t.ac.ppo_clip) << "\n";
+  }
+  os << "  policy:\n"
      << "    architecture: " << policy::ToString(s.policy.architecture) << "\n"
      << "    features: " << policy::ToString(s.policy.features) << "\n"
      << "    hidden: [";

@@ -1,5 +1,5 @@
 # The wireless control system as an environment; simulation, evaluation, REINFORCE.
 wcs_library(rl
-  SOURCES scenario.cc environment.cc vector_env.cc simulate.cc evaluate.cc statistics.cc adam.cc reinforce.cc policy_registry.cc presets.cc dp.cc
+  SOURCES scenario.cc environment.cc vector_env.cc simulate.cc evaluate.cc statistics.cc adam.cc reinforce.cc critic.cc ppo.cc actor_critic.cc policy_registry.cc presets.cc dp.cc
   PUBLIC wcs::plants wcs::channel wcs::policy wcs::common Eigen3::Eigen
   PRIVATE OpenMP::OpenMP_CXX)

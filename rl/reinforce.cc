@@ -63,6 +63,7 @@ void TrainOptions::Validate() const {
               "learner.initial_scale: expected 0 < min <= max, got [" << initial_scale_min << ", " << initial_scale_max << "]");
   WCS_REQUIRE(pretrain_iterations >= 0, "learner.pretrain_iterations must be >= 0, got " << pretrain_iterations);
   WCS_REQUIRE(pretrain_learning_rate > 0, "learner.pretrain_learning_rate must be > 0");
+  ac.Validate();
 }
 
 std::uint64_t Trainer::TrainingSeed(std::uint64_t seed) {
@@ -81,6 +82,13 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   double per_step = policy.k() + 3.0;
   const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
   for (int size : policy.network().layer_sizes()) per_step += per * size;
+  if (o_.ac.algorithm != Algorithm::kReinforce) {
+    critic_ = std::make_unique<Critic>(sys_.layout(), T_, o_.ac.critic_hidden);
+    critic_->Initialize(random::Mix64(train_seed_ ^ 0x637269746963ULL));  // "critic"
+    critic_adam_ = std::make_unique<Adam>(critic_->num_params());
+    per_step += critic_->feature_dim();
+    if (o_.ac.algorithm == Algorithm::kPpo) per_step += sys_.state_dim() + sys_.m();
+  }
   RequireMemory(8.0 * N_ * T_ * per_step, "training",
                 std::to_string(N_) + " episodes x " + std::to_string(T_) + " steps x " +
                     std::to_string(static_cast<long long>(per_step)) + " stored values per step of 8 bytes",
@@ -259,6 +267,11 @@ IterationStats Trainer::Iterate(int it) {
       if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
       if (single) act_f_[l].resize(sizes[l], cols * per);
     }
+    if (critic_) F_.resize(critic_->feature_dim(), cols);
+    if (o_.ac.algorithm == Algorithm::kPpo) {
+      X_.resize(sys_.state_dim(), cols);
+      H_.resize(m, cols);
+    }
   }
   const Eigen::Index per = k / policy_.network().output_dim();
   Matrix &Z = Z_, &R = R_, &L = L_;
@@ -286,6 +299,11 @@ IterationStats Trainer::Iterate(int it) {
       }
       for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
       const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
+      if (critic_) critic_->Features(env.x_obs(), env.h_obs(), t, F_.middleCols(col, n));
+      if (X_.size() > 0) {
+        X_.middleCols(col, n) = env.x_obs();
+        H_.middleCols(col, n) = env.h_obs();
+      }
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
@@ -339,6 +357,7 @@ IterationStats Trainer::Iterate(int it) {
     }
   }
   const int alive = N - st.diverged;
+  if (critic_ && alive > 1) CriticAdvantages(it, diverged, kChunk);
   if (alive > 1) {
     for (int t = 0; t < T; ++t) {
       double mean = 0.0;
@@ -367,6 +386,11 @@ IterationStats Trainer::Iterate(int it) {
     const int first = c * kChunk, n = std::min(kChunk, N - first);
     for (int t = 0; t < T; ++t)
       for (int e = 0; e < n; ++e) W_[Eigen::Index{first} * T + Eigen::Index{t} * n + e] = norm * A(first + e, t);
+  }
+  if (o_.ac.algorithm == Algorithm::kPpo) {
+    PpoUpdate(it, diverged, kChunk, sigma, st);
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return st;
   }
   std::vector<Eigen::VectorXd>& parts = parts_;
   for (auto& g : parts) g.setZero();

@@ -76,6 +76,14 @@ TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::
     rl::Adam adam(r.policy->num_params());
     adam.Restore(c.adam_m, c.adam_v, c.adam_steps);
     trainer.Restore(adam, c.pretrain);
+    WCS_REQUIRE(c.critic.has_value() == (trainer.critic() != nullptr),
+                path << ": critic: " << (c.critic ? "present, but the learner has no critic" : "missing, but the learner has a critic"));
+    if (c.critic) {
+      rl::Adam critic_adam(c.critic->params.size());
+      critic_adam.Restore(c.critic->adam_m, c.critic->adam_v, c.critic->adam_steps);
+      trainer.RestoreCritic(c.critic->params, c.critic->fitted, c.critic->norm_offset, c.critic->norm_scale,
+                            c.critic->target_offset, c.critic->target_scale, critic_adam);
+    }
     r.history = c.history;
     first = c.next_iteration;
   } else {
@@ -97,6 +105,19 @@ TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::
     c.adam_v = trainer.adam().second_moment();
     c.adam_steps = trainer.adam().steps();
     c.pretrain = trainer.pretrain_stats();
+    if (const rl::Critic* critic = trainer.critic()) {
+      formats::TrainCheckpoint::CriticState k;
+      k.fitted = critic->fitted();
+      k.params = critic->params();
+      k.norm_offset = critic->offset();
+      k.norm_scale = critic->scale();
+      k.target_offset = critic->target_offset();
+      k.target_scale = critic->target_scale();
+      k.adam_m = trainer.critic_adam()->first_moment();
+      k.adam_v = trainer.critic_adam()->second_moment();
+      k.adam_steps = trainer.critic_adam()->steps();
+      c.critic = std::move(k);
+    }
     c.history = r.history;
     // The checkpoint first: train.csv-so-far is for the reader, the checkpoint is what resumes.
     formats::WriteCheckpoint(job.checkpoint_dir, c);

@@ -157,6 +157,33 @@ TEST(TrainResume, KilledWithSigkillAtARandomIterationResumesToTheBytesOfAnUninte
     EXPECT_EQ(f.path().filename().string().find(".tmp."), std::string::npos) << "stale temporary file " << f.path();
 }
 
+TEST(TrainResume, ActorCriticAndPpoRunsKilledWithSigkillResumeToTheBytesOfUninterruptedRuns) {
+  // The critic's parameters, normalisation and Adam state travel in the checkpoint: a resumed run
+  // (one thread; the killed one ran on two) ends with the bytes of an uninterrupted one.
+  for (const std::string algorithm : {"actor-critic", "ppo"}) {
+    TempDir tmp;
+    const std::string scen = QuickScenario(tmp);
+    WriteText(scen, ReadFile(scen) + "  algorithm: " + algorithm + "\n  critic_hidden: [16]\n  ppo_epochs: 2\n");
+    const std::string quick = "'" + scen + "'";
+    const CommandResult whole = RunWcs("train " + quick + kTrainArgs + " --threads 1 --out '" + tmp / "whole" + "'");
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+    EXPECT_NE(ReadFile(tmp / "whole/scenario.yaml").find("algorithm: " + algorithm), std::string::npos);
+    const int kill_at = 1 + static_cast<int>(std::random_device{}() % 20);
+    std::printf("[ measure  ] %s: SIGKILL once the checkpoint of iteration %d exists\n", algorithm.c_str(), kill_at);
+    const std::string dir = tmp / "killed";
+    const pid_t pid = Spawn(TrainArgv(scen, dir, "--checkpoint-every 1 --threads 2"), tmp / "err");
+    ASSERT_GT(pid, 0);
+    const bool caught = WaitForCheckpoint(pid, dir, kill_at);
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, nullptr, 0);
+    ASSERT_TRUE(caught) << ReadFile(tmp / "err");
+    EXPECT_NE(ReadFile(State(dir) + "/checkpoint.json").find("\"critic\""), std::string::npos);
+    const CommandResult resumed = RunWcs("train --resume '" + dir + "' --quiet --threads 1");
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+    ExpectSameRun(tmp / "whole", dir);
+  }
+}
+
 TEST(TrainResume, SigtermCheckpointsExitsWithStatus143AndResumesWithTheGivenScenario) {
   TempDir tmp;
   const std::string scen = QuickScenario(tmp), quick = "'" + scen + "'";

@@ -3,6 +3,7 @@
 // `wcs train --resume DIR` continues an interrupted run and ends with exactly the bytes of an
 // uninterrupted one (docs/training.md, "Interrupted runs").
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,16 @@ struct TrainCheckpoint {
   long adam_steps = 0;
   rl::PretrainStats pretrain;
   std::vector<rl::IterationStats> history; ///< the rows of train.csv so far
+
+  /// The critic (actor-critic and PPO; the key "critic", absent with REINFORCE): its parameters,
+  /// its input and target normalisation, and its Adam state.
+  struct CriticState {
+    Eigen::VectorXd params, norm_offset, norm_scale, adam_m, adam_v;
+    double target_offset = 0.0, target_scale = 1.0;
+    long adam_steps = 0;
+    bool fitted = false;  ///< the normalisation is fitted on the first iteration's batch
+  };
+  std::optional<CriticState> critic;
 };
 
 /// Writes `dir`/checkpoint.json atomically (temporary file, flush, fsync, rename).

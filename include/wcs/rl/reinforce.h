@@ -4,11 +4,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "wcs/policy/learned_policy.h"
 #include "wcs/rl/adam.h"
+#include "wcs/rl/critic.h"
 #include "wcs/rl/environment.h"
 
 namespace wcs::rl {
@@ -55,6 +57,10 @@ struct TrainOptions {
   // Supervised pre-training on the control-aware heuristic.
   int pretrain_iterations = 0;
   double pretrain_learning_rate = 1e-3;
+
+  /// The algorithm (REINFORCE, actor-critic, PPO) and the options of the critic and of PPO
+  /// (wcs/rl/critic.h). With kReinforce nothing below is used and results are those of REINFORCE.
+  ActorCriticOptions ac;
 
   /// Throws wcs::InputError naming the option.
   void Validate() const;
@@ -105,6 +111,13 @@ class Trainer {
     pretrain_ = pretrain;
   }
   const PretrainStats& pretrain_stats() const { return pretrain_; }
+  /// The critic and its optimiser (actor-critic and PPO; null with REINFORCE), for checkpoints.
+  const Critic* critic() const { return critic_.get(); }
+  const Adam* critic_adam() const { return critic_adam_.get(); }
+  /// Restores the critic from a checkpoint (with Restore): parameters, normalisation, optimiser.
+  /// `fitted` false: the normalisation was not fitted yet (a checkpoint before iteration 0).
+  void RestoreCritic(const Eigen::VectorXd& params, bool fitted, Vector offset, Vector scale, double target_offset,
+                     double target_scale, const Adam& adam);
   int episodes() const { return N_; }
   int horizon() const { return T_; }
 
@@ -133,6 +146,22 @@ class Trainer {
   // output (double, for the Gaussian head).
   std::vector<Matrix> act_;
   std::vector<Eigen::MatrixXf> act_f_;
+
+  // Actor-critic and PPO (rl/actor_critic.cc): the critic, its optimiser, the critic features of
+  // every stored sample (F_, chunk-major columns), the observations (PPO: X_, H_) and their
+  // per-work-item workspaces.
+  std::unique_ptr<Critic> critic_;
+  std::unique_ptr<Adam> critic_adam_;
+  Matrix F_, X_, H_;
+  std::vector<policy::MlpWorkspace> critic_ws_;
+  std::vector<policy::LearnedPolicyWorkspace> ppo_ws_;
+  /// Replaces the advantages A_ (on entry sum_{j>=t} gamma^{j-t} u_j, u the per-step return after
+  /// the state-scale baseline) of the live episodes by GAE(gamma, lambda) on the critic, then fits
+  /// the critic to the TD(lambda) returns A + V. `chunk`: episodes per rollout chunk.
+  void CriticAdvantages(int it, const std::vector<unsigned char>& diverged, int chunk);
+  /// PPO's epochs of clipped-surrogate minibatch steps on the stored batch (W_: norm * A per
+  /// column); fills st.grad_norm (of the first step) and st.skipped.
+  void PpoUpdate(int it, const std::vector<unsigned char>& diverged, int chunk, double sigma, IterationStats& st);
 };
 
 }  // namespace wcs::rl
