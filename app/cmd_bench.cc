@@ -108,6 +108,15 @@ int RunBench(const Args& args) {
     bench::EnvStepWorkload w(spec, 300);
     add(name, 10, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
   }
+  // The same pendulums as expression plants (muparser bytecode, run as a batched tape).
+  for (const auto& [dyn, label] : {std::pair{Dynamics::kNonlinear, "nonlinear-bdf"}, std::pair{Dynamics::kNonlinear, "nonlinear-adams"}}) {
+    const std::string name = std::string("env-step pendulum-expression ") + label + " m=10 batch=300";
+    if (!want(name)) continue;
+    rl::ScenarioSpec spec = bench::PendulumExpressionSpec(10, dyn, 1e-6);
+    if (std::string(label) == "nonlinear-adams") spec.integrator.method = plants::IntegratorOptions::Method::kAdams;
+    bench::EnvStepWorkload w(spec, 300);
+    add(name, 10, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
+  }
   // The network alone, one thread.
   for (int batch : {50, 500}) {
     const std::string name = "mlp forward+backward batch=" + std::to_string(batch);

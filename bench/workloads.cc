@@ -6,6 +6,7 @@
 
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
+#include "wcs/plants/expression_plant.h"
 #include "wcs/plants/plant.h"
 #include "wcs/rl/policy_registry.h"
 #include "wcs/rl/presets.h"
@@ -54,6 +55,22 @@ rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol) {
   s.train_horizon = 20;
   s.test_episodes = 300;
   s.test_horizon = 60;
+  return s;
+}
+
+rl::ScenarioSpec PendulumExpressionSpec(int m, rl::Dynamics dynamics, double rtol) {
+  rl::ScenarioSpec s = PendulumSpec(m, dynamics, rtol);
+  s.name = "pendulum-expression-m" + std::to_string(m);
+  for (int i = 0; i < m; ++i) {
+    plants::ExpressionModel e;
+    e.states = {"theta", "omega"};
+    e.inputs = {"torque"};
+    e.params = {{"g", 9.81}, {"l", Linspace(0.8, 1.6, i, m)}, {"m", 1.0}, {"b", 0.1}};
+    e.f = {"omega", "g/l*sin(theta) - b/(m*l^2)*omega + torque/(m*l^2)"};
+    e.dfdx = {{"0", "1"}, {"g/l*cos(theta)", "-b/(m*l^2)"}};
+    e.dfdu = {{"0"}, {"1/(m*l^2)"}};
+    s.plants[static_cast<std::size_t>(i)].plant = std::make_shared<plants::ExpressionPlant>(e, s.plants[static_cast<std::size_t>(i)].name);
+  }
   return s;
 }
 

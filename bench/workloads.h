@@ -21,6 +21,9 @@ namespace wcs::bench {
 /// m damped pendulums (lengths linspace(0.8, 1.6, m)), Ts = 0.05 s, p_max = 0.4 m, in the given
 /// dynamics mode; the integrator uses BDF with rtol and atol = rtol * 1e-2.
 rl::ScenarioSpec PendulumSpec(int m, rl::Dynamics dynamics, double rtol = 1e-6);
+/// PendulumSpec with every pendulum written as an expression plant (model: expression, the
+/// formula of scenarios/pendulum-expression.yaml): the same system, through muparser's bytecode.
+rl::ScenarioSpec PendulumExpressionSpec(int m, rl::Dynamics dynamics, double rtol = 1e-6);
 
 /// One environment batch stepped under the equal allocation (the policy costs nothing, so this
 /// is the simulator alone). Construct once, call Run for `steps` sample periods.

@@ -250,6 +250,10 @@ struct CvodeBatchIntegrator::Impl {
       }
       return bad == 0 ? 0 : 1;
     }
+    // Every other plant over all columns at once (Plant::RhsBatch: expression plants run their
+    // compiled tape over the whole batch), inactive columns included; those are zeroed below.
+    for (int p : self->generic)
+      self->plants[p]->RhsBatch(C, x + self->x_off[p], nx, self->u + self->u_off[p], nu, dx + self->x_off[p], nx);
     for (int c = 0; c < C; ++c) {
       double* dxc = dx + static_cast<std::size_t>(c) * nx;
       if (!self->active[c]) {
@@ -265,7 +269,6 @@ struct CvodeBatchIntegrator::Impl {
         dxc[pd.x_off] = omega;
         dxc[pd.x_off + 1] = pd.g_over_l * sc[k] - pd.damping_over_ml2 * omega + pd.inv_ml2 * uc[pd.u_off];
       }
-      for (int p : self->generic) self->plants[p]->Rhs(xc + self->x_off[p], uc + self->u_off[p], dxc + self->x_off[p]);
     }
     return AllFinite(dx, N_VGetLength_Serial(ydot)) ? 0 : 1;
   }

@@ -12,6 +12,8 @@
 
 #include <muParser.h>
 
+#include "plants/expression_tape.h"
+
 namespace wcs::plants {
 
 bool ExpressionModel::operator==(const ExpressionModel& o) const {
@@ -107,6 +109,7 @@ constexpr int kTestPoints = 3;
 // holds x (n) then u (q); its address never changes after the parsers are bound.
 struct ExpressionPlant::Workspace {
   std::unique_ptr<double[]> vars;
+  std::vector<double> tape_work;  // registers of tape_ (RhsBatch), registers() x kBlock
   mu::Parser f;    // all of f, comma-separated: n results
   mu::Parser jac;  // dfdx row by row, then dfdu row by row: n (n + q) results
 };
@@ -338,6 +341,11 @@ ExpressionPlant::ExpressionPlant(ExpressionModel model, std::string label)
   slot_count_ = slots;
   {
     std::unique_ptr<Workspace> ws = MakeWorkspace();
+    detail::ExpressionTape tape = detail::ExpressionTape::Compile(ws->f, ws->vars.get(), n + q);
+    if (tape.valid() && tape.outputs() == n) {
+      tape_ = std::make_unique<detail::ExpressionTape>(std::move(tape));
+      ws->tape_work.resize(static_cast<std::size_t>(tape_->registers()) * detail::ExpressionTape::kBlock);
+    }
     slots_[0].ws.store(ws.get(), std::memory_order_release);
     owned_.push_back(std::move(ws));
   }
@@ -459,6 +467,7 @@ std::unique_ptr<ExpressionPlant::Workspace> ExpressionPlant::MakeWorkspace() con
     ws->jac.Eval(results);
     WCS_CHECK(results == n * (n + q), "expected " << n * (n + q) << " Jacobian results, got " << results);
   }
+  if (tape_) ws->tape_work.resize(static_cast<std::size_t>(tape_->registers()) * detail::ExpressionTape::kBlock);
   return ws;
 }
 
@@ -502,6 +511,26 @@ void ExpressionPlant::Rhs(const double* x, const double* u, double* dx) const {
     // Only a failed first compilation for a new slot (out of memory) can get here; CVODE and
     // the callers report non-finite values.
     std::fill(dx, dx + n, std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
+bool ExpressionPlant::has_batched_rhs() const { return tape_ != nullptr; }
+
+void ExpressionPlant::RhsBatch(int count, const double* x, int x_stride, const double* u, int u_stride, double* dx,
+                               int dx_stride) const {
+  if (!tape_) {
+    Plant::RhsBatch(count, x, x_stride, u, u_stride, dx, dx_stride);
+    return;
+  }
+  const int n = state_dim();
+  try {
+    const Lease lease = Acquire();
+    tape_->Eval(count, x, x_stride, n, u, u_stride, dx, dx_stride, lease.ws()->tape_work.data());
+  } catch (...) {
+    // As in Rhs: only a failed first compilation for a new slot can get here.
+    for (int c = 0; c < count; ++c)
+      std::fill(dx + static_cast<std::size_t>(c) * dx_stride, dx + static_cast<std::size_t>(c) * dx_stride + n,
+                std::numeric_limits<double>::quiet_NaN());
   }
 }
 

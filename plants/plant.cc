@@ -16,6 +16,13 @@ Vector Plant::Evaluate(const Vector& x, const Vector& u) const {
   return dx;
 }
 
+void Plant::RhsBatch(int count, const double* x, int x_stride, const double* u, int u_stride, double* dx,
+                     int dx_stride) const {
+  for (int c = 0; c < count; ++c)
+    Rhs(x + static_cast<std::size_t>(c) * x_stride, u + static_cast<std::size_t>(c) * u_stride,
+        dx + static_cast<std::size_t>(c) * dx_stride);
+}
+
 void Plant::SetOperatingPoint(Vector x_op, Vector u_op) {
   WCS_CHECK(x_op.size() == state_dim(), "operating point x*: expected " << state_dim() << " entries, got " << x_op.size());
   WCS_CHECK(u_op.size() == input_dim(), "operating point u*: expected " << input_dim() << " entries, got " << u_op.size());

@@ -4,3 +4,8 @@ wcs_add_test(cvode_batch_test wcs::plants)
 wcs_add_test(linearisation_test wcs::plants)
 wcs_add_test(lqr_test wcs::plants)
 wcs_add_test(expression_plant_test wcs::plants OpenMP::OpenMP_CXX)
+# The tape is internal to plants/ and is checked against muparser's interpreter directly.
+wcs_add_test(expression_tape_test wcs::plants)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+target_link_libraries(expression_tape_test PRIVATE PkgConfig::MUPARSER)

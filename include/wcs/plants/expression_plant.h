@@ -13,6 +13,10 @@
 
 namespace wcs::plants {
 
+namespace detail {
+class ExpressionTape;
+}
+
 /// What an expression plant is: names, parameter values, one expression per state and
 /// optionally the Jacobian's expressions. Plain data, compared field by field.
 ///
@@ -89,6 +93,14 @@ class ExpressionPlant final : public Plant {
   int state_dim() const override { return static_cast<int>(model_.states.size()); }
   int input_dim() const override { return static_cast<int>(model_.inputs.size()); }
   void Rhs(const double* x, const double* u, double* dx) const override;
+  /// All copies through the compiled tape (plants/expression_tape.h): f translated once from
+  /// muparser's bytecode into block operations over up to 128 copies at a time, with the
+  /// interpreter's results (the sine and cosine within 4 ulp). Falls back to Rhs copy by copy
+  /// when the bytecode has something the tape does not translate.
+  void RhsBatch(int count, const double* x, int x_stride, const double* u, int u_stride, double* dx,
+                int dx_stride) const override;
+  /// True when RhsBatch runs the compiled tape (not the per-copy fallback).
+  bool has_batched_rhs() const;
   bool has_jacobian() const override { return model_.has_jacobian(); }
   void Jacobian(const double* x, const double* u, Matrix& dfdx, Matrix& dfdu) const override;
   bool is_linear() const override { return linear_; }
@@ -112,6 +124,7 @@ class ExpressionPlant final : public Plant {
   ExpressionModel model_;
   std::string label_;
   bool linear_ = false;
+  std::unique_ptr<detail::ExpressionTape> tape_;  // f as block operations; null when not translated
   std::unique_ptr<Slot[]> slots_;
   int slot_count_ = 0;
   mutable std::mutex mutex_;  // guards owned_

@@ -31,6 +31,13 @@ class Plant {
   /// from inside CVODE. Non-finite results are reported by the integrator.
   virtual void Rhs(const double* x, const double* u, double* dx) const = 0;
 
+  /// Rhs for `count` copies of the plant at once (the batched integrator's columns): copy c's
+  /// state at x + c x_stride, input at u + c u_stride, derivative to dx + c dx_stride. The
+  /// default calls Rhs copy by copy; a plant with a cheaper batched form (expression plants)
+  /// overrides it. The same rules as Rhs: no allocation, no throw.
+  virtual void RhsBatch(int count, const double* x, int x_stride, const double* u, int u_stride, double* dx,
+                        int dx_stride) const;
+
   /// True when Jacobian() gives the analytic derivatives.
   virtual bool has_jacobian() const { return false; }
   /// Analytic Jacobians at (x, u): dfdx is n x n, dfdu is n x q. Only called when
