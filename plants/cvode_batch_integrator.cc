@@ -22,16 +22,15 @@
 #include "plants/cvode_handles.h"
 #include "wcs/common/check.h"
 
+#include "wcs/common/simd.h"
+
 #if WCS_HAVE_LIBMVEC
 #include <immintrin.h>
-// glibc's libmvec variants of sin: SSE2 (2 lanes), AVX2 (4), AVX-512 (8).
+// glibc's libmvec variants of sin: SSE2 (2 lanes), AVX2 (4), AVX-512 (8), the last two called
+// from functions compiled for their instruction set and chosen at run time (wcs/common/simd.h).
 extern "C" __m128d _ZGVbN2v_sin(__m128d);
-#if defined(__AVX2__)
 extern "C" __m256d _ZGVdN4v_sin(__m256d);
-#endif
-#if defined(__AVX512F__)
 extern "C" __m512d _ZGVeN8v_sin(__m512d);
-#endif
 #endif
 
 namespace wcs::plants {
@@ -141,20 +140,33 @@ int OpLinearCombination(int nvec, sunrealtype* c, N_Vector* X, N_Vector zv) {
 
 constexpr double kEtaMaxFirstStep = 100.0;  // CVODE's default is 10^4 (see the constructor)
 
-// y_i = sin(x_i): glibc's vector sine (libmvec, at most 4 ulp) in the widest lanes the build
-// targets, std::sin without libmvec and for the remainder (none when n is a multiple of
-// kSinPadding: then every entry goes through the same routine, wherever it sits).
+#if WCS_HAVE_LIBMVEC
+// y[i..) = sin(x[i..)) 8 or 4 at a time while whole vectors remain; returns the next index.
+__attribute__((target("avx512f"))) int SinAvx512(const double* x, double* y, int i, int n) {
+  for (; i + 8 <= n; i += 8) _mm512_storeu_pd(y + i, _ZGVeN8v_sin(_mm512_loadu_pd(x + i)));
+  return i;
+}
+__attribute__((target("avx2"))) int SinAvx2(const double* x, double* y, int i, int n) {
+  for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_sin(_mm256_loadu_pd(x + i)));
+  return i;
+}
+#endif
+
+// y_i = sin(x_i): glibc's vector sine (libmvec, at most 4 ulp) in the widest lanes of the active
+// target (8 on avx512, 4 on avx2, then 2), std::sin on the scalar target, without libmvec and
+// for the remainder (none when n is a multiple of kSinPadding: then every entry goes through
+// the same routine, wherever it sits). libmvec's variants of different widths may differ in the
+// last bits, so the pendulums' nonlinear trajectories may too, between targets.
 constexpr int kSinPadding = 8;
 void SinArray(const double* x, double* y, int n) {
   int i = 0;
 #if WCS_HAVE_LIBMVEC
-#if defined(__AVX512F__)
-  for (; i + 8 <= n; i += 8) _mm512_storeu_pd(y + i, _ZGVeN8v_sin(_mm512_loadu_pd(x + i)));
-#endif
-#if defined(__AVX2__)
-  for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_sin(_mm256_loadu_pd(x + i)));
-#endif
-  for (; i + 2 <= n; i += 2) _mm_storeu_pd(y + i, _ZGVbN2v_sin(_mm_loadu_pd(x + i)));
+  const simd::Target target = simd::Active();
+  if (target == simd::Target::kAvx512) i = SinAvx512(x, y, i, n);
+  if (target != simd::Target::kScalar) {
+    i = SinAvx2(x, y, i, n);
+    for (; i + 2 <= n; i += 2) _mm_storeu_pd(y + i, _ZGVbN2v_sin(_mm_loadu_pd(x + i)));
+  }
 #endif
   for (; i < n; ++i) y[i] = std::sin(x[i]);
 }

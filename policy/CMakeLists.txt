@@ -3,3 +3,6 @@
 wcs_library(policy
   SOURCES policy.cc baselines.cc myopic_optimal.cc mlp.cc gemm.cc gaussian_softmax.cc dirichlet.cc learned_policy.cc dp_policy.cc
   PUBLIC wcs::common Eigen3::Eigen)
+if(WCS_SIMD_KERNELS)
+  wcs_simd_kernels(policy gemm_kernels.cc)
+endif()

@@ -2,142 +2,23 @@
 
 #include <algorithm>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#define WCS_GEMM_AVX512 1
+#include "wcs/common/simd.h"
+#if WCS_SIMD_KERNELS
+#include "policy/gemm_targets.h"
 #endif
 
 namespace wcs::policy::gemm {
 
-namespace {
-
-#ifdef WCS_GEMM_AVX512
-template <typename T>
-struct V;
-
-template <>
-struct V<double> {
-  using R = __m512d;
-  using Mask = __mmask8;
-  static constexpr int kLanes = 8;
-  static Mask FirstLanes(int n) { return n >= 8 ? Mask(0xff) : n <= 0 ? Mask(0) : static_cast<Mask>((1u << n) - 1u); }
-  static R Load(const double* p, Mask m) { return _mm512_maskz_loadu_pd(m, p); }
-  static void Store(double* p, R v, Mask m) { _mm512_mask_storeu_pd(p, m, v); }
-  static R Set1(double x) { return _mm512_set1_pd(x); }
-  static R Zero() { return _mm512_setzero_pd(); }
-  static R Fma(R a, R b, R c) { return _mm512_fmadd_pd(a, b, c); }
-  static R Add(R a, R b) { return _mm512_add_pd(a, b); }
-  static R Mul(R a, R b) { return _mm512_mul_pd(a, b); }
-  // max(0, v) with v's NaN kept, as Eigen's cwiseMax(0) and std::max(v, 0) do.
-  static R Relu(R v) { return _mm512_max_pd(_mm512_setzero_pd(), v); }
-  static R Step(R g) { return _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(g, _mm512_setzero_pd(), _CMP_GT_OQ), _mm512_set1_pd(1.0)); }
-};
-
-template <>
-struct V<float> {
-  using R = __m512;
-  using Mask = __mmask16;
-  static constexpr int kLanes = 16;
-  static Mask FirstLanes(int n) { return n >= 16 ? Mask(0xffff) : n <= 0 ? Mask(0) : static_cast<Mask>((1u << n) - 1u); }
-  static R Load(const float* p, Mask m) { return _mm512_maskz_loadu_ps(m, p); }
-  static void Store(float* p, R v, Mask m) { _mm512_mask_storeu_ps(p, m, v); }
-  static R Set1(float x) { return _mm512_set1_ps(x); }
-  static R Zero() { return _mm512_setzero_ps(); }
-  static R Fma(R a, R b, R c) { return _mm512_fmadd_ps(a, b, c); }
-  static R Add(R a, R b) { return _mm512_add_ps(a, b); }
-  static R Mul(R a, R b) { return _mm512_mul_ps(a, b); }
-  static R Relu(R v) { return _mm512_max_ps(_mm512_setzero_ps(), v); }
-  static R Step(R g) { return _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(g, _mm512_setzero_ps(), _CMP_GT_OQ), _mm512_set1_ps(1.0f)); }
-};
-
-// One block of C: `rows` <= 2 vectors of rows, NR columns, the whole inner dimension.
-template <typename T, int NR>
-void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c, T* c,
-           std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0) {
-  using W = V<T>;
-  using R = typename W::R;
-  constexpr int L = W::kLanes;
-  const auto m0 = W::FirstLanes(rows), m1 = W::FirstLanes(rows - L);
-  R acc0[NR], acc1[NR];
-#pragma GCC unroll 8
-  for (int j = 0; j < NR; ++j) acc0[j] = acc1[j] = W::Zero();
-  const T* ap = a;
-  const T* bp = b;
-  if (rows > L) {
-    for (int p = 0; p < k; ++p, ap += lda, bp += bs_r) {
-      const R a0 = W::Load(ap, m0), a1 = W::Load(ap + L, m1);
-#pragma GCC unroll 8
-      for (int j = 0; j < NR; ++j) {
-        const R bj = W::Set1(bp[j * bs_c]);
-        acc0[j] = W::Fma(a0, bj, acc0[j]);
-        acc1[j] = W::Fma(a1, bj, acc1[j]);
-      }
-    }
-  } else {
-    for (int p = 0; p < k; ++p, ap += lda, bp += bs_r) {
-      const R a0 = W::Load(ap, m0);
-#pragma GCC unroll 8
-      for (int j = 0; j < NR; ++j) acc0[j] = W::Fma(a0, W::Set1(bp[j * bs_c]), acc0[j]);
-    }
-  }
-#pragma GCC unroll 8
-  for (int j = 0; j < NR; ++j) {
-    T* cj = c + j * ldc;
-    R v0 = acc0[j], v1 = acc1[j];
-    if (ep.accumulate) {
-      v0 = W::Add(W::Load(cj, m0), v0);
-      v1 = W::Add(W::Load(cj + L, m1), v1);
-    }
-    if (ep.bias != nullptr) {
-      v0 = W::Add(v0, W::Load(ep.bias + i0, m0));
-      v1 = W::Add(v1, W::Load(ep.bias + i0 + L, m1));
-    }
-    if (ep.relu) {
-      v0 = W::Relu(v0);
-      v1 = W::Relu(v1);
-    }
-    if (ep.gate != nullptr) {
-      const T* g = ep.gate + i0 + (j0 + j) * ep.ldg;
-      v0 = W::Mul(v0, W::Step(W::Load(g, m0)));
-      v1 = W::Mul(v1, W::Step(W::Load(g + L, m1)));
-    }
-    W::Store(cj, v0, m0);
-    if (rows > L) W::Store(cj + L, v1, m1);
-  }
-}
-
-template <typename T, int NR>
-void Columns(int m, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c, T* c,
-             std::ptrdiff_t ldc, const Epilogue<T>& ep, int j0) {
-  constexpr int MR = 2 * V<T>::kLanes;
-  for (int i0 = 0; i0 < m; i0 += MR)
-    Block<T, NR>(std::min(MR, m - i0), k, a + i0, lda, b, bs_r, bs_c, c + i0, ldc, ep, i0, j0);
-}
-#endif
-
-}  // namespace
-
 template <typename T>
 void Multiply(int m, int n, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t b_row_step,
               std::ptrdiff_t b_col_step, T* c, std::ptrdiff_t ldc, const Epilogue<T>& ep) {
-#ifdef WCS_GEMM_AVX512
-  constexpr int NR = 8;
-  int j0 = 0;
-  for (; j0 + NR <= n; j0 += NR)
-    Columns<T, NR>(m, k, a, lda, b + j0 * b_col_step, b_row_step, b_col_step, c + j0 * ldc, ldc, ep, j0);
-  const T* br = b + j0 * b_col_step;
-  T* cr = c + j0 * ldc;
-  switch (n - j0) {
-    case 7: Columns<T, 7>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 6: Columns<T, 6>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 5: Columns<T, 5>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 4: Columns<T, 4>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 3: Columns<T, 3>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 2: Columns<T, 2>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    case 1: Columns<T, 1>(m, k, a, lda, br, b_row_step, b_col_step, cr, ldc, ep, j0); break;
-    default: break;
+#if WCS_SIMD_KERNELS
+  switch (simd::Active()) {
+    case simd::Target::kAvx512: return avx512::Multiply<T>(m, n, k, a, lda, b, b_row_step, b_col_step, c, ldc, ep);
+    case simd::Target::kAvx2: return avx2::Multiply<T>(m, n, k, a, lda, b, b_row_step, b_col_step, c, ldc, ep);
+    case simd::Target::kScalar: break;
   }
-#else
+#endif
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < m; ++i) {
       T s = 0;
@@ -150,12 +31,11 @@ void Multiply(int m, int n, int k, const T* a, std::ptrdiff_t lda, const T* b, s
       cij = s;
     }
   }
-#endif
 }
 
 bool Vectorised() {
-#ifdef WCS_GEMM_AVX512
-  return true;
+#if WCS_SIMD_KERNELS
+  return simd::Active() != simd::Target::kScalar;
 #else
   return false;
 #endif

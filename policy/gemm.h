@@ -5,9 +5,10 @@
 //
 // Eigen's general product packs both operands into panels and zeroes the destination before every
 // product; for the policy's shapes (64 x 21 and 64 x 64 weights, batches of hundreds of columns)
-// packing and zeroing were a fifth of a training iteration (perf). With AVX-512 the kernel keeps a
-// 2-vector x 8-column block of C in 16 registers and reads A's columns and B's entries directly;
-// without AVX-512 it is a plain loop (the same arithmetic, one column at a time).
+// packing and zeroing were a fifth of a training iteration (perf). The kernel keeps a 2-vector x
+// NR-column block of C in registers and reads A's columns and B's entries directly: NR = 8 with
+// AVX-512, 6 with AVX2 (policy/gemm_kernels.cc, chosen at run time by wcs/common/simd.h); on the
+// scalar target it is a plain loop (the same arithmetic, one column at a time).
 
 #include <cstddef>
 
@@ -31,7 +32,7 @@ template <typename T>
 void Multiply(int m, int n, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t b_row_step,
               std::ptrdiff_t b_col_step, T* c, std::ptrdiff_t ldc, const Epilogue<T>& epilogue = {});
 
-/// True when Multiply uses the AVX-512 kernel in this build.
+/// True when Multiply uses a vector kernel (the active target, wcs::simd::Active(), is not scalar).
 bool Vectorised();
 
 }  // namespace wcs::policy::gemm

@@ -29,11 +29,9 @@ void EnsureShape(M& m, Index rows, Index cols) {
   if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
 }
 
-#ifdef __AVX512F__
-constexpr bool kOwnKernel = true;  // policy/gemm.h: no packing, the layer's epilogue fused
-#else
-constexpr bool kOwnKernel = false;  // Eigen's products (the kernel's fallback is a plain loop)
-#endif
+// policy/gemm.h's vector kernels (no packing, the layer's epilogue fused) on the avx2 and avx512
+// targets; Eigen's products on the scalar target (the kernel's fallback is a plain loop).
+inline bool OwnKernel() { return gemm::Vectorised(); }
 
 // z = W x (+ bias, ReLU) for column-major W (rows x cols) and x (cols x N).
 template <typename T, typename MW, typename MX, typename MZ>
@@ -190,7 +188,7 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
     ws->activations_f[0] = X.cast<float>();
     for (int l = 0; l < L; ++l) {
       Eigen::MatrixXf& z = ws->activations_f[l + 1];
-      if (kOwnKernel) {
+      if (OwnKernel()) {
         LayerForward<float>(weight_f_[l], bias_f_[l].data(), l + 1 < L, ws->activations_f[l], z);
         continue;
       }
@@ -208,7 +206,7 @@ const MatrixXd& Mlp::Forward(const Eigen::Ref<const MatrixXd>& X, MlpWorkspace* 
   ws->activations[0] = X;
   for (int l = 0; l < L; ++l) {
     MatrixXd& z = ws->activations[l + 1];
-    if (kOwnKernel) {
+    if (OwnKernel()) {
       LayerForward<double>(weight(l), bias(l).data(), l + 1 < L, ws->activations[l], z);
       continue;
     }
@@ -232,7 +230,7 @@ void Mlp::ForwardInto(const Eigen::Ref<const MatrixXd>& X, ActivationSink& sink)
     sink.f[0] = X.cast<float>();
     for (int l = 0; l < L; ++l) {
       Eigen::Map<Eigen::MatrixXf>& z = sink.f[l + 1];
-      if (kOwnKernel) {
+      if (OwnKernel()) {
         LayerForward<float>(weight_f_[l], bias_f_[l].data(), l + 1 < L, sink.f[l], z);
         continue;
       }
@@ -248,7 +246,7 @@ void Mlp::ForwardInto(const Eigen::Ref<const MatrixXd>& X, ActivationSink& sink)
   if (X.data() != sink.d[0].data() || X.outerStride() != sink.d[0].outerStride()) sink.d[0] = X;
   for (int l = 0; l < L; ++l) {
     Eigen::Map<MatrixXd>& z = sink.d[l + 1];
-    if (kOwnKernel) {
+    if (OwnKernel()) {
       LayerForward<double>(weight(l), bias(l).data(), l + 1 < L, sink.d[l], z);
       continue;
     }
@@ -329,7 +327,7 @@ void Mlp::BackwardImplF(const Activation& activation, Index N, const Eigen::Ref<
     Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
     Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
     EnsureShape(ws->gradient_f, sizes_[l + 1], sizes_[l]);
-    if (kOwnKernel) {
+    if (OwnKernel()) {
       WeightGradient<float>(delta, input, false, ws->gradient_f);
     } else {
       ws->gradient_f.noalias() = delta * input.transpose();
@@ -343,7 +341,7 @@ void Mlp::BackwardImplF(const Activation& activation, Index N, const Eigen::Ref<
     }
     if (l > 0) {
       Eigen::MatrixXf& prev = ws->deltas_f[l - 1];
-      if (kOwnKernel) {
+      if (OwnKernel()) {
         ws->weight_t_f.resize(L);
         LayerBackward<float>(weight_f_[l], delta, ws->weight_t_f[l], prev, &input);
       } else {
@@ -372,7 +370,7 @@ void Mlp::BackwardImpl(const Activation& activation, Index N, const Eigen::Ref<c
     Eigen::Map<MatrixXd> gW(grad.data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
     Eigen::Map<VectorXd> gb(grad.data() + bias_offset(l), sizes_[l + 1]);
     const auto& input = activation(l);
-    if (kOwnKernel) {
+    if (OwnKernel()) {
       WeightGradient<double>(delta, input, accumulate, gW);
     } else if (accumulate) {
       gW.noalias() += delta * input.transpose();
@@ -387,7 +385,7 @@ void Mlp::BackwardImpl(const Activation& activation, Index N, const Eigen::Ref<c
     if (l > 0) {
       MatrixXd& prev = ws->deltas[l - 1];
       // ReLU'(pre) = 1 where the output is > 0, else 0 (the derivative at 0 is taken as 0).
-      if (kOwnKernel) {
+      if (OwnKernel()) {
         ws->weight_t.resize(L);
         LayerBackward<double>(weight(l), delta, ws->weight_t[l], prev, &input);
       } else {

@@ -26,3 +26,8 @@ add_subdirectory(formats)
 add_subdirectory(studies)
 add_subdirectory(app)
 add_test(NAME IncludeGraph.NoLibraryIncludesAHeaderOfALibraryAboveIt COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
+if(WCS_SIMD_KERNELS)
+  get_property(wcs_simd_objects GLOBAL PROPERTY WCS_SIMD_OBJECTS)
+  add_test(NAME SimdKernels.ObjectsDefineSymbolsOnlyInTheirTargetsNamespace
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_simd_objects.py ${wcs_simd_objects})
+endif()

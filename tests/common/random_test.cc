@@ -16,6 +16,11 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/simd_targets.h"
+#if WCS_SIMD_KERNELS
+#include "common/random_kernels.h"
+#endif
+
 namespace wcs::random {
 namespace {
 
@@ -75,12 +80,17 @@ void ExpectBatchEqualsScalar(const char* what, Batch batch, Scalar scalar) {
   EXPECT_EQ(compared, 20000LL / 41 * (40 * 41 / 2) + [] { long long s = 0; for (int n = 0; n < 20000 % 41; ++n) s += n; return s; }());
 }
 
-TEST(RandomStream, BatchedNormalsAreTheScalarNormals) {
+// The batched draws of every target this CPU runs (the vector kernels of common/random_kernels.cc
+// and the scalar loop) against the scalar generator, bit for bit.
+class RandomStreamOnEveryTarget : public wcs::testing::OnEveryTarget {};
+WCS_INSTANTIATE_ON_EVERY_TARGET(RandomStreamOnEveryTarget);
+
+TEST_P(RandomStreamOnEveryTarget, BatchedNormalsAreTheScalarNormals) {
   ExpectBatchEqualsScalar("Normals", [](RandomStream& r, double* out, int n) { r.Normals(out, n); },
                           [](RandomStream& r) { return r.Normal(); });
 }
 
-TEST(RandomStream, BatchedExponentialsAreTheScalarExponentials) {
+TEST_P(RandomStreamOnEveryTarget, BatchedExponentialsAreTheScalarExponentials) {
   ExpectBatchEqualsScalar("Exponentials", [](RandomStream& r, double* out, int n) { r.Exponentials(out, n); },
                           [](RandomStream& r) { return r.Exponential(); });
 }
@@ -168,14 +178,64 @@ TEST(GeneratorMath, BoxMullerPairsMatchTheExactTransform) {
   std::printf("[ measure  ] Box-Muller: worst error %.2e r\n", worst);
 }
 
-TEST(RandomStream, ManyStreamNormalsAreTheScalarNormals) {
+TEST_P(RandomStreamOnEveryTarget, ManyStreamNormalsAreTheScalarNormals) {
   ExpectStreamsEqualScalar("Normals", [](auto... a) { Normals(a...); }, [](RandomStream& r) { return r.Normal(); });
 }
 
-TEST(RandomStream, ManyStreamExponentialsAreTheScalarExponentials) {
+TEST_P(RandomStreamOnEveryTarget, ManyStreamExponentialsAreTheScalarExponentials) {
   ExpectStreamsEqualScalar("Exponentials", [](auto... a) { Exponentials(a...); },
                            [](RandomStream& r) { return r.Exponential(); });
 }
+
+#if WCS_SIMD_KERNELS
+// The kernels' pieces (the logarithm, the angle's cosine and sine, the counter words) on each
+// vector target against the scalar generator, bit for bit, over lengths 0..40 (whole vectors and
+// remainders) of random words and the extreme words 0 and 2^64 - 1.
+struct KernelPieces {
+  void (*logs)(const double*, double*, int);
+  void (*unit_circle)(const std::uint64_t*, double*, double*, int);
+  void (*next_words)(std::uint64_t, std::uint64_t*, int);
+};
+
+void ExpectPiecesMatchTheScalarGenerator(simd::Target t, const KernelPieces& k) {
+  if (static_cast<int>(t) > static_cast<int>(simd::Best())) GTEST_SKIP() << "this CPU does not run " << simd::Name(t);
+  RandomStream rs(4, Purpose::kTest, 0, 0);
+  for (int n = 0; n <= 40; ++n) {
+    std::vector<std::uint64_t> a(n), b(n), w(n);
+    std::vector<double> u(n), log(n), c(n), s(n);
+    for (int i = 0; i < n; ++i) {
+      a[i] = i == 0 ? 0 : i == 1 ? ~std::uint64_t{0} : rs.NextU64();
+      b[i] = i == 2 ? 0 : i == 3 ? ~std::uint64_t{0} : rs.NextU64();
+      u[i] = (static_cast<double>(a[i] >> 11) + 0.5) * 0x1.0p-53;
+    }
+    k.logs(u.data(), log.data(), n);
+    k.unit_circle(b.data(), c.data(), s.data(), n);
+    const std::uint64_t counter = rs.NextU64();
+    k.next_words(counter, w.data(), n);
+    for (int i = 0; i < n; ++i) {
+      ASSERT_EQ(log[i], detail::Log(u[i])) << simd::Name(t) << ": u " << u[i];
+      double z0, z1;
+      detail::BoxMuller(a[i], b[i], &z0, &z1);
+      const double r = std::sqrt(-2.0 * detail::Log(u[i]));
+      ASSERT_EQ(r * c[i], z0) << simd::Name(t) << ": words " << a[i] << " " << b[i];
+      ASSERT_EQ(r * s[i], z1) << simd::Name(t) << ": words " << a[i] << " " << b[i];
+    }
+    // The i-th NextU64 from counter c finalises c + (i + 1) increments: Mix64(c + i increments).
+    for (int i = 0; i < n; ++i)
+      ASSERT_EQ(w[i], Mix64(counter + static_cast<std::uint64_t>(i) * 0x9e3779b97f4a7c15ULL)) << simd::Name(t) << ": word " << i;
+  }
+}
+
+TEST(RandomKernels, Avx512PiecesAreTheScalarGeneratorsBits) {
+  ExpectPiecesMatchTheScalarGenerator(simd::Target::kAvx512,
+                                      {kernels::avx512::Logs, kernels::avx512::UnitCircle, kernels::avx512::NextWords});
+}
+
+TEST(RandomKernels, Avx2PiecesAreTheScalarGeneratorsBits) {
+  ExpectPiecesMatchTheScalarGenerator(simd::Target::kAvx2,
+                                      {kernels::avx2::Logs, kernels::avx2::UnitCircle, kernels::avx2::NextWords});
+}
+#endif
 
 struct KeyChange {
   std::string name;

@@ -10,6 +10,6 @@ wcs_add_test(baselines_test wcs::policy)
 # in Release), so it cannot link the already-compiled wcs::policy.
 wcs_add_test(no_allocation_test wcs::common)
 target_sources(no_allocation_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/mlp.cc ${PROJECT_SOURCE_DIR}/policy/gemm.cc
-                                          ${PROJECT_SOURCE_DIR}/policy/gaussian_softmax.cc)
+                                          ${PROJECT_SOURCE_DIR}/policy/gaussian_softmax.cc ${WCS_SIMD_OBJECTS_gemm_kernels})
 target_compile_definitions(no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(no_allocation_test PRIVATE -UNDEBUG)

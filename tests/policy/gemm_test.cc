@@ -13,7 +13,9 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/simd_targets.h"
 #include "wcs/common/random.h"
+#include "wcs/common/simd.h"
 
 namespace wcs::policy::gemm {
 namespace {
@@ -89,14 +91,65 @@ void AllShapes() {
       for (int mask = 1; mask < 16; ++mask)
         CheckShape<T>(m, n, 64, mask % 3 == 0, mask & 1, mask & 2, mask & 4, mask & 8, seed, &worst);
   CheckShape<T>(64, 64, 500, true, true, false, false, false, seed, &worst);  // the trainer's gradient blocks
-  std::printf("[ measure  ] %s: largest error / rounding bound %.3f (kernel: %s)\n", sizeof(T) == 8 ? "double" : "float",
-              worst, Vectorised() ? "AVX-512" : "scalar loop");
+  std::printf("[ measure  ] %s: largest error / rounding bound %.3f (target %s, %s)\n", sizeof(T) == 8 ? "double" : "float",
+              worst, simd::ActiveName(), Vectorised() ? "vector kernel" : "scalar loop");
 }
 
-TEST(Gemm, DoubleMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<double>(); }
-TEST(Gemm, FloatMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<float>(); }
+// Every target this CPU runs (wcs/common/simd.h): the AVX-512 and AVX2 kernels and the loop.
+class GemmOnEveryTarget : public wcs::testing::OnEveryTarget {};
+WCS_INSTANTIATE_ON_EVERY_TARGET(GemmOnEveryTarget);
 
-TEST(Gemm, ReluAndGateKeepNotANumberAsEigenDoes) {
+TEST_P(GemmOnEveryTarget, DoubleMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<double>(); }
+TEST_P(GemmOnEveryTarget, FloatMatchesALongDoubleReferenceForEveryShapeAndEpilogue) { AllShapes<float>(); }
+
+// C of one product on a target, with every epilogue on.
+template <typename T>
+std::vector<T> ProductOn(simd::Target t, int m, int n, int k, bool b_transposed) {
+  simd::OverrideForTesting(t);
+  random::RandomStream rs(3, random::Purpose::kTest, m * 1000 + n, k);
+  std::vector<T> a(static_cast<std::size_t>(m) * k), b(static_cast<std::size_t>(k) * n), c(static_cast<std::size_t>(m) * n);
+  std::vector<T> g(c.size()), bs(m);
+  for (auto* v : {&a, &b, &c, &g, &bs})
+    for (auto& x : *v) x = static_cast<T>(rs.Normal());
+  Epilogue<T> ep;
+  ep.accumulate = true;
+  ep.bias = bs.data();
+  ep.relu = true;
+  ep.gate = g.data();
+  ep.ldg = m;
+  if (b_transposed) {
+    Multiply<T>(m, n, k, a.data(), m, b.data(), n, 1, c.data(), m, ep);
+  } else {
+    Multiply<T>(m, n, k, a.data(), m, b.data(), 1, k, c.data(), m, ep);
+  }
+  simd::ClearOverride();
+  return c;
+}
+
+// Every entry is the same fused multiply-adds in the same order on every target, so the vector
+// kernels agree to the bit (the network's results do not depend on the target); the scalar
+// loop is compared within the rounding bound (the compiler decides its contraction).
+template <typename T>
+void TargetsAgree() {
+  for (int m : {1, 5, 8, 13, 16, 21, 33, 64})
+    for (int n : {1, 5, 6, 7, 8, 13, 64})
+      for (int k : {1, 21, 64})
+        for (bool bt : {false, true}) {
+          const std::vector<T> widest = ProductOn<T>(simd::Best(), m, n, k, bt);
+          for (simd::Target t : simd::Available()) {
+            if (t == simd::Target::kScalar) continue;
+            const std::vector<T> c = ProductOn<T>(t, m, n, k, bt);
+            for (std::size_t i = 0; i < c.size(); ++i)
+              ASSERT_EQ(c[i], widest[i]) << simd::Name(t) << " vs " << simd::Name(simd::Best()) << ": m " << m << " n " << n
+                                         << " k " << k << " entry " << i;
+          }
+        }
+}
+
+TEST(Gemm, VectorTargetsAgreeBitForBitInDouble) { TargetsAgree<double>(); }
+TEST(Gemm, VectorTargetsAgreeBitForBitInFloat) { TargetsAgree<float>(); }
+
+TEST_P(GemmOnEveryTarget, ReluAndGateKeepNotANumberAsEigenDoes) {
   // A NaN product stays NaN through ReLU (cwiseMax(0) keeps it) and through a gate that is open;
   // a closed gate multiplies by 0, which also keeps NaN (NaN * 0), as the Eigen path does.
   const double nan = std::numeric_limits<double>::quiet_NaN();
