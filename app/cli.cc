@@ -10,6 +10,7 @@
 #include "wcs/app/cli.h"
 #include "wcs/common/allocator.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/dp_table.h"
 #include "wcs/rl/policy_registry.h"
 #include "wcs/version.h"
@@ -64,6 +65,8 @@ int Main(int argc, char** argv) {
   for (const auto& c : wcs::app::Commands()) {
     if (first != c.name) continue;
     try {
+      // A bad WCS_SIMD_TARGET is bad input of every command, reported before any work.
+      wcs::simd::Active();
       return c.run(wcs::app::Args(argv + 2, argv + argc));
     } catch (const wcs::InputError& e) {
       std::cerr << "wcs " << c.name << ": error: " << Bounded(e.what()) << "\n";

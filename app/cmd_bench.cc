@@ -13,6 +13,7 @@
 #include "app/commands.h"
 #include "bench/workloads.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/output.h"
 #include "wcs/rl/presets.h"
 
@@ -83,13 +84,17 @@ int RunBench(const Args& args) {
   const unsigned hw = std::thread::hardware_concurrency();
   std::fprintf(stderr, "wcs bench on %u hardware threads, %d worker threads\n", hw, threads);
 
-  // Peak double-precision rate of one core (no memory traffic), for the share-of-peak figures.
-  for (const char* isa : {"sse2", "avx512"}) {
-    const std::string name = std::string("peak-flops one core ") + isa;
-    if (!want(name) || (std::string(isa) == "avx512" && !bench::HasAvx512())) continue;
+  // Peak double-precision rate of one core (no memory traffic) with the instructions of the
+  // kernels' target in use (wcs/common/simd.h), for the share-of-peak column.
+  const std::string target = simd::ActiveName();
+  const std::string peak_name = "peak-flops one core " + bench::PeakKernelOf(simd::Active());
+  std::fprintf(stderr, "kernels: target %s (this CPU runs up to %s; WCS_SIMD_TARGET chooses a lower one)\n", target.c_str(),
+               simd::Name(simd::Best()));
+  if (want(peak_name)) {
+    const std::string isa = bench::PeakKernelOf(simd::Active());
     constexpr long kIters = 20000000;
     const double flops = bench::PeakFlopKernel(isa, 1) * kIters;  // flops per kernel round x rounds
-    add(name, 0, 0, flops, [&] { bench::PeakFlopKernel(isa, kIters); });
+    add(peak_name, 0, 0, flops, [&] { bench::PeakFlopKernel(isa, kIters); });
   }
   // Environment step alone (equal allocation), one thread, per dynamics mode and batch size.
   using rl::Dynamics;
@@ -137,8 +142,9 @@ int RunBench(const Args& args) {
     add(name, m, static_cast<double>(w.sample_steps(10)), 0, [&] { w.Run(10); });
   }
 
-  std::printf("wcs bench: %u hardware threads; training and evaluation rows on %d threads (network in %s), others on 1\n",
-              hw, threads, precision.c_str());
+  std::printf("wcs bench: %u hardware threads; training and evaluation rows on %d threads (network in %s), others on 1; "
+              "kernels: %s\n",
+              hw, threads, precision.c_str(), target.c_str());
   std::printf("%-46s %12s %16s %16s %10s\n", "workload", "ms/run", "sample-steps/s", "plant-steps/s", "GFLOP/s");
   std::string out = "workload,m,seconds_per_run,sample_steps_per_run,sample_steps_per_s,plant_steps_per_s,gflop_per_s\n";
   for (const Row& r : rows) {

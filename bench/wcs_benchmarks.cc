@@ -193,20 +193,22 @@ void BM_SimulationScaling(benchmark::State& state) {
 }
 BENCHMARK(BM_SimulationScaling)->Arg(10)->Arg(30)->Arg(100)->Arg(300)->Arg(1000)->Unit(benchmark::kMillisecond);
 
-// Peak double-precision rate of one core: 0 = SSE2 mul + add (the default build's instructions),
-// 1 = AVX-512 FMA (skipped without AVX-512F).
+// Peak double-precision rate of one core: 0 = the x86-64 baseline's SSE2 mul + add, 1 = scalar
+// FMA, 2 = AVX2 FMA, 3 = AVX-512 FMA (skipped where the CPU lacks them).
 void BM_PeakFlops(benchmark::State& state) {
-  const std::string isa = state.range(0) == 0 ? "sse2" : "avx512";
-  if (isa == "avx512" && !wcs::bench::HasAvx512()) {
-    state.SkipWithError("no AVX-512F on this CPU");
+  static const char* const kIsa[] = {"sse2", "scalar", "avx2", "avx512"};
+  const std::string isa = kIsa[state.range(0)];
+  if (wcs::bench::PeakFlopKernel(isa, 1) == 0) {
+    state.SkipWithError(("this CPU does not run the " + isa + " kernel").c_str());
     return;
   }
+  state.SetLabel(isa);
   constexpr long kIters = 10000000;
   double flops = 0;
   for (auto _ : state) flops = wcs::bench::PeakFlopKernel(isa, kIters);
   state.counters["FLOP/s"] = benchmark::Counter(flops, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_PeakFlops)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PeakFlops)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -177,6 +177,8 @@ void EvaluateWorkload::Run(const std::vector<std::string>& names) {
 
 #include <immintrin.h>
 
+#include "wcs/common/simd.h"
+
 namespace wcs::bench {
 
 namespace {
@@ -203,6 +205,8 @@ double PeakSse2(long iterations) {
   return 48.0 * iterations;
 }
 
+// 12 independent FMA chains of a target's vectors: 12 FMAs of `lanes` doubles, 2 flops each, per
+// round. The chains (4-cycle latency, 2 pipes) keep both FMA pipes busy.
 __attribute__((target("avx512f,fma"))) double PeakAvx512(long iterations) {
   __m512d a[12];
   const __m512d x = _mm512_set1_pd(0.9999999), y = _mm512_set1_pd(1e-9);
@@ -218,14 +222,55 @@ __attribute__((target("avx512f,fma"))) double PeakAvx512(long iterations) {
   return 12.0 * 16.0 * iterations;  // 12 FMAs of 8 lanes, 2 flops each
 }
 
+__attribute__((target("avx2,fma"))) double PeakAvx2(long iterations) {
+  __m256d a[12];
+  const __m256d x = _mm256_set1_pd(0.9999999), y = _mm256_set1_pd(1e-9);
+  for (int i = 0; i < 12; ++i) a[i] = _mm256_set1_pd(i);
+  for (long it = 0; it < iterations; ++it)
+    for (int i = 0; i < 12; ++i) a[i] = _mm256_fmadd_pd(a[i], x, y);
+  __m256d s = _mm256_setzero_pd();
+  for (int i = 0; i < 12; ++i) s = _mm256_add_pd(s, a[i]);
+  double lanes[4];
+  _mm256_storeu_pd(lanes, s);
+  volatile double sink = lanes[0] + lanes[3];
+  (void)sink;
+  return 12.0 * 8.0 * iterations;  // 12 FMAs of 4 lanes, 2 flops each
+}
+
+// The scalar target's instructions: one double per FMA (vfmadd...sd).
+__attribute__((target("fma"))) double PeakScalar(long iterations) {
+  __m128d a[12];
+  const __m128d x = _mm_set_sd(0.9999999), y = _mm_set_sd(1e-9);
+  for (int i = 0; i < 12; ++i) a[i] = _mm_set_sd(i);
+  for (long it = 0; it < iterations; ++it)
+    for (int i = 0; i < 12; ++i) a[i] = _mm_fmadd_sd(a[i], x, y);
+  double s = 0;
+  for (int i = 0; i < 12; ++i) s += _mm_cvtsd_f64(a[i]);
+  volatile double sink = s;
+  (void)sink;
+  return 12.0 * 2.0 * iterations;  // 12 FMAs of 1 lane, 2 flops each
+}
+
 }  // namespace
 
-bool HasAvx512() { return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma"); }
+bool HasAvx512() { return simd::Best() == simd::Target::kAvx512; }
+
+std::string PeakKernelOf(simd::Target t) {
+  switch (t) {
+    case simd::Target::kAvx512: return "avx512";
+    case simd::Target::kAvx2: return "avx2";
+    case simd::Target::kScalar: break;
+  }
+  return "scalar";
+}
 
 double PeakFlopKernel(const std::string& isa, long iterations) {
   if (isa == "sse2") return PeakSse2(iterations);
-  if (isa == "avx512") return HasAvx512() ? PeakAvx512(iterations) : 0.0;
-  throw InputError("peak kernel: expected sse2 or avx512, got '" + isa + "'");
+  const simd::Target best = simd::Best();
+  if (isa == "scalar") return best >= simd::Target::kAvx2 ? PeakScalar(iterations) : 0.0;
+  if (isa == "avx2") return best >= simd::Target::kAvx2 ? PeakAvx2(iterations) : 0.0;
+  if (isa == "avx512") return best >= simd::Target::kAvx512 ? PeakAvx512(iterations) : 0.0;
+  throw InputError("peak kernel: expected sse2, scalar, avx2 or avx512, got '" + isa + "'");
 }
 
 }  // namespace wcs::bench

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "wcs/common/simd.h"
 #include "wcs/policy/learned_policy.h"
 #include "wcs/rl/environment.h"
 #include "wcs/rl/reinforce.h"
@@ -114,10 +115,13 @@ double MlpBackwardFlops(const std::vector<int>& sizes);
 namespace wcs::bench {
 
 /// Measured peak double-precision rate of one core: `iterations` rounds of independent
-/// multiply and add chains that fill the floating-point pipes, no memory traffic. `isa` is
-/// "sse2" (the instructions the default build uses: 2-wide mul and add, no FMA) or "avx512"
-/// (8-wide FMA; only if the CPU has AVX-512F, else returns 0). Returns the flops executed.
+/// chains that fill the floating-point pipes, no memory traffic. `isa` is "avx512" (8-wide FMA),
+/// "avx2" (4-wide FMA), "scalar" (1-wide FMA: the scalar target's instructions; avx2 and scalar
+/// need a CPU with AVX2 + FMA, avx512 one with AVX-512, else they return 0) or "sse2" (2-wide
+/// mul and add, no FMA: the x86-64 baseline). Returns the flops executed.
 double PeakFlopKernel(const std::string& isa, long iterations);
+/// The peak kernel of a kernel target (wcs/common/simd.h): its name for PeakFlopKernel.
+std::string PeakKernelOf(simd::Target t);
 /// Whether this CPU can run the "avx512" kernel.
 bool HasAvx512();
 

@@ -8,6 +8,7 @@
 
 #include "formats/json.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/scenario_file.h"
 #include "wcs/rl/policy_registry.h"
@@ -228,6 +229,7 @@ std::string LinearisationStudyJson(const LinearisationStudyConfig& config, const
   const StudyOptions& so = config.options;
   formats::Json j;
   j["wcs_version"] = WCS_VERSION;
+  j["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   j["command"] = "linearisation-study";
   j["scenario"] = system.spec().name;
   j["scenario_file"] = config.scenario_file;

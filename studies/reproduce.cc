@@ -12,6 +12,7 @@
 
 #include "formats/json.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/formats/results.h"
@@ -191,6 +192,7 @@ ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<v
   formats::WriteFileAtomic(out_dir + "/eval.csv", formats::EvaluationCsv(ev));
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
+  summary["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   summary["command"] = "reproduce";
   summary["experiment"] = options.experiment;
   summary["scenario"] = system.spec().name;

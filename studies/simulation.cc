@@ -8,6 +8,7 @@
 
 #include "formats/json.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
 #include "wcs/formats/scenario_file.h"
@@ -147,6 +148,7 @@ void WriteSimulationOutputs(const std::string& dir, const rl::System& system, co
   const rl::SimulationOptions& so = ev.options;
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
+  summary["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   summary["command"] = "simulate";
   summary["scenario"] = system.spec().name;
   summary["scenario_hash"] = formats::ScenarioHash(system.spec());
@@ -168,6 +170,7 @@ void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, co
                             const std::string& policy_file, const formats::PolicyFileInfo& policy_info) {
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
+  summary["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   summary["command"] = "evaluate";
   summary["scenario"] = system.spec().name;
   summary["scenario_hash"] = formats::ScenarioHash(system.spec());

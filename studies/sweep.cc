@@ -17,6 +17,7 @@
 
 #include "wcs/common/check.h"
 #include "wcs/common/hash.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/learner_section.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/results.h"
@@ -222,6 +223,7 @@ void PrepareSweepDirectory(const std::string& dir, const SweepPlan& plan, bool f
   const SweepSpec& s = plan.spec;
   json j;
   j["wcs_version"] = WCS_VERSION;
+  j["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   j["sweep_file"] = s.path;
   j["name"] = s.name;
   j["base"] = s.base;

@@ -5,6 +5,7 @@
 
 #include "formats/json.h"
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
 #include "wcs/version.h"
@@ -150,6 +151,7 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
   }
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
+  summary["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
   summary["command"] = "train";
   summary["scenario"] = spec.name;
   summary["scenario_hash"] = info.scenario_hash;

@@ -405,5 +405,56 @@ TEST(WholeOutputs, ASweepRunWithADamagedRowIsNotCountedDoneAndIsRerun) {
   EXPECT_EQ(rows, 2);
 }
 
+// WCS_SIMD_TARGET (wcs/common/simd.h): an unknown name and a target wider than this CPU runs
+// are bad input of every command, exit 2 with one line naming the variable, the names expected
+// and the value found.
+TEST(Environment, ABadSimdTargetIsOneLineNamingTheVariableExpectedAndFound) {
+  const char* old = std::getenv("WCS_SIMD_TARGET");
+  const std::string saved = old != nullptr ? old : "";
+  std::vector<std::pair<std::string, std::string>> cases = {
+      {"sse4", "WCS_SIMD_TARGET: expected scalar, avx2 or avx512, got 'sse4'"},
+      {"AVX2", "WCS_SIMD_TARGET: expected scalar, avx2 or avx512, got 'AVX2'"}};
+  for (const auto& [value, expected] : cases) {
+    setenv("WCS_SIMD_TARGET", value.c_str(), 1);
+    const CommandResult r = RunWcs("simulate " + Quote(std::string(WCS_SOURCE_DIR) + "/scenarios/paper-noisy.yaml") +
+                                   " --episodes 5 --horizon 3 --seed 1");
+    EXPECT_EQ(r.exit_code, 2) << value;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  if (old != nullptr) {
+    setenv("WCS_SIMD_TARGET", saved.c_str(), 1);
+  } else {
+    unsetenv("WCS_SIMD_TARGET");
+  }
+}
+
+// Every target this CPU runs gives a summary naming it, and the same costs to the rounding the
+// targets share (paper-noisy's draws and plants do not depend on the target).
+TEST(Environment, EveryAvailableSimdTargetRunsAndIsNamedInTheSummary) {
+  const char* old = std::getenv("WCS_SIMD_TARGET");
+  const std::string saved = old != nullptr ? old : "";
+  TempDir tmp;
+  std::string first;
+  for (const char* t : {"scalar", "avx2", "avx512"}) {
+    setenv("WCS_SIMD_TARGET", t, 1);
+    const std::string out = tmp / t;
+    const CommandResult r = RunWcs("simulate " + Quote(std::string(WCS_SOURCE_DIR) + "/scenarios/paper-noisy.yaml") +
+                                   " --episodes 50 --horizon 10 --seed 3 --json --out " + Quote(out));
+    if (r.exit_code == 2 && r.err.find("expected a target this CPU runs") != std::string::npos) continue;  // wider than the CPU
+    ASSERT_EQ(r.exit_code, 0) << t << ": " << r.err;
+    const json summary = json::parse(ReadFile(out + "/summary.json"));
+    EXPECT_EQ(summary["simd_target"], t);
+    if (first.empty()) first = r.out;
+    EXPECT_EQ(r.out, first) << t << " changed the costs";
+  }
+  if (old != nullptr) {
+    setenv("WCS_SIMD_TARGET", saved.c_str(), 1);
+  } else {
+    unsetenv("WCS_SIMD_TARGET");
+  }
+}
+
 }  // namespace
 }  // namespace wcs::testing
