@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libboost-program-options-dev
           libyaml-cpp-dev nlohmann-json3-dev libmuparser-dev libopenmpi-dev openmpi-bin
           libgtest-dev libbenchmark-dev gnuplot-nox python3 python3-dev python3-numpy pybind11-dev
-          python3-pytest python3-matplotlib)
+          python3-pytest python3-matplotlib libsleef-dev librandom123-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -67,7 +67,9 @@ void ExpectBatchEqualsScalar(const char* what, Batch batch, Scalar scalar) {
   for (std::uint64_t episode = 0; episode < 20000; ++episode) {
     const int n = static_cast<int>(episode % 41);
     RandomStream a(11, Purpose::kTest, episode, 5), b(11, Purpose::kTest, episode, 5);
-    if (episode % 2 == 1) ASSERT_EQ(a.Normal(), b.Normal());  // a spare left in both
+    if (episode % 2 == 1) {
+      ASSERT_EQ(a.Normal(), b.Normal());  // a spare left in both
+    }
     batch(a, got.data(), n);
     for (int k = 0; k < n; ++k) want[k] = scalar(b);
     for (int k = 0; k < n; ++k) {
