@@ -25,7 +25,7 @@ namespace {
 const std::vector<std::string> kTopKeys = {
     "name", "sample_period", "dynamics", "power_budget", "seed", "plant_defaults", "plants",
     "observation", "loss_action", "discount", "train", "test", "integrator",
-    "learner"};  // learner: options of wcs train, read by formats/learner_section.cc
+    "learner", "channel"};  // learner: options of wcs train, read by formats/learner_section.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
                                                 "cost", "fading_rate"};
 const std::vector<std::string> kModels = {"scalar", "linear", "pendulum", "cartpole", "expression"};
@@ -90,6 +90,15 @@ class ScenarioParser {
       if (auto v = L_.Get(m, "state_variance")) spec.observation_state_variance = L_.Number(Rec("observation.state_variance", *v));
       if (auto v = L_.Get(m, "fading_variance")) spec.observation_fading_variance = L_.Number(Rec("observation.fading_variance", *v));
       if (auto v = L_.Get(m, "controller_uses_observation")) spec.controller_uses_observation = L_.Bool(*v);
+    }
+    // channel: (scheduling) the number of orthogonal channels, 1 <= N <= m (docs/scheduling.md).
+    if (auto s = L_.Get(top, "channel")) {
+      static const std::vector<std::string> keys = {"channels"};
+      const MapView m = L_.ReadMap(*s, &keys);
+      if (auto v = L_.Get(m, "channels")) {
+        const long long n = L_.Integer(Rec("channel.channels", *v), 1, std::numeric_limits<int>::max());
+        spec.channels = static_cast<int>(n);
+      }
     }
     if (auto s = L_.Get(top, "loss_action")) {
       spec.loss_action = L_.OneOf(*s, {"operating-point", "hold"}) == "hold" ? rl::LossAction::kHold

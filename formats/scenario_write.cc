@@ -138,6 +138,9 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   out << YAML::Key << "controller_uses_observation" << YAML::Value
       << (spec.controller_uses_observation ? "true" : "false");
   out << YAML::EndMap;
+  if (spec.channels > 0)  // written only when set, so that scenarios without it keep their text and hash
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap << YAML::Key << "channels" << YAML::Value
+        << std::to_string(spec.channels) << YAML::EndMap;
   out << YAML::Key << "loss_action" << YAML::Value << rl::ToString(spec.loss_action);
   EmitNumber(out, "discount", spec.discount);
   out << YAML::Key << "train" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "episodes"

@@ -5,6 +5,17 @@
 
 namespace wcs::policy {
 
+void CheckChannels(const SystemLayout& layout, const Eigen::Ref<const Matrix>& p, const std::string& who) {
+  if (!layout.scheduled()) return;
+  for (Eigen::Index e = 0; e < p.cols(); ++e) {
+    int on = 0;
+    for (Eigen::Index i = 0; i < p.rows(); ++i) on += p(i, e) > 0.0 ? 1 : 0;
+    WCS_CHECK(on <= layout.channels, who << " gave power to " << on << " plants in column " << e << ", but channel.channels = "
+                                         << layout.channels << " allows at most " << layout.channels
+                                         << " (a policy bug: a scheduling policy leaves all other plants at p = 0)");
+  }
+}
+
 std::vector<std::string> BaselineNames() { return {"equal", "control-aware"}; }
 
 std::unique_ptr<AllocationPolicy> MakeBaseline(const std::string& name, const SystemLayout& layout) {

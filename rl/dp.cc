@@ -122,6 +122,9 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   WCS_REQUIRE(spec.loss_action == LossAction::kOperatingPoint,
               where << ": loss_action: expected operating-point (wcs dp: under hold the last input is part of the state), got "
                     << ToString(spec.loss_action));
+  WCS_REQUIRE(!system.layout().scheduled(),
+              where << ": channel.channels: expected every plant to transmit (absent or " << system.m()
+                    << ", wcs dp has no scheduling), got " << spec.channels);
   std::vector<policy::DpPlant> out;
   for (int i = 0; i < system.m(); ++i) {
     const PlantModel& pm = system.plants()[i];

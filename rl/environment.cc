@@ -39,6 +39,7 @@ channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
 System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedChannel(spec_)) {
   const double Ts = spec_.sample_period;
   layout_.p_max = spec_.p_max;
+  layout_.channels = spec_.channels;
   for (std::size_t i = 0; i < spec_.plants.size(); ++i) {
     const PlantSpec& ps = spec_.plants[i];
     PlantModel pm;
@@ -223,6 +224,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   const ScenarioSpec& spec = sys_.spec();
   const auto& pms = sys_.plants();
   const auto& xc = spec.controller_uses_observation ? x_obs_ : x_;
+  policy::CheckChannels(sys_.layout(), p, "the allocation");
 
   if (scalar_discrete_) {
     StepScalarDiscrete(p);

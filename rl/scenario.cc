@@ -118,6 +118,8 @@ void ScenarioSpec::Validate() const {
                  "expected a number >= 0, got " << Num(observation_state_variance));
   WCS_REQUIRE_AT("observation.fading_variance", std::isfinite(observation_fading_variance) && observation_fading_variance >= 0,
                  "expected a number >= 0, got " << Num(observation_fading_variance));
+  WCS_REQUIRE_AT("channel.channels", channels >= 0 && channels <= static_cast<int>(plants.size()),
+                 "expected an integer in [1, " << plants.size() << "] (at most the number of plants), got " << channels);
   WCS_REQUIRE_AT("discount", discount > 0 && discount <= 1, "expected a number in (0, 1], got " << Num(discount));
   WCS_REQUIRE_AT("train.episodes", train_episodes > 0, "expected an integer >= 1, got " << train_episodes);
   WCS_REQUIRE_AT("train.horizon", train_horizon > 0, "expected an integer >= 1, got " << train_horizon);

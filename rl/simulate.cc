@@ -144,6 +144,8 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
             env.Observe();
             auto pb = p.leftCols(n);
             policies[k]->Allocate(env.observation(), pb);
+            if (system.layout().scheduled())  // the channel rule, naming the policy that broke it
+              policy::CheckChannels(system.layout(), pb, "policy '" + policies[k]->name() + "'");
             env.Step(pb);
             if (options.per_plant) AccumulatePlants(system, env, pb, &pc[k], &pd[k], &pw[k], &live[k], &plant_sums[k][c]);
             result.cost.segment(first, n) += env.stage_cost();

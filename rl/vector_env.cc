@@ -115,6 +115,14 @@ void VectorEnv::CheckAllocation(const double* p, double rel_tol) const {
       throw InputError("actions[" + std::to_string(e) + "]", "expected powers summing to at most the budget " +
                                                                  ShortestNumber(budget) + ", got a sum of " +
                                                                  Readable(sum));
+    if (sys_.layout().scheduled()) {  // the channel rule (docs/scheduling.md)
+      int on = 0;
+      for (int i = 0; i < m; ++i) on += col[i] > 0.0 ? 1 : 0;
+      if (on > sys_.spec().channels)
+        throw InputError("actions[" + std::to_string(e) + "]",
+                         "expected at most channel.channels = " + std::to_string(sys_.spec().channels) +
+                             " powers > 0, got " + std::to_string(on));
+    }
   }
 }
 

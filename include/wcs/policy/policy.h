@@ -28,7 +28,13 @@ struct SystemLayout {
   std::vector<PlantSlot> plants;
   int state_dim = 0;   ///< sum of n_i
   double p_max = 0.0;  ///< power budget, sum p_i <= p_max
+  /// Orthogonal channels N: at most N plants get p_i > 0 per instant; 0 means every plant may.
+  int channels = 0;
   int m() const { return static_cast<int>(plants.size()); }
+  /// True when fewer channels than plants restrict who transmits (0 < channels < m).
+  bool scheduled() const { return channels > 0 && channels < m(); }
+  /// The number of plants that may transmit per instant: channels, or m when unrestricted.
+  int max_transmitting() const { return scheduled() ? channels : m(); }
 };
 
 /// What the access point knows at one sample instant of a batch of N episodes (one column per
@@ -68,5 +74,11 @@ class AllocationPolicy {
     Allocate(Observation(x_obs, h_obs), p);
   }
 };
+
+/// The channel rule (docs/scheduling.md): with layout.scheduled() (0 < N = channels < m), at most
+/// N entries of every column of p may be > 0. Throws std::logic_error (WCS_CHECK: a policy bug,
+/// not a user error) naming `who` (the policy), the column and the count when a column breaks it;
+/// does nothing for an unscheduled layout.
+void CheckChannels(const SystemLayout& layout, const Eigen::Ref<const Matrix>& p, const std::string& who);
 
 }  // namespace wcs::policy

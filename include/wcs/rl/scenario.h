@@ -59,6 +59,9 @@ struct ScenarioSpec {
   double observation_fading_variance = 0.0;
   bool controller_uses_observation = false;  ///< default: controller sees the true state
   LossAction loss_action = LossAction::kOperatingPoint;
+  /// `channel.channels`: orthogonal channels N, at most N plants transmit (get p > 0) at each
+  /// instant (docs/scheduling.md); 0 (the default) means every plant may transmit.
+  int channels = 0;
   double discount = 0.95;      ///< gamma of the training cost
   int train_episodes = 300;
   int train_horizon = 10;
