@@ -8,6 +8,7 @@
 #include "wcs/common/check.h"
 #include "wcs/policy/baselines.h"
 #include "wcs/policy/dp_policy.h"
+#include "wcs/policy/scheduling_baselines.h"
 
 namespace wcs::rl {
 
@@ -45,17 +46,43 @@ Vector ParseFixedPowers(const System& s, const std::string& arg) {
   WCS_REQUIRE(ok && static_cast<int>(v.size()) == s.m() && sum <= s.spec().p_max * (1 + 1e-12),
               "--policy fixed:" << arg << ": expected " << s.m() << " powers >= 0 separated by '/', summing to at most p_max = "
                                 << s.spec().p_max);
+  const long long on = std::count_if(v.begin(), v.end(), [](double x) { return x > 0; });
+  WCS_REQUIRE(!s.layout().scheduled() || on <= s.spec().channels,
+              "--policy fixed:" << arg << ": expected at most channel.channels = " << s.spec().channels
+                                << " powers > 0, got " << on);
   return Eigen::Map<const Vector>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// The baselines that give power to every plant refuse a scenario with fewer channels than plants
+// (docs/scheduling.md): they would break the channel rule at every instant.
+void RequireEveryPlantMayTransmit(const System& s, const char* policy) {
+  WCS_REQUIRE(!s.layout().scheduled(),
+              "--policy " << policy << ": expected a scenario where every plant may transmit (channel.channels absent or = m = "
+                          << s.m() << "), got channel.channels = " << s.spec().channels
+                          << "; use round-robin, largest-x-first or max-weight");
 }
 
 void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("equal", "p_max / m to every plant", [](const System& s) {
+    RequireEveryPlantMayTransmit(s, "equal");
     return std::make_unique<policy::EqualPolicy>(s.layout());
   });
   r.Register("control-aware", "power proportional to each plant's observed distance from equilibrium",
-             [](const System& s) { return std::make_unique<policy::ControlAwarePolicy>(s.layout()); });
+             [](const System& s) {
+               RequireEveryPlantMayTransmit(s, "control-aware");
+               return std::make_unique<policy::ControlAwarePolicy>(s.layout());
+             });
   r.Register("myopic-optimal", "model-based water-filling of the one-step expected cost reduction",
-             [](const System& s) { return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s)); });
+             [](const System& s) {
+               RequireEveryPlantMayTransmit(s, "myopic-optimal");
+               return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s));
+             });
+  r.Register("round-robin", "channel.channels plants in turn, p_max / N each (all plants equally without channels)",
+             [](const System& s) { return std::make_unique<policy::RoundRobinPolicy>(s.layout()); });
+  r.Register("largest-x-first", "the N plants farthest from equilibrium, power split as control-aware among them",
+             [](const System& s) { return std::make_unique<policy::LargestFirstPolicy>(s.layout()); });
+  r.Register("max-weight", "the N plants of the largest h D (myopic gain), water-filling among them",
+             [](const System& s) { return std::make_unique<policy::MaxWeightPolicy>(MakeMyopicGain(s)); });
   r.RegisterWithArgument("fixed", "the constant powers P1/P2/... (one per plant, sum at most p_max)",
                          [](const System& s, const std::string& arg) {
                            return std::make_unique<policy::FixedPolicy>(ParseFixedPowers(s, arg));
@@ -160,6 +187,12 @@ std::unique_ptr<policy::AllocationPolicy> PolicyRegistry::Make(const std::string
 }
 
 std::vector<std::string> BuiltinPolicyNames() { return {"equal", "control-aware", "myopic-optimal"}; }
+
+std::vector<std::string> SchedulingPolicyNames() { return {"round-robin", "largest-x-first", "max-weight"}; }
+
+std::vector<std::string> DefaultPolicyNames(const System& system) {
+  return system.layout().scheduled() ? SchedulingPolicyNames() : BuiltinPolicyNames();
+}
 
 std::unique_ptr<policy::AllocationPolicy> MakePolicy(const std::string& name, const System& system) {
   return PolicyRegistry::Global().Make(name, system);

@@ -393,7 +393,7 @@ std::vector<std::string> WriteTrainReport(const std::string& dir, const TrainJob
   std::vector<std::unique_ptr<policy::AllocationPolicy>> made;
   std::vector<const policy::AllocationPolicy*> all = {result.policy.get()};
   std::vector<std::string> names = {result.policy->name()};
-  for (const std::string& name : rl::BuiltinPolicyNames()) {
+  for (const std::string& name : rl::DefaultPolicyNames(system)) {
     made.push_back(rl::PolicyRegistry::Global().Make(name, system));
     all.push_back(made.back().get());
     names.push_back(name);

@@ -13,3 +13,5 @@ target_sources(no_allocation_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/mlp.cc ${
                                           ${PROJECT_SOURCE_DIR}/policy/gaussian_softmax.cc)
 target_compile_definitions(no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(no_allocation_test PRIVATE -UNDEBUG)
+wcs_add_test(scheduling_head_test wcs::policy)
+wcs_add_test(scheduling_baselines_test wcs::policy)

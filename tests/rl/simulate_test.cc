@@ -22,6 +22,7 @@
 #include "wcs/plants/plant.h"
 #include "wcs/policy/baselines.h"
 #include "wcs/rl/environment.h"
+#include "wcs/rl/policy_registry.h"
 #include "wcs/rl/presets.h"
 
 namespace wcs::rl {
@@ -202,6 +203,31 @@ TEST(SimulateAll, PerPlantBreakdownAddsUpToTheMeanAndMatchesTheTrajectory) {
 
 // ----- Independent Monte Carlo of the paper-noisy experiment ---------------------------------------
 
+
+// Round-robin on one channel (channel.channels = 1, equal fading): the simulated mean cost and
+// mean log cost agree with an independent Monte Carlo of the schedule within 3 combined SE.
+TEST(RoundRobinMonteCarlo, OneChannelRoundRobinAgreesWithIndependentImplementation) {
+  constexpr int kPlants = 3, kEpisodes = 10000, kT = 20;
+  ScenarioSpec spec = PaperScenario(PaperExperiment::kNoisy, kPlants);
+  spec.channels = 1;
+  spec.p_max = 3.0;  // the generalised preset scales the budget with m; the reference has 3
+  const System sys(spec);
+  const std::unique_ptr<policy::AllocationPolicy> pol = MakePolicy("round-robin", sys);
+  const SimulationResult r = RunEpisodes(sys, *pol, kEpisodes, 2, 0, kT);
+  ASSERT_EQ(Summarise(r.cost, r.diverged).diverged, 0);
+  const McEstimate got = Estimate(std::vector<double>(r.cost.data(), r.cost.data() + r.cost.size()));
+  const McEstimate ref = wcs::testing::IndependentRoundRobinMonteCarlo(kPlants, kEpisodes, kT, 20241217);
+  EXPECT_NEAR(got.mean, ref.mean, 3.0 * std::hypot(got.se, ref.se));
+  EXPECT_NEAR(got.log_mean, ref.log_mean, 3.0 * std::hypot(got.log_se, ref.log_se));
+  std::printf("[ measure  ] round-robin N=1, m=%d: Simulate mean %.2f (SE %.2f)  independent %.2f (SE %.2f): %.2f combined SE\n",
+              kPlants, got.mean, got.se, ref.mean, ref.se, (got.mean - ref.mean) / std::hypot(got.se, ref.se));
+  // Equal split to all three would break the channel rule: refused as a policy, an error in Step.
+  EXPECT_THROW(MakePolicy("equal", sys), InputError);
+  Environment env(sys, 2);
+  env.Reset(1, 0, 2);
+  env.Observe();
+  EXPECT_THROW(env.Step(Matrix::Constant(kPlants, 2, 1.0)), std::logic_error);
+}
 
 class PaperNoisyMonteCarlo : public ::testing::TestWithParam<Baseline> {};
 

@@ -67,4 +67,42 @@ McEstimate IndependentMonteCarlo(Baseline baseline, int episodes, int T, std::ui
   return Estimate(costs);
 }
 
+McEstimate IndependentRoundRobinMonteCarlo(int m, int episodes, int T, std::uint64_t seed) {
+  constexpr double p_max = 3.0, Ts = 0.1, obs_sd = 0.6324555320336759;  // sqrt(0.4)
+  std::vector<double> a(m), b(m), K(m);
+  for (int i = 0; i < m; ++i) {
+    const double alpha = m == 1 ? 0.5 : 0.5 + 1.5 * i / (m - 1);
+    a[i] = std::exp(alpha * Ts);
+    b[i] = (a[i] - 1.0) / alpha;
+    const double q = 1.0, r = 0.1;
+    const double c1 = r - a[i] * a[i] * r - q * b[i] * b[i];
+    const double P = (-c1 + std::sqrt(c1 * c1 + 4.0 * b[i] * b[i] * q * r)) / (2.0 * b[i] * b[i]);
+    K[i] = a[i] * b[i] * P / (r + b[i] * b[i] * P);
+  }
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::exponential_distribution<double> fading(1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<double> costs, x(m), h(m);
+  for (int e = 0; e < episodes; ++e) {
+    for (int i = 0; i < m; ++i) x[i] = normal(rng);
+    double cost = 0.0;
+    for (int t = 0; t < T; ++t) {
+      for (int i = 0; i < m; ++i) h[i] = fading(rng);  // observations are not used by round-robin
+      double r = 0.0;
+      for (int i = 0; i < m; ++i) {
+        const double p = i == t % m ? p_max : 0.0;
+        const bool ok = uniform(rng) < 1.0 - std::exp(-h[i] * p);
+        const double u = ok ? -K[i] * x[i] : 0.0;
+        x[i] = a[i] * x[i] + b[i] * u + normal(rng);
+        r += x[i] * x[i];
+      }
+      cost += r;
+    }
+    costs.push_back(cost);
+  }
+  (void)obs_sd;
+  return Estimate(costs);
+}
+
 }  // namespace wcs::testing

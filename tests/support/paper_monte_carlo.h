@@ -25,4 +25,10 @@ McEstimate Estimate(const std::vector<double>& cost);
 /// noise N(0, 1) is added after the step; x0 ~ N(0, 1).
 McEstimate IndependentMonteCarlo(Baseline baseline, int episodes, int T, std::uint64_t seed);
 
+/// The same model (paper-noisy constants: p_max = 3, Ts = 0.1, observation noise 0.4, Exp(1)
+/// fading for every plant) with m plants, alpha = linspace(0.5, 2.0, m), and one channel
+/// scheduled round-robin: at step t (0-based) plant t mod m gets all of p_max, the others nothing
+/// (their packets are lost, u = 0).
+McEstimate IndependentRoundRobinMonteCarlo(int m, int episodes, int T, std::uint64_t seed);
+
 }  // namespace wcs::testing

@@ -64,8 +64,17 @@ class PolicyRegistry {
   std::vector<Entry> entries_;
 };
 
-/// "equal", "control-aware", "myopic-optimal": the built-in baselines, in that order.
+/// "equal", "control-aware", "myopic-optimal": the built-in baselines, in that order. (The
+/// scheduling baselines round-robin, largest-x-first and max-weight, registered after them, are
+/// not in this list: it is the default of commands and sweeps, which stays as it was.)
 std::vector<std::string> BuiltinPolicyNames();
+
+/// "round-robin", "largest-x-first", "max-weight": the scheduling baselines (channel.channels < m).
+std::vector<std::string> SchedulingPolicyNames();
+
+/// The baselines a report compares with: SchedulingPolicyNames() when the system has fewer
+/// channels than plants, else BuiltinPolicyNames().
+std::vector<std::string> DefaultPolicyNames(const System& system);
 
 /// PolicyRegistry::Global().Make(name, system).
 std::unique_ptr<policy::AllocationPolicy> MakePolicy(const std::string& name, const System& system);
