@@ -86,6 +86,11 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
       mlp_((config_.architecture == Architecture::kPerPlant && PlantDim(layout) <= 0)
                ? throw InputError("policy.architecture per-plant needs every plant to have the same state dimension")
                : CheckedNetworkSizes(layout, config_, head_.k())) {
+  if (layout.scheduled()) {
+    WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
+                                                 << layout.channels << " < m (the scheduling head spends all of p_max), got true");
+    sched_.emplace(m_, layout.channels, p_max_);
+  }
   const int feat = config_.architecture == Architecture::kCentral
                        ? mlp_.input_dim()
                        : mlp_.input_dim() - config_.embedding_dim;
@@ -250,7 +255,8 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
   const Matrix& mu = Logits(x_obs, h_obs, &ws);
-  head_.MeanPower(mu, p);
+  if (sched_) sched_->MeanPower(mu, p);
+  else head_.MeanPower(mu, p);
 }
 
 }  // namespace wcs::policy

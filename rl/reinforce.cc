@@ -11,6 +11,7 @@
 #include "wcs/common/memory.h"
 #include "wcs/common/random.h"
 #include "wcs/policy/baselines.h"
+#include "wcs/policy/scheduling_baselines.h"
 
 namespace wcs::rl {
 
@@ -112,7 +113,11 @@ PretrainStats Trainer::Prepare() {
   const std::uint64_t seed = random::Mix64(train_seed_ ^ 0x7072657472616eULL);  // "pretran"
   const int N = N_, T = T_;
   Matrix X(nx, Eigen::Index{N} * T), H(m, Eigen::Index{N} * T), P(m, Eigen::Index{N} * T);
-  const policy::ControlAwarePolicy heuristic(sys_.layout());
+  // With fewer channels than plants the heuristic is its scheduling form (largest-x-first).
+  const policy::ControlAwarePolicy control_aware(sys_.layout());
+  const policy::LargestFirstPolicy largest_first(sys_.layout());
+  const policy::AllocationPolicy& heuristic =
+      sys_.layout().scheduled() ? static_cast<const policy::AllocationPolicy&>(largest_first) : control_aware;
   ForChunks(N, o_.threads, [&](int, int first, int n) {
     Environment env(sys_, n);
     const Vector scales = InitialScales(seed, first, n, o_.initial_scale_min, o_.initial_scale_max);
@@ -232,6 +237,10 @@ IterationStats Trainer::Iterate(int it) {
                      0.5 * (o_.learning_rate - o_.final_learning_rate) * (1.0 + std::cos(M_PI * frac));
   const double sigma = st.exploration_std;
   const policy::GaussianSoftmaxHead& head = policy_.head();
+  // With channel.channels < m: the scheduling head (Plackett-Luce choice of N plants, Gaussian
+  // logits of their power split); its choices are kept per stored sample for the gradient.
+  const policy::SchedulingHead* sched = policy_.scheduling_head();
+  auto finite = [](double v) { return std::isfinite(v) ? v : 0.0; };
 
   // Rollouts. Episode e of iteration it is global episode it * N + e of the training streams.
   // Columns of the stored batch are chunk-major: chunk [first, first + n) holds steps t at
@@ -250,6 +259,7 @@ IterationStats Trainer::Iterate(int it) {
     R_.resize(N, T);  // stage cost r_{t+1}
     L_.resize(N, T);  // log ||x_obs,t||^2
     A_.resize(N, T);  // advantages
+    if (sched) C_.resize(sched->channels(), cols);
     const std::vector<int>& sizes = policy_.network().layer_sizes();
     const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
     const bool single = policy_.network().precision() == policy::MlpPrecision::kFloat32;
@@ -290,7 +300,18 @@ IterationStats Trainer::Iterate(int it) {
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
       }
-      head.Power(a, p);
+      if (sched) {
+        // Gumbel top-N from unit exponentials of the policy stream at step t + 2^32 (disjoint
+        // from the normals z at step t).
+        Matrix E(m, n);
+        random::Exponentials(policy_keys.data(), static_cast<std::uint64_t>(t) + (std::uint64_t{1} << 32), n, m, E.data(),
+                             E.outerStride());
+        auto c_store = C_.middleCols(col, n);
+        sched->Choose(mu.unaryExpr(finite), E, c_store);
+        sched->Power(a, c_store, p);
+      } else {
+        head.Power(a, p);
+      }
       for (int e = 0; e < n; ++e) {
         const double s2 = env.x_obs().col(e).squaredNorm();
         L(first + e, t) = std::log(std::max(s2, 1e-300));
@@ -392,7 +413,8 @@ IterationStats Trainer::Iterate(int it) {
         w[j] = 0.0;
         a.col(j) = mu.col(j).allFinite() ? Vector(mu.col(j)) : Vector::Zero(k);
       }
-    head.LogProbGradient(a, mu.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; }), log_std, w, dmu, dls);
+    if (sched) sched->LogProbGradient(C_.middleCols(col, len), a, mu.unaryExpr(finite), sigma, w, dmu);
+    else head.LogProbGradient(a, mu.unaryExpr(finite), log_std, w, dmu, dls);
     policy_.BackwardLogits(dmu, &ws, parts[c], acts.empty() ? nullptr : &acts, acts_f.empty() ? nullptr : &acts_f);
   }, kGradBlock);
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(policy_.num_params());

@@ -5,12 +5,14 @@
 // channel law.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "wcs/policy/gaussian_softmax.h"
 #include "wcs/policy/mlp.h"
 #include "wcs/policy/policy.h"
+#include "wcs/policy/scheduling_head.h"
 
 namespace wcs::policy {
 
@@ -81,6 +83,10 @@ class LearnedPolicy : public AllocationPolicy {
 
   const LearnedPolicyConfig& config() const { return config_; }
   const GaussianSoftmaxHead& head() const { return head_; }
+  /// The scheduling head when the layout has fewer channels than plants (layout.scheduled()):
+  /// the m logits are then Plackett-Luce scores and power logits (SchedulingHead), and Allocate
+  /// is its mean action; nullptr otherwise.
+  const SchedulingHead* scheduling_head() const { return sched_ ? &*sched_ : nullptr; }
   const Mlp& network() const { return mlp_; }
   int m() const { return m_; }
   int state_dim() const { return state_dim_; }
@@ -127,6 +133,7 @@ class LearnedPolicy : public AllocationPolicy {
   SystemLayout layout_;
   LearnedPolicyConfig config_;
   GaussianSoftmaxHead head_;
+  std::optional<SchedulingHead> sched_;
   int m_ = 0;
   int state_dim_ = 0;
   int plant_dim_ = 0;  // per-plant architecture: the common state dimension

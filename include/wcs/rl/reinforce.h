@@ -126,6 +126,7 @@ class Trainer {
   std::vector<Eigen::VectorXd> parts_;
   Matrix Z_, R_, L_, A_;
   Vector W_;  // per-sample gradient weights
+  policy::IndexMatrix C_;  // scheduling head only: the ordered choice of every stored sample (N x cols)
   // The network's activations at every rollout step (layer l of the MLP: act_[l], network columns
   // of the stored batch in the same chunk-major order), so the gradient phase does not run the
   // forward pass again.
