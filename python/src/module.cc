@@ -154,6 +154,14 @@ class PythonPolicy : public policy::AllocationPolicy {
           throw py::value_error("policy '" + name_ + "': episode " + std::to_string(obs.first_episode + e) + ", step " +
                                 std::to_string(obs.step) + ": expected powers summing to at most the budget " +
                                 ShortestNumber(budget) + ", got a sum of " + Readable(sum));
+        if (sys_.layout().scheduled()) {  // the channel rule (docs/scheduling.md)
+          int on = 0;
+          for (int i = 0; i < sys_.m(); ++i) on += a.at(e, i) > 0.0 ? 1 : 0;
+          if (on > sys_.spec().channels)
+            throw py::value_error("policy '" + name_ + "': episode " + std::to_string(obs.first_episode + e) +
+                                  ", step " + std::to_string(obs.step) + ": expected at most channel.channels = " +
+                                  std::to_string(sys_.spec().channels) + " powers > 0, got " + std::to_string(on));
+        }
       }
       p = Eigen::Map<const Matrix>(a.data(), sys_.m(), N);
     } catch (py::error_already_set& e) {

@@ -37,8 +37,13 @@ TEST(ExampleScenarios, EveryScenarioSimulatesAndDiscretises) {
   EXPECT_GE(files.size(), 6u);  // at least the four of the core and the two expression examples
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
+    // A scenario with fewer channels than plants refuses the baselines that power every plant.
+    std::ifstream in(f);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool scheduled = text.find("\nchannel:\n  channels:") != std::string::npos;
+    const std::string policies = scheduled ? "round-robin,largest-x-first" : "equal,control-aware";
     const CommandResult sim =
-        RunWcs("simulate " + Quoted(f) + " --episodes 20 --horizon 5 --policy equal,control-aware --json");
+        RunWcs("simulate " + Quoted(f) + " --episodes 20 --horizon 5 --policy " + policies + " --json");
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
     const json j = json::parse(sim.out)["policies"];
     ASSERT_TRUE(j.is_array());
@@ -51,6 +56,42 @@ TEST(ExampleScenarios, EveryScenarioSimulatesAndDiscretises) {
     const CommandResult dis = RunWcs("discretise " + Quoted(f));
     EXPECT_EQ(dis.exit_code, 0) << dis.err;
     EXPECT_FALSE(dis.out.empty());
+  }
+}
+
+// scheduling-20x4: the three scheduling baselines run, largest-x-first and max-weight beat
+// round-robin (paired, on common random numbers), and equal is refused with exit 2.
+TEST(ExampleScenarios, SchedulingExampleRunsTheSchedulingBaselinesAndRefusesEqual) {
+  const std::string f = Quoted(SourcePath("scenarios/scheduling-20x4.yaml"));
+  const CommandResult sim =
+      RunWcs("simulate " + f + " --episodes 300 --horizon 40 --policy round-robin,largest-x-first,max-weight --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const json j = json::parse(sim.out)["policies"];
+  ASSERT_EQ(j.size(), 3u);
+  const double rr = j[0]["mean"].get<double>(), lf = j[1]["mean"].get<double>(), mw = j[2]["mean"].get<double>();
+  EXPECT_LT(lf, rr);
+  EXPECT_LT(mw, rr);
+  const CommandResult eq = RunWcs("simulate " + f + " --episodes 20 --policy equal");
+  EXPECT_EQ(eq.exit_code, 2);
+  EXPECT_NE(eq.err.find("channel.channels = 4"), std::string::npos) << eq.err;
+}
+
+// The learned scheduling policy (the scenario's learner: section, 200 iterations, about 16 s of
+// CPU) beats round-robin and largest-x-first on scheduling-20x4: the paired 95% interval of each
+// one's cost ratio to the learned policy lies above 1 (docs/scheduling.md has the figures).
+TEST(ExampleScenarios, LearnedSchedulingBeatsRoundRobinAndLargestFirstOnPairedIntervals) {
+  TempDir tmp;
+  const std::string f = Quoted(SourcePath("scenarios/scheduling-20x4.yaml"));
+  const CommandResult train = RunWcs("train " + f + " --threads 2 --quiet --out " + Quoted(tmp / "t"));
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const CommandResult ev = RunWcs("evaluate " + f + " --policy-file " + Quoted(tmp / "t/policy.json") +
+                                  " --policy round-robin,largest-x-first --episodes 1000 --threads 2 --json");
+  ASSERT_EQ(ev.exit_code, 0) << ev.err;
+  const json j = json::parse(ev.out)["policies"];
+  ASSERT_EQ(j.size(), 3u);
+  for (int k = 1; k <= 2; ++k) {
+    SCOPED_TRACE(j[k]["policy"].get<std::string>());
+    EXPECT_GT(j[k]["paired"]["ratio_ci"][0].get<double>(), 1.0) << j[k]["paired"].dump();
   }
 }
 

@@ -117,3 +117,37 @@ TEST(Trainer, LearnsToBeatTheNearEqualSplitItStartsFrom) {
 
 }  // namespace
 }  // namespace wcs::rl
+
+namespace wcs::rl {
+namespace {
+
+// With channel.channels = 2 < 4 the trainer uses the scheduling head: every rollout obeys the
+// channel rule (the environment would throw), the parameters are the same for one and two
+// threads, and the trained mean action powers exactly 2 plants.
+TEST(Trainer, TrainsTheSchedulingHeadWithFewerChannelsThanPlants) {
+  ScenarioSpec spec = SmallScenario();
+  spec.channels = 2;
+  const System sys(spec);
+  policy::LearnedPolicy a(sys.layout(), SmallNet()), b(sys.layout(), SmallNet());
+  ASSERT_NE(a.scheduling_head(), nullptr);
+  a.Initialize(1);
+  b.Initialize(1);
+  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  oa.iterations = ob.iterations = 4;
+  oa.pretrain_iterations = ob.pretrain_iterations = 10;
+  const auto ha = Trainer(sys, a, oa).Run();
+  Trainer(sys, b, ob).Run();
+  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
+  for (const IterationStats& s : ha) EXPECT_TRUE(std::isfinite(s.grad_norm) && s.grad_norm > 0);
+  Matrix x = Matrix::Random(4, 7), h = Matrix::Random(4, 7).cwiseAbs(), p(4, 7);
+  a.Allocate(x, h, p);
+  for (int e = 0; e < 7; ++e) {
+    EXPECT_EQ((p.col(e).array() > 0).count(), 2);
+    EXPECT_NEAR(p.col(e).sum(), spec.p_max, 1e-12);
+  }
+  // Without channels the Gaussian-softmax head as before.
+  EXPECT_EQ(policy::LearnedPolicy(System(SmallScenario()).layout(), SmallNet()).scheduling_head(), nullptr);
+}
+
+}  // namespace
+}  // namespace wcs::rl
