@@ -263,6 +263,7 @@ TEST(Extension, RegistryListsNamesInRegistrationOrder) {
 
   RegisterMine();
   std::vector<std::string> expected = rl::BuiltinPolicyNames();
+  for (const std::string& n : rl::SchedulingPolicyNames()) expected.push_back(n);  // registered after the built-ins
   expected.push_back("mine");
   EXPECT_EQ(rl::PolicyRegistry::Global().Names(), expected);
   EXPECT_EQ(rl::PolicyRegistry::Global().Summary("mine"), "control-aware, re-implemented in the test");
