@@ -294,7 +294,7 @@ TEST(Extension, MakingAnUnknownPolicyNamesTheRegisteredOnes) {
     rl::MakePolicy("yours", system);
     FAIL() << "no exception";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "unknown policy 'yours': expected one of equal, control-aware, myopic-optimal, mine");
+    EXPECT_EQ(std::string(e.what()), "unknown policy 'yours': expected one of equal, control-aware, myopic-optimal, round-robin, largest-x-first, max-weight, mine");
   }
   EXPECT_EQ(rl::MakePolicy("mine", system)->name(), "mine");
 }
@@ -322,7 +322,7 @@ TEST(Extension, AnUnknownPolicyOnTheCommandLineExitsTwoWithOneLine) {
     const MainResult r = RunMain({command, kNoisy, "--policy", "mine,yours", "--episodes", "10"});
     EXPECT_EQ(r.exit_code, 2) << command;
     EXPECT_EQ(Lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find("unknown policy 'yours', expected one of equal, control-aware, myopic-optimal, mine"),
+    EXPECT_NE(r.err.find("unknown policy 'yours', expected one of equal, control-aware, myopic-optimal, round-robin, largest-x-first, max-weight, mine"),
               std::string::npos)
         << r.err;
     EXPECT_EQ(r.out, "") << command;
