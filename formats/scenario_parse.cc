@@ -95,10 +95,16 @@ class ScenarioParser {
                                                                                                      : rl::Estimator::kNone;
     }
     // channel: the control side's key (the packet delay).
+    // channel: the packet delay (control side) and the number of orthogonal channels,
+    // 1 <= N <= m (docs/scheduling.md).
     if (auto s = L_.Get(top, "channel")) {
-      static const std::vector<std::string> keys = {"delay"};
+      static const std::vector<std::string> keys = {"delay", "channels"};
       const MapView m = L_.ReadMap(*s, &keys);
       if (auto v = L_.Get(m, "delay")) spec.channel_delay = static_cast<int>(L_.Integer(Rec("channel.delay", *v), 0, 1));
+      if (auto v = L_.Get(m, "channels")) {
+        const long long n = L_.Integer(Rec("channel.channels", *v), 1, std::numeric_limits<int>::max());
+        spec.channels = static_cast<int>(n);
+      }
     }
     if (auto s = L_.Get(top, "loss_action")) {
       spec.loss_action = L_.OneOf(*s, {"operating-point", "hold"}) == "hold" ? rl::LossAction::kHold

@@ -144,9 +144,12 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   if (spec.estimator != rl::Estimator::kNone)
     out << YAML::Key << "estimator" << YAML::Value << rl::ToString(spec.estimator);
   out << YAML::EndMap;
-  if (spec.channel_delay != 0)
-    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap << YAML::Key << "delay" << YAML::Value
-        << std::to_string(spec.channel_delay) << YAML::EndMap;
+  if (spec.channel_delay != 0 || spec.channels > 0) {  // written only when set: other scenarios keep their text and hash
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
+    if (spec.channel_delay != 0) out << YAML::Key << "delay" << YAML::Value << std::to_string(spec.channel_delay);
+    if (spec.channels > 0) out << YAML::Key << "channels" << YAML::Value << std::to_string(spec.channels);
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "loss_action" << YAML::Value << rl::ToString(spec.loss_action);
   EmitNumber(out, "discount", spec.discount);
   out << YAML::Key << "train" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "episodes"

@@ -131,6 +131,9 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
     WCS_REQUIRE(system.plants()[i].input_limits.size() == 0,
                 where << ": plants[" << i << "].input_limits: expected none (wcs dp: its value function assumes "
                                             "unsaturated inputs), got limits on plant '" << system.plants()[i].name << "'");
+  WCS_REQUIRE(!system.layout().scheduled(),
+              where << ": channel.channels: expected every plant to transmit (absent or " << system.m()
+                    << ", wcs dp has no scheduling), got " << spec.channels);
   std::vector<policy::DpPlant> out;
   for (int i = 0; i < system.m(); ++i) {
     const PlantModel& pm = system.plants()[i];

@@ -39,6 +39,7 @@ channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
 System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedChannel(spec_)) {
   const double Ts = spec_.sample_period;
   layout_.p_max = spec_.p_max;
+  layout_.channels = spec_.channels;
   for (std::size_t i = 0; i < spec_.plants.size(); ++i) {
     const PlantSpec& ps = spec_.plants[i];
     PlantModel pm;
@@ -254,6 +255,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   WCS_CHECK(p.rows() == m && p.cols() == n_, "allocation must be " << m << "x" << n_ << ", got " << p.rows() << "x" << p.cols());
   const ScenarioSpec& spec = sys_.spec();
   const auto& pms = sys_.plants();
+  policy::CheckChannels(sys_.layout(), p, "the allocation");
 
   if (scalar_discrete_) {
     StepScalarDiscrete(p);

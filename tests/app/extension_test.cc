@@ -263,6 +263,7 @@ TEST(Extension, RegistryListsNamesInRegistrationOrder) {
 
   RegisterMine();
   std::vector<std::string> expected = rl::BuiltinPolicyNames();
+  for (const std::string& n : rl::SchedulingPolicyNames()) expected.push_back(n);  // registered after the built-ins
   expected.push_back("mine");
   EXPECT_EQ(rl::PolicyRegistry::Global().Names(), expected);
   EXPECT_EQ(rl::PolicyRegistry::Global().Summary("mine"), "control-aware, re-implemented in the test");
@@ -293,7 +294,7 @@ TEST(Extension, MakingAnUnknownPolicyNamesTheRegisteredOnes) {
     rl::MakePolicy("yours", system);
     FAIL() << "no exception";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "unknown policy 'yours': expected one of equal, control-aware, myopic-optimal, mine");
+    EXPECT_EQ(std::string(e.what()), "unknown policy 'yours': expected one of equal, control-aware, myopic-optimal, round-robin, largest-x-first, max-weight, mine");
   }
   EXPECT_EQ(rl::MakePolicy("mine", system)->name(), "mine");
 }
@@ -321,7 +322,7 @@ TEST(Extension, AnUnknownPolicyOnTheCommandLineExitsTwoWithOneLine) {
     const MainResult r = RunMain({command, kNoisy, "--policy", "mine,yours", "--episodes", "10"});
     EXPECT_EQ(r.exit_code, 2) << command;
     EXPECT_EQ(Lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find("unknown policy 'yours', expected one of equal, control-aware, myopic-optimal, mine"),
+    EXPECT_NE(r.err.find("unknown policy 'yours', expected one of equal, control-aware, myopic-optimal, round-robin, largest-x-first, max-weight, mine"),
               std::string::npos)
         << r.err;
     EXPECT_EQ(r.out, "") << command;

@@ -75,6 +75,9 @@ struct ScenarioSpec {
   /// Packet delay in sample periods: 0, the input computed at k is applied at k; 1, it arrives
   /// and is applied at k + 1 (docs/model.md, "Packet delay").
   int channel_delay = 0;
+  /// `channel.channels`: orthogonal channels N, at most N plants transmit (get p > 0) at each
+  /// instant (docs/scheduling.md); 0 (the default) means every plant may transmit.
+  int channels = 0;
   double discount = 0.95;      ///< gamma of the training cost
   int train_episodes = 300;
   int train_horizon = 10;
