@@ -1,2 +1,4 @@
 # The channel model: fading, packet success, observation noise at the access point.
-wcs_library(channel SOURCES channel.cc PUBLIC wcs::common Eigen3::Eigen)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+wcs_library(channel SOURCES channel.cc channel_model.cc PUBLIC wcs::common Eigen3::Eigen PRIVATE PkgConfig::MUPARSER)

@@ -1,1 +1,2 @@
 wcs_add_test(channel_test wcs::channel)
+wcs_add_test(channel_model_test wcs::channel)

@@ -16,13 +16,26 @@
 // with Z ~ N(0, 1), s_h = sqrt(observation fading variance), s_x = sqrt(observation state
 // variance). A stream with a zero standard deviation is not drawn at all. These purposes, their
 // order and lengths are part of the reproducibility contract: changing them changes every result.
+//
+// The channel model options (wcs/channel/channel_model.h, docs/channel-models.md) draw from
+// purposes of their own, so that the paper's channel keeps its numbers:
+//
+//   Gauss-Markov innovations  (Re e_i, Im e_i) = (Z_2i, Z_2i+1) / sqrt(2)   Purpose::kFadingInnovation,
+//                             2m Normal() draws per step; at step 0 they are g_0 itself
+//   shadowing                 z_i, 10 log10 s_i = sigma_dB z_i             Purpose::kShadowing, step 0,
+//                             m Normal() draws per episode (drawn by StartEpisodes)
+//
+// Gauss-Markov fading has state: the gains g of each (plant, episode) live in the Keys, so a
+// batch's steps must be drawn in order 0, 1, 2, ... (DrawFading checks it).
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Dense>
 
+#include "wcs/channel/channel_model.h"
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
 
@@ -67,6 +80,17 @@ class Keys {
   std::vector<random::EpisodeKey> observe_state;   ///< Purpose::kObserveState
   std::vector<random::EpisodeKey> observe_fading;  ///< Purpose::kObserveFading
   std::vector<random::EpisodeKey> packet;          ///< Purpose::kPacket
+  std::vector<random::EpisodeKey> innovation;      ///< Purpose::kFadingInnovation
+  std::vector<random::EpisodeKey> shadowing;       ///< Purpose::kShadowing
+
+  // State of the channel model options, sized and set by Channel::StartEpisodes (untouched for
+  // the paper's channel).
+  Matrix gain;          ///< Gauss-Markov g: (Re g_i, Im g_i) in rows 2i, 2i+1, 2m x capacity
+  Matrix innovation_draw;  ///< this step's 2m normal draws per episode, 2m x capacity
+  Matrix scale;         ///< a_i s_i, path loss times shadowing, m x capacity
+  Matrix interference;  ///< I of the last Outcomes, m x capacity
+  std::uint64_t next_step = 0;  ///< the step the next Gauss-Markov DrawFading must draw
+  std::shared_ptr<const SuccessExpression> expression;  ///< this batch's evaluator (not shared)
 };
 
 /// The constant channel of m plants: plant i's fading h_i ~ Exp(lambda_i) (mean 1 / lambda_i),
@@ -79,6 +103,20 @@ class Channel {
   /// observed state and fading. Throws wcs::InputError naming the field when one is out of range.
   Channel(std::vector<double> fading_rate, double observation_state_variance,
           double observation_fading_variance);
+  /// The same with the options of `model` (its per-plant vectors have m entries or none; the
+  /// ranges are checked, errors name the key as channel.fading.correlation etc.). p_max bounds
+  /// the powers a success expression is checked at.
+  Channel(std::vector<double> fading_rate, double observation_state_variance,
+          double observation_fading_variance, ChannelModel model, double p_max);
+
+  const ChannelModel& model() const { return model_; }
+  /// True for the paper's channel: DrawFading and Outcomes are the paper's laws exactly.
+  bool is_paper_channel() const { return paper_; }
+
+  /// Prepares the model state of episodes 0..n-1 of `keys` (after keys.Reset): draws the
+  /// shadowing, sets a_i s_i, restarts the Gauss-Markov recursion and gives the batch its own
+  /// success-expression evaluator. Nothing for the paper's channel.
+  void StartEpisodes(Keys& keys, int n) const;
 
   int m() const { return static_cast<int>(fading_rate_.size()); }
   /// lambda_i, m entries.
@@ -91,7 +129,9 @@ class Channel {
 
   /// h(i, e) = E(i, e) / lambda_i, e < n, with E(:, e) the first m Exponential() draws of
   /// RandomStream(keys.fading[e], step). h: m x >= n.
-  void DrawFading(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const;
+  /// With the model options: h(i, e) = a_i s_i f(i, e), f i.i.d. as above or the Gauss-Markov
+  /// recursion (whose state keys holds; step 0 starts it, every later step must follow the last).
+  void DrawFading(Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const;
 
   /// h_obs(:, e) = h(:, e) + s_h Z(:, e), Z(:, e) the first m Normal() draws of
   /// RandomStream(keys.observe_fading[e], step); h_obs = h (nothing drawn) when s_h = 0. The
@@ -119,7 +159,19 @@ class Channel {
   static void PacketOutcomes(const Eigen::Ref<const Matrix>& h, const Eigen::Ref<const Matrix>& p,
                              const Eigen::Ref<const Matrix>& e1, Eigen::Ref<Matrix> success);
 
+  /// success(i, e) under the model's success law (channel_model.h), with the interference
+  /// I = G p (Interference) kept in keys.interference; PacketOutcomes for the paper's law.
+  /// Throws wcs::NumericalError when a success expression leaves [0, 1]. All m x n.
+  void Outcomes(Keys& keys, const Eigen::Ref<const Matrix>& h, const Eigen::Ref<const Matrix>& p,
+                const Eigen::Ref<const Matrix>& e1, Eigen::Ref<Matrix> success) const;
+
  private:
+  ChannelModel model_;
+  bool paper_ = true, scaled_ = false;
+  double p_max_ = 1.0;
+  Vector rho_, innovation_sd_;  // Gauss-Markov rho_i and sqrt(1 - rho_i^2)
+  Vector path_gain_;            // a_i
+  void DrawModelFading(Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const;
   Vector fading_rate_;
   double state_variance_ = 0.0, fading_variance_ = 0.0;
   double state_sd_ = 0.0, fading_sd_ = 0.0;
@@ -152,7 +204,11 @@ inline void AddScaled(const Eigen::Ref<const Matrix>& a, double s, const Eigen::
 
 }  // namespace detail
 
-inline void Channel::DrawFading(const Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const {
+inline void Channel::DrawFading(Keys& keys, std::uint64_t step, int n, Eigen::Ref<Matrix> h) const {
+  if (!paper_) {
+    DrawModelFading(keys, step, n, h);
+    return;
+  }
   const int m = this->m();
   WCS_CHECK(h.rows() == m && h.cols() >= n && n <= keys.capacity(), "DrawFading: bad sizes");
   random::Exponentials(keys.fading.data(), step, n, m, h.data(), h.outerStride());

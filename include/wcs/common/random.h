@@ -23,6 +23,9 @@ enum class Purpose : std::uint32_t {
   kTraining = 8,    ///< anything else the learner draws (initial-state scales, shuffles)
   kTest = 9,        ///< reserved for test code
   kBootstrap = 10,  ///< episode resampling of the bootstrap intervals (rl/statistics.h)
+  kFadingInnovation = 11,  ///< Gauss-Markov fading: the innovations e_t (wcs/channel/channel.h)
+  kShadowing = 12,         ///< log-normal shadowing, one draw per (plant, episode)
+  kLayout = 13,            ///< positions of a generated interference layout (episode 0, step 0)
 };
 
 /// SplitMix64 finaliser (Steele, Lea and Flood, 2014): a bijective 64-bit mixer.
