@@ -11,6 +11,7 @@
 
 #include "formats/scenario_internal.h"
 #include "formats/yaml_reader.h"
+#include "wcs/channel/channel_model.h"
 #include "wcs/common/check.h"
 #include "wcs/plants/expression_plant.h"
 #include "wcs/plants/plant.h"
@@ -25,6 +26,7 @@ namespace {
 const std::vector<std::string> kTopKeys = {
     "name", "sample_period", "dynamics", "power_budget", "seed", "plant_defaults", "plants",
     "observation", "loss_action", "discount", "train", "test", "integrator",
+    "channel",   // the channel model options (docs/channel-models.md)
     "learner"};  // learner: options of wcs train, read by formats/learner_section.cc
 const std::vector<std::string> kPerPlantKeys = {"controller", "process_noise", "initial_state",
                                                 "cost", "fading_rate"};
@@ -145,6 +147,7 @@ class ScenarioParser {
     }
 
     Rec("plants", plants);
+    if (auto c = L_.Get(top, "channel")) ParseChannel(*c, spec);
     // The range rules are ScenarioSpec::Validate's alone; its error names the key path of the
     // spec, which the locations recorded while reading turn into the file, line and written key.
     out.locations = loc_;
@@ -366,6 +369,118 @@ class ScenarioParser {
     plant_path_[name] = item.path;
     out.plant_line[name] = item.line;
     spec.plants.push_back(std::move(ps));
+  }
+
+  // channel: {fading, success, interference} (docs/channel-models.md), after the plants: the
+  // per-plant values need m. Ranges are channel::Channel's (through ScenarioSpec::Validate).
+  void ParseChannel(const Src& s, rl::ScenarioSpec& spec) {
+    static const std::vector<std::string> keys = {"fading", "success", "interference"};
+    const MapView top = L_.ReadMap(s, &keys);
+    const int m = static_cast<int>(spec.plants.size());
+    channel::ChannelModel& c = spec.channel;
+    // A number for every plant, or a list of m numbers.
+    auto per_plant = [&](const Src& v, const std::string& key) {
+      Rec(key, v);
+      std::vector<double> out;
+      if (v.node.IsSequence()) {
+        if (static_cast<int>(v.node.size()) != m)
+          L_.Fail(v, "expected a number or a list of " + std::to_string(m) + " numbers (one per plant), got a list of " +
+                         std::to_string(v.node.size()));
+        for (std::size_t i = 0; i < v.node.size(); ++i)
+          out.push_back(L_.Number(Src{v.node[i], Index(v.path, i), L_.Line(v.node[i], v.line)}));
+      } else {
+        out.assign(m, L_.Number(v));
+      }
+      return out;
+    };
+    if (auto f = L_.Get(top, "fading")) {
+      static const std::vector<std::string> fkeys = {"model", "rate", "correlation", "shadowing_db", "distance",
+                                                     "path_loss_exponent"};
+      const MapView fm = L_.ReadMap(*f, &fkeys);
+      if (auto v = L_.Get(fm, "model"))
+        c.fading = L_.OneOf(Rec("channel.fading.model", *v), {"iid-exponential", "gauss-markov"}) == "gauss-markov"
+                       ? channel::FadingModel::kGaussMarkov
+                       : channel::FadingModel::kIidExponential;
+      if (auto v = L_.Get(fm, "rate")) {
+        const std::vector<double> rates = per_plant(*v, "channel.fading.rate");
+        for (int i = 0; i < m; ++i) {
+          const std::string at = "plants[" + std::to_string(i) + "].fading_rate";
+          if (loc_.count(at))
+            L_.Fail(*v, "expected the fading rate in one place, got channel.fading.rate and the fading_rate of plant '" +
+                            spec.plants[i].name + "' (" + loc_.at(at).where + ")");
+          spec.plants[i].fading_rate = rates[i];
+          Rec(at, *v);
+        }
+      }
+      if (auto v = L_.Get(fm, "correlation")) {
+        if (c.fading != channel::FadingModel::kGaussMarkov)
+          L_.Fail(*v, "expected no correlation with model iid-exponential (set channel.fading.model: gauss-markov), got " +
+                          Describe(v->node));
+        c.correlation = per_plant(*v, "channel.fading.correlation");
+      } else if (c.fading == channel::FadingModel::kGaussMarkov) {
+        L_.Fail(fm.line, Join(fm.path, "correlation"),
+                "missing required key 'correlation' (rho in [0, 1) of the Gauss-Markov gain, a number or one per plant)");
+      }
+      if (auto v = L_.Get(fm, "shadowing_db")) c.shadowing_db = L_.Number(Rec("channel.fading.shadowing_db", *v));
+      if (auto v = L_.Get(fm, "distance")) c.distance = per_plant(*v, "channel.fading.distance");
+      if (auto v = L_.Get(fm, "path_loss_exponent"))
+        c.path_loss_exponent = L_.Number(Rec("channel.fading.path_loss_exponent", *v));
+    }
+    if (auto v = L_.Get(top, "success")) {
+      static const std::vector<std::string> skeys = {"model", "threshold", "noise", "expression"};
+      const MapView sm = L_.ReadMap(*v, &skeys);
+      const Src model = L_.Require(sm, "model", "exponential, sinr-threshold or expression");
+      const std::string law = L_.OneOf(Rec("channel.success.model", model), {"exponential", "sinr-threshold", "expression"});
+      c.success = law == "sinr-threshold" ? channel::SuccessModel::kSinrThreshold
+                  : law == "expression"   ? channel::SuccessModel::kExpression
+                                          : channel::SuccessModel::kExponential;
+      auto only = [&](const char* key, bool allowed) {
+        if (const Entry* e = sm.Find(key); e && !allowed)
+          L_.Fail(e->key_line, Join(sm.path, key), std::string("expected no ") + key + " with model " + law + ", got one");
+      };
+      only("threshold", c.success == channel::SuccessModel::kSinrThreshold);
+      only("noise", c.success == channel::SuccessModel::kSinrThreshold);
+      only("expression", c.success == channel::SuccessModel::kExpression);
+      if (c.success == channel::SuccessModel::kSinrThreshold) {
+        c.threshold = L_.Number(Rec("channel.success.threshold", L_.Require(sm, "threshold", "the SINR threshold gamma > 0")));
+        c.noise = L_.Number(Rec("channel.success.noise", L_.Require(sm, "noise", "the noise power sigma2 >= 0")));
+      }
+      if (c.success == channel::SuccessModel::kExpression) {
+        const Src e = Rec("channel.success.expression",
+                          L_.Require(sm, "expression", "q(h, p, interference) in [0, 1], e.g. 1 - exp(-h*p/(1 + interference))"));
+        if (!e.node.IsScalar()) L_.Fail(e, "expected an expression (a string), got " + Describe(e.node));
+        c.expression = e.node.Scalar();
+      }
+    }
+    if (auto v = L_.Get(top, "interference")) {
+      static const std::vector<std::string> ikeys = {"gains", "layout"};
+      const MapView im = L_.ReadMap(*v, &ikeys, " (gains: an m x m matrix, or layout: {area, seed})");
+      Rec("channel.interference", *v);
+      const auto gains = L_.Get(im, "gains");
+      const auto layout = L_.Get(im, "layout");
+      if (gains && layout) L_.Fail(*layout, "expected either gains or layout, got both");
+      if (!gains && !layout) L_.Fail(*v, "expected gains (an m x m matrix) or layout ({area, seed}), got neither");
+      if (gains) {
+        const YamlReader::Written w = L_.ReadWritten(Rec("channel.interference.gains", *gains));
+        if (w.kind != YamlReader::Written::kFull)
+          L_.Fail(*gains, "expected an " + std::to_string(m) + " x " + std::to_string(m) +
+                              " gain matrix as a list of rows, got " +
+                              (w.kind == YamlReader::Written::kScalar ? "a single number" : "a flat list"));
+        c.interference = w.value;
+      } else {
+        static const std::vector<std::string> lkeys = {"area", "seed"};
+        const MapView lm = L_.ReadMap(*layout, &lkeys);
+        const Src area_src = L_.Require(lm, "area", "the side of the square the transmitters are placed in");
+        const double area = L_.Number(Rec("channel.interference.layout.area", area_src));
+        if (!(area > 0 && area <= 1e6)) L_.Fail(area_src, "expected a side in (0, 1e6], got " + OneLine(area_src.node.Scalar(), 40));
+        std::uint64_t seed = 1;
+        if (auto sd = L_.Get(lm, "seed")) seed = L_.Seed(*sd);
+        // Resolved here into gains (the resolved scenario writes them): G from the positions.
+        const channel::Layout l = channel::MakeLayout(m, area, seed, c.distance);
+        c.interference = channel::LayoutGains(l, c.path_loss_exponent);
+        Rec("channel.interference.gains", *layout);
+      }
+    }
   }
 
   // model: expression. The YAML shapes are checked here; names, counts, syntax and values by

@@ -153,6 +153,37 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   EmitNumber(out, "atol", spec.integrator.atol);
   out << YAML::Key << "max_steps" << YAML::Value << std::to_string(spec.integrator.max_steps);
   out << YAML::EndMap;
+  // The channel section only when the model is not the paper's (older outputs stay as they were).
+  if (const channel::ChannelModel& c = spec.channel; !c.IsPaperChannel()) {
+    auto list = [&](const char* key, const std::vector<double>& v) {
+      out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (double x : v) out << FormatNumber(x);
+      out << YAML::EndSeq;
+    };
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "fading" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "model" << YAML::Value << channel::ToString(c.fading);
+    if (!c.correlation.empty()) list("correlation", c.correlation);
+    EmitNumber(out, "shadowing_db", c.shadowing_db);
+    if (!c.distance.empty()) list("distance", c.distance);
+    EmitNumber(out, "path_loss_exponent", c.path_loss_exponent);
+    out << YAML::EndMap;
+    out << YAML::Key << "success" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "model" << YAML::Value << channel::ToString(c.success);
+    if (c.success == channel::SuccessModel::kSinrThreshold) {
+      EmitNumber(out, "threshold", c.threshold);
+      EmitNumber(out, "noise", c.noise);
+    }
+    if (c.success == channel::SuccessModel::kExpression)
+      out << YAML::Key << "expression" << YAML::Value << YAML::DoubleQuoted << c.expression;
+    out << YAML::EndMap;
+    if (c.interference.size() != 0) {
+      out << YAML::Key << "interference" << YAML::Value << YAML::BeginMap << YAML::Key << "gains" << YAML::Value;
+      EmitMatrix(out, c.interference);
+      out << YAML::EndMap;
+    }
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
   WCS_CHECK(out.good(), "YAML emitter failed: " << out.GetLastError());
   return std::string(out.c_str()) + "\n";

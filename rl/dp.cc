@@ -122,6 +122,13 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   WCS_REQUIRE(spec.loss_action == LossAction::kOperatingPoint,
               where << ": loss_action: expected operating-point (wcs dp: under hold the last input is part of the state), got "
                     << ToString(spec.loss_action));
+  const channel::ChannelModel& ch = spec.channel;
+  WCS_REQUIRE(ch.IsPaperChannel(),
+              where << ": channel: expected the paper's channel (wcs dp handles i.i.d. exponential fading with the "
+                       "exponential success law only), got fading "
+                    << channel::ToString(ch.fading) << (ch.shadowing_db > 0 ? " with shadowing" : "")
+                    << (ch.distance.empty() ? "" : " with path loss") << ", success " << channel::ToString(ch.success)
+                    << (ch.interference.size() != 0 ? " with interference" : ""));
   std::vector<policy::DpPlant> out;
   for (int i = 0; i < system.m(); ++i) {
     const PlantModel& pm = system.plants()[i];

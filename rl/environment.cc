@@ -31,7 +31,10 @@ channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
   spec.Validate();
   std::vector<double> rates;
   for (const PlantSpec& ps : spec.plants) rates.push_back(ps.fading_rate);
-  return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
+  if (spec.channel.IsPaperChannel())
+    return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
+  return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance,
+                          spec.channel, spec.p_max);
 }
 
 }  // namespace
@@ -101,7 +104,9 @@ Environment::Environment(const System& system, int capacity)
   cost_.setZero(capacity);
   diverged_.assign(capacity, 0);
   key_noise_.resize(capacity);
-  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear;
+  // The fast all-scalar path inlines the paper's success law; other laws take the general path.
+  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear &&
+                     sys_.channel().model().success == channel::SuccessModel::kExponential;
   for (const PlantModel& pm : sys_.plants()) {
     scalar_discrete_ = scalar_discrete_ && pm.n == 1 && pm.q == 1;
     if (pm.n != 1 || pm.q != 1) continue;
@@ -160,6 +165,7 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   const int nx = sys_.state_dim();
   Vector z(nx);
   keys_.Reset(seed, first_, n);
+  sys_.channel().StartEpisodes(keys_, n);
   for (int e = 0; e < n; ++e) key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, first_ + e);
   for (int e = 0; e < n; ++e) {
     RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
@@ -252,7 +258,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   // The draw is taken whatever the allocation, so policies compared on common random numbers
   // see the same draws.
   const Matrix& packet_draw = PacketAndNoiseDraws();
-  channel::Channel::PacketOutcomes(h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
+  sys_.channel().Outcomes(keys_, h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
   for (int e = 0; e < n_; ++e) {
     for (int i = 0; i < m; ++i) {
       const PlantModel& pm = pms[i];

@@ -55,7 +55,15 @@ void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("control-aware", "power proportional to each plant's observed distance from equilibrium",
              [](const System& s) { return std::make_unique<policy::ControlAwarePolicy>(s.layout()); });
   r.Register("myopic-optimal", "model-based water-filling of the one-step expected cost reduction",
-             [](const System& s) { return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s)); });
+             [](const System& s) {
+               // Water-filling maximises sum_i D_i (1 - exp(-h_i p_i)): the exponential law's expected
+               // cost reduction given h (any fading process, path loss or shadowing: h is observed).
+               const channel::SuccessModel law = s.channel().model().success;
+               WCS_REQUIRE_AT("policy", law == channel::SuccessModel::kExponential,
+                              "myopic-optimal water-fills for the exponential success law 1 - exp(-h p), got "
+                              "channel.success.model " << channel::ToString(law) << "; use equal, control-aware or a learned policy");
+               return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s));
+             });
   r.RegisterWithArgument("fixed", "the constant powers P1/P2/... (one per plant, sum at most p_max)",
                          [](const System& s, const std::string& arg) {
                            return std::make_unique<policy::FixedPolicy>(ParseFixedPowers(s, arg));

@@ -1,5 +1,7 @@
 #include "wcs/rl/scenario.h"
 
+#include "wcs/channel/channel.h"
+
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -127,6 +129,11 @@ void ScenarioSpec::Validate() const {
     integrator.Validate();
   } catch (const InputError& e) {
     throw e.Under("integrator");
+  }
+  if (!channel.IsPaperChannel()) {  // the channel's own rules (wcs/channel/channel.h)
+    std::vector<double> rates;
+    for (const PlantSpec& ps : plants) rates.push_back(ps.fading_rate);
+    channel::Channel(std::move(rates), observation_state_variance, observation_fading_variance, channel, p_max);
   }
 }
 

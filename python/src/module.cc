@@ -41,6 +41,7 @@ namespace {
 
 using Matrix = Eigen::MatrixXd;
 using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Vector = Eigen::VectorXd;
 
 // A loaded scenario and its System (linearised, discretised, LQR gains), shared by everything
 // made from it (environments, policies), which keep it alive.
@@ -480,6 +481,26 @@ py::list Discretise(const Scenario& sc) {
   return plants;
 }
 
+// The channel model of a scenario (docs/channel-models.md) as a dict.
+py::dict ChannelDict(const Scenario& sc) {
+  const rl::System& sys = *sc.system;
+  const channel::ChannelModel& c = sys.spec().channel;
+  py::dict d;
+  d["fading"] = std::string(channel::ToString(c.fading));
+  d["rate"] = Vector(sys.channel().fading_rate());
+  d["correlation"] = c.correlation.empty() ? Vector(Vector::Zero(sys.m())) : Vector(Eigen::Map<const Vector>(c.correlation.data(), sys.m()));
+  d["shadowing_db"] = c.shadowing_db;
+  const std::vector<double> a = c.PathGains(sys.m());
+  d["path_gain"] = Vector(Eigen::Map<const Vector>(a.data(), sys.m()));
+  d["success"] = std::string(channel::ToString(c.success));
+  d["threshold"] = c.threshold;
+  d["noise"] = c.noise;
+  d["expression"] = c.expression;
+  d["gains"] = c.interference.size() != 0 ? Matrix(c.interference) : Matrix(Matrix::Zero(sys.m(), sys.m()));
+  d["paper"] = c.IsPaperChannel();
+  return d;
+}
+
 py::dict IterationDict(const std::vector<rl::IterationStats>& h) {
   const auto n = static_cast<py::ssize_t>(h.size());
   py::array_t<std::int64_t> it(n), diverged(n), skipped(n);
@@ -646,6 +667,7 @@ PYBIND11_MODULE(_core, m) {
                              [](const Scenario& s) { return s.system->spec().observation_state_variance; })
       .def_property_readonly("fading_observation_variance",
                              [](const Scenario& s) { return s.system->spec().observation_fading_variance; })
+      .def_property_readonly("channel", &ChannelDict)
       .def_property_readonly("hash", [](const Scenario& s) { return wcs::formats::ScenarioHash(s.system->spec()); })
       .def("resolved_yaml", [](const Scenario& s) { return wcs::formats::ResolvedScenarioYaml(s.system->spec()); })
       .def("discretise", &Discretise);

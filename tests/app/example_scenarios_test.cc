@@ -34,7 +34,7 @@ std::vector<std::string> ScenarioFiles() {
 
 TEST(ExampleScenarios, EveryScenarioSimulatesAndDiscretises) {
   const std::vector<std::string> files = ScenarioFiles();
-  EXPECT_GE(files.size(), 6u);  // at least the four of the core and the two expression examples
+  EXPECT_GE(files.size(), 11u);  // the core, expression and channel-model examples
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
     const CommandResult sim =

@@ -72,6 +72,10 @@ class System {
 ///   Step:    packets arrive iff e1 < h p, e1 ~ Exp(1) (DrawPacketExponentials, PacketArrives),
 ///            w.p. 1 - exp(-h p); controllers act; plants advance over Ts; process noise is
 ///            added; stage_cost() is r_{t+1} = sum_i (x_i - x*_i)' Q_i (x_i - x*_i).
+/// With the channel model options (spec().channel, docs/channel-models.md) the fading is
+/// Channel::DrawFading's (Gauss-Markov state and shadowing kept in the batch's Keys, set by
+/// Reset) and the packets follow Channel::Outcomes' law (SINR threshold, expression,
+/// interference).
 class Environment {
  public:
   /// A read-only view of the first size() columns of a batch buffer.

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "wcs/channel/channel_model.h"
 #include "wcs/plants/cvode_integrator.h"
 #include "wcs/plants/plant.h"
 
@@ -66,6 +67,9 @@ struct ScenarioSpec {
   int test_horizon = 40;
   std::uint64_t seed = 1;
   plants::IntegratorOptions integrator;
+  /// The channel model options (fading process, path loss, shadowing, success law,
+  /// interference); the default is the paper's channel. Checked by channel::Channel.
+  channel::ChannelModel channel;
 
   /// Throws wcs::InputError naming the field and the broken constraint.
   void Validate() const;

@@ -1,0 +1,62 @@
+"""The channel model options (docs/channel-models.md) from Python: scenarios with the channel keys
+load, expose their channel, and step in VectorEnv; the SINR law's success frequency at equal
+powers matches exp(-lambda gamma sigma2 / p) and Gauss-Markov fading's lag-1 autocorrelation
+rho^2, within four standard errors."""
+
+import numpy as np
+import pytest
+
+import wcs
+from conftest import SCENARIOS
+
+
+@pytest.mark.parametrize("name", ["gauss-markov", "shadowing", "sinr", "interference", "success-expression"])
+def test_channel_scenarios_load_and_step(name):
+    sc = wcs.load_scenario(SCENARIOS / f"{name}.yaml")
+    ch = sc.channel
+    assert not ch["paper"]
+    assert ch["rate"].shape == (sc.m,) and ch["gains"].shape == (sc.m, sc.m)
+    env = wcs.VectorEnv(sc, num_envs=4, seed=1, horizon=5)
+    obs, _ = env.reset()
+    for _ in range(5):
+        obs, rewards, terminated, truncated, infos = env.step(np.full((4, sc.m), sc.power_budget / sc.m))
+        assert np.all(np.isfinite(rewards)) and set(np.unique(infos["success"])) <= {0.0, 1.0}
+
+
+def test_the_papers_channel_is_reported_as_such(noisy):
+    ch = noisy.channel
+    assert ch["paper"] and ch["fading"] == "iid-exponential" and ch["success"] == "exponential"
+    assert np.all(ch["correlation"] == 0) and np.all(ch["path_gain"] == 1)
+
+
+def test_sinr_success_frequency_matches_the_closed_form():
+    sc = wcs.load_scenario(SCENARIOS / "sinr.yaml")
+    ch = sc.channel
+    assert ch["success"] == "sinr-threshold" and ch["threshold"] == 1.0 and ch["noise"] == 0.1
+    n, steps, p = 500, 20, sc.power_budget / sc.m
+    env = wcs.VectorEnv(sc, num_envs=n, seed=4, horizon=steps)
+    env.reset()
+    total = np.zeros(sc.m)
+    for _ in range(steps):
+        _, _, _, _, infos = env.step(np.full((n, sc.m), p))
+        total += infos["success"].sum(axis=0)
+    freq, want = total / (n * steps), np.exp(-ch["rate"] * ch["threshold"] * ch["noise"] / p)
+    se = np.sqrt(want * (1 - want) / (n * steps))
+    assert np.all(np.abs(freq - want) <= 4 * se), (freq, want, se)
+
+
+def test_gauss_markov_fading_has_lag_one_autocorrelation_rho_squared():
+    sc = wcs.load_scenario(SCENARIOS / "gauss-markov.yaml", overrides=["channel.fading.correlation=0.5"])
+    rho = sc.channel["correlation"][0]
+    assert rho == 0.5
+    n, steps = 400, 40
+    env = wcs.VectorEnv(sc, num_envs=n, seed=2, horizon=steps)
+    _, infos = env.reset()
+    h = [infos["h"].copy()]
+    for _ in range(steps - 1):
+        _, _, _, _, infos = env.step(np.full((n, sc.m), sc.power_budget / sc.m))
+        h.append(infos["h"].copy())
+    h = np.array(h)  # steps x envs x plants, Exp(1): mean 1, variance 1
+    prod = ((h[1:] - 1) * (h[:-1] - 1)).mean(axis=0)  # per env and plant: independent chains
+    r, se = prod.mean(), prod.std(ddof=1) / np.sqrt(prod.size)
+    assert abs(r - rho**2) <= 4 * se, (r, se)

@@ -1,0 +1,11 @@
+# expect: channel.interference.layout.size: unknown key 'size', expected one of area, seed
+# line: 11
+sample_period: 0.1
+power_budget: 1
+plants:
+  - {name: a, model: scalar, alpha: 1}
+  - {name: b, model: scalar, alpha: 2}
+channel:
+  success: {model: sinr-threshold, threshold: 1, noise: 1}
+  interference:
+    layout: {size: 3}
