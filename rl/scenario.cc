@@ -130,7 +130,7 @@ void ScenarioSpec::Validate() const {
   } catch (const InputError& e) {
     throw e.Under("integrator");
   }
-  if (!channel.IsPaperChannel()) {  // the channel's own rules (wcs/channel/channel.h)
+  {  // the channel model's own rules (wcs/channel/channel.h)
     std::vector<double> rates;
     for (const PlantSpec& ps : plants) rates.push_back(ps.fading_rate);
     channel::Channel(std::move(rates), observation_state_variance, observation_fading_variance, channel, p_max);

@@ -29,7 +29,7 @@ plants:
 rl::ScenarioSpec Parse(const std::string& channel) { return ParseScenario(kPlants + channel, "x.yaml").spec; }
 
 TEST(ChannelSection, EveryKeyReachesTheSpec) {
-  const rl::ScenarioSpec s = Parse(R"(channel:
+  const rl::ScenarioSpec s = Parse(R"y(channel:
   fading:
     model: gauss-markov
     rate: [1, 2, 4]
@@ -40,7 +40,7 @@ TEST(ChannelSection, EveryKeyReachesTheSpec) {
   success: {model: sinr-threshold, threshold: 2, noise: 0.25}
   interference:
     gains: [[0, 0.1, 0.2], [0.3, 0, 0.4], [0.5, 0.6, 0]]
-)");
+)y");
   const channel::ChannelModel& c = s.channel;
   EXPECT_EQ(c.fading, channel::FadingModel::kGaussMarkov);
   EXPECT_EQ(s.plants[0].fading_rate, 1.0);
@@ -57,11 +57,11 @@ TEST(ChannelSection, EveryKeyReachesTheSpec) {
 }
 
 TEST(ChannelSection, ALayoutIsResolvedIntoItsGains) {
-  const rl::ScenarioSpec s = Parse(R"(channel:
+  const rl::ScenarioSpec s = Parse(R"y(channel:
   fading: {distance: [1, 2, 3], path_loss_exponent: 2.5}
   success: {model: expression, expression: "1 - exp(-h*p/(1 + interference))"}
   interference: {layout: {area: 5, seed: 11}}
-)");
+)y");
   const Eigen::MatrixXd want =
       channel::LayoutGains(channel::MakeLayout(3, 5.0, 11, {1, 2, 3}), 2.5);
   EXPECT_EQ(s.channel.interference, want);
