@@ -144,12 +144,6 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   if (spec.estimator != rl::Estimator::kNone)
     out << YAML::Key << "estimator" << YAML::Value << rl::ToString(spec.estimator);
   out << YAML::EndMap;
-  if (spec.channel_delay != 0 || spec.channels > 0) {  // written only when set: other scenarios keep their text and hash
-    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
-    if (spec.channel_delay != 0) out << YAML::Key << "delay" << YAML::Value << std::to_string(spec.channel_delay);
-    if (spec.channels > 0) out << YAML::Key << "channels" << YAML::Value << std::to_string(spec.channels);
-    out << YAML::EndMap;
-  }
   out << YAML::Key << "loss_action" << YAML::Value << rl::ToString(spec.loss_action);
   EmitNumber(out, "discount", spec.discount);
   out << YAML::Key << "train" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "episodes"
@@ -165,6 +159,44 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   EmitNumber(out, "atol", spec.integrator.atol);
   out << YAML::Key << "max_steps" << YAML::Value << std::to_string(spec.integrator.max_steps);
   out << YAML::EndMap;
+  // The channel section only when the model is not the paper's or a delay or channel count is
+  // set (older outputs keep their text and scenario hash).
+  const channel::ChannelModel& c = spec.channel;
+  if (!c.IsPaperChannel() || spec.channel_delay != 0 || spec.channels > 0) {
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
+    if (spec.channel_delay != 0) out << YAML::Key << "delay" << YAML::Value << std::to_string(spec.channel_delay);
+    if (spec.channels > 0) out << YAML::Key << "channels" << YAML::Value << std::to_string(spec.channels);
+  }
+  if (!c.IsPaperChannel()) {
+    auto list = [&](const char* key, const std::vector<double>& v) {
+      out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (double x : v) out << FormatNumber(x);
+      out << YAML::EndSeq;
+    };
+    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "fading" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "model" << YAML::Value << channel::ToString(c.fading);
+    if (!c.correlation.empty()) list("correlation", c.correlation);
+    EmitNumber(out, "shadowing_db", c.shadowing_db);
+    if (!c.distance.empty()) list("distance", c.distance);
+    EmitNumber(out, "path_loss_exponent", c.path_loss_exponent);
+    out << YAML::EndMap;
+    out << YAML::Key << "success" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "model" << YAML::Value << channel::ToString(c.success);
+    if (c.success == channel::SuccessModel::kSinrThreshold) {
+      EmitNumber(out, "threshold", c.threshold);
+      EmitNumber(out, "noise", c.noise);
+    }
+    if (c.success == channel::SuccessModel::kExpression)
+      out << YAML::Key << "expression" << YAML::Value << YAML::DoubleQuoted << c.expression;
+    out << YAML::EndMap;
+    if (c.interference.size() != 0) {
+      out << YAML::Key << "interference" << YAML::Value << YAML::BeginMap << YAML::Key << "gains" << YAML::Value;
+      EmitMatrix(out, c.interference);
+      out << YAML::EndMap;
+    }
+  }
+  if (!c.IsPaperChannel() || spec.channel_delay != 0 || spec.channels > 0) out << YAML::EndMap;
   out << YAML::EndMap;
   WCS_CHECK(out.good(), "YAML emitter failed: " << out.GetLastError());
   return std::string(out.c_str()) + "\n";

@@ -134,6 +134,13 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   WCS_REQUIRE(!system.layout().scheduled(),
               where << ": channel.channels: expected every plant to transmit (absent or " << system.m()
                     << ", wcs dp has no scheduling), got " << spec.channels);
+  const channel::ChannelModel& ch = spec.channel;
+  WCS_REQUIRE(ch.IsPaperChannel(),
+              where << ": channel: expected the paper's channel (wcs dp handles i.i.d. exponential fading with the "
+                       "exponential success law only), got fading "
+                    << channel::ToString(ch.fading) << (ch.shadowing_db > 0 ? " with shadowing" : "")
+                    << (ch.distance.empty() ? "" : " with path loss") << ", success " << channel::ToString(ch.success)
+                    << (ch.interference.size() != 0 ? " with interference" : ""));
   std::vector<policy::DpPlant> out;
   for (int i = 0; i < system.m(); ++i) {
     const PlantModel& pm = system.plants()[i];

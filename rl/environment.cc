@@ -31,7 +31,10 @@ channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
   spec.Validate();
   std::vector<double> rates;
   for (const PlantSpec& ps : spec.plants) rates.push_back(ps.fading_rate);
-  return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
+  if (spec.channel.IsPaperChannel())
+    return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
+  return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance,
+                          spec.channel, spec.p_max);
 }
 
 }  // namespace
@@ -127,8 +130,10 @@ Environment::Environment(const System& system, int capacity)
   const bool delay = sys_.spec().channel_delay > 0;
   pending_cmd_.setZero(delay ? nu : 0, delay ? capacity : 0);
   pending_ok_.setZero(delay ? m : 0, delay ? capacity : 0);
-  // The options of the control side take the general path.
-  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear && limited_per_step_ == 0 && !kalman && !delay;
+  // The options of the control side take the general path, and so do success laws other than
+  // the paper's (the fast all-scalar path inlines 1 - exp(-h p)).
+  scalar_discrete_ = sys_.spec().dynamics != Dynamics::kNonlinear && limited_per_step_ == 0 && !kalman && !delay &&
+                     sys_.channel().model().success == channel::SuccessModel::kExponential;
   for (const PlantModel& pm : sys_.plants()) {
     scalar_discrete_ = scalar_discrete_ && pm.n == 1 && pm.q == 1;
     if (pm.n != 1 || pm.q != 1) continue;
@@ -187,6 +192,7 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   const int nx = sys_.state_dim();
   Vector z(nx);
   keys_.Reset(seed, first_, n);
+  sys_.channel().StartEpisodes(keys_, n);
   for (int e = 0; e < n; ++e) key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, first_ + e);
   for (int e = 0; e < n; ++e) {
     RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
@@ -290,7 +296,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
   const Matrix& packet_draw = PacketAndNoiseDraws();
   // With channel.delay = 1 the plants apply the packet sent at the previous step (if it arrived):
   // `arrived` and `sent` are the packet in flight; this step's packet goes in flight below.
-  channel::Channel::PacketOutcomes(h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
+  sys_.channel().Outcomes(keys_, h_.leftCols(n_), p, packet_draw.leftCols(n_), success_.leftCols(n_));
   const bool delay = spec.channel_delay > 0;
   const Matrix& arrived = delay ? pending_ok_ : success_;
   const Matrix& sent = delay ? pending_cmd_ : u_cmd_;

@@ -62,6 +62,16 @@ void RequireEveryPlantMayTransmit(const System& s, const char* policy) {
                           << "; use round-robin, largest-x-first or max-weight");
 }
 
+// The water-filling baselines maximise sum_i D_i (1 - exp(-h_i p_i)): the exponential success
+// law's expected cost reduction given h (any fading process, path loss or shadowing: h is
+// observed). Other success laws are refused (docs/channel-models.md).
+void RequireExponentialLaw(const System& s, const char* policy) {
+  const channel::SuccessModel law = s.channel().model().success;
+  WCS_REQUIRE_AT("policy", law == channel::SuccessModel::kExponential,
+                 policy << " water-fills for the exponential success law 1 - exp(-h p), got channel.success.model "
+                        << channel::ToString(law) << "; use equal, control-aware or a learned policy");
+}
+
 void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("equal", "p_max / m to every plant", [](const System& s) {
     RequireEveryPlantMayTransmit(s, "equal");
@@ -75,6 +85,7 @@ void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("myopic-optimal", "model-based water-filling of the one-step expected cost reduction",
              [](const System& s) {
                RequireEveryPlantMayTransmit(s, "myopic-optimal");
+               RequireExponentialLaw(s, "myopic-optimal");
                return std::make_unique<policy::MyopicOptimalPolicy>(MakeMyopicGain(s));
              });
   r.Register("round-robin", "channel.channels plants in turn, p_max / N each (all plants equally without channels)",
@@ -82,7 +93,10 @@ void RegisterBuiltins(PolicyRegistry& r) {
   r.Register("largest-x-first", "the N plants farthest from equilibrium, power split as control-aware among them",
              [](const System& s) { return std::make_unique<policy::LargestFirstPolicy>(s.layout()); });
   r.Register("max-weight", "the N plants of the largest h D (myopic gain), water-filling among them",
-             [](const System& s) { return std::make_unique<policy::MaxWeightPolicy>(MakeMyopicGain(s)); });
+             [](const System& s) {
+               RequireExponentialLaw(s, "max-weight");
+               return std::make_unique<policy::MaxWeightPolicy>(MakeMyopicGain(s));
+             });
   r.RegisterWithArgument("fixed", "the constant powers P1/P2/... (one per plant, sum at most p_max)",
                          [](const System& s, const std::string& arg) {
                            return std::make_unique<policy::FixedPolicy>(ParseFixedPowers(s, arg));

@@ -1,5 +1,7 @@
 #include "wcs/rl/scenario.h"
 
+#include "wcs/channel/channel.h"
+
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -150,6 +152,11 @@ void ScenarioSpec::Validate() const {
                  "expected 0 or 1 (sample periods), got " << channel_delay);
   WCS_REQUIRE_AT("channel.channels", channels >= 0 && channels <= static_cast<int>(plants.size()),
                  "expected an integer in [1, " << plants.size() << "] (at most the number of plants), got " << channels);
+  // Scheduled plants transmit on orthogonal channels: nobody shares one, so nobody interferes.
+  WCS_REQUIRE_AT("channel.interference", channels == 0 || channels == static_cast<int>(plants.size()) ||
+                                             channel.interference.size() == 0,
+                 "expected no interference gains with channel.channels = " << channels << " < m = " << plants.size()
+                     << " (scheduled plants transmit on orthogonal channels), got a gain matrix");
   WCS_REQUIRE_AT("discount", discount > 0 && discount <= 1, "expected a number in (0, 1], got " << Num(discount));
   WCS_REQUIRE_AT("train.episodes", train_episodes > 0, "expected an integer >= 1, got " << train_episodes);
   WCS_REQUIRE_AT("train.horizon", train_horizon > 0, "expected an integer >= 1, got " << train_horizon);
@@ -159,6 +166,11 @@ void ScenarioSpec::Validate() const {
     integrator.Validate();
   } catch (const InputError& e) {
     throw e.Under("integrator");
+  }
+  {  // the channel model's own rules (wcs/channel/channel.h)
+    std::vector<double> rates;
+    for (const PlantSpec& ps : plants) rates.push_back(ps.fading_rate);
+    channel::Channel(std::move(rates), observation_state_variance, observation_fading_variance, channel, p_max);
   }
 }
 
