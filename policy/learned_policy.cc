@@ -12,7 +12,21 @@ const char* ToString(InputFeatures f) {
 }
 
 const char* ToString(Architecture a) {
-  return a == Architecture::kCentral ? "central" : "per-plant";
+  switch (a) {
+    case Architecture::kCentral: return "central";
+    case Architecture::kPerPlant: return "per-plant";
+    case Architecture::kDeepSet: return "deep-set";
+  }
+  return "?";
+}
+
+bool ParseArchitecture(const std::string& name, Architecture* a) {
+  for (Architecture c : {Architecture::kCentral, Architecture::kPerPlant, Architecture::kDeepSet})
+    if (name == ToString(c)) {
+      *a = c;
+      return true;
+    }
+  return false;
 }
 
 const char* ToString(MlpPrecision p) { return p == MlpPrecision::kFloat32 ? "float32" : "float64"; }
@@ -25,7 +39,7 @@ void LearnedPolicyConfig::Validate() const {
     WCS_REQUIRE(h > 0 && h <= kMaxLayerWidth, "policy.hidden: layer sizes must be in [1, " << kMaxLayerWidth << "], got " << h);
   WCS_REQUIRE(embedding_dim >= 0 && embedding_dim <= 64, "policy.embedding_dim must be in [0, 64], got " << embedding_dim);
   WCS_REQUIRE(!(architecture == Architecture::kPerPlant && unused_power_logit),
-              "policy.unused_power_logit is only available with the central architecture");
+              "policy.unused_power_logit is only available with the central and deep-set architectures");
 }
 
 namespace {
@@ -46,14 +60,20 @@ int PlantDim(const SystemLayout& layout) {
   return d;
 }
 
+// Features per plant of the per-plant and deep-set architectures: the state entries, the global
+// log-scale (scale-invariant features) and h.
+int PerPlantFeatures(const SystemLayout& layout, const LearnedPolicyConfig& c) {
+  return PlantDim(layout) + 1 + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+}
+
 std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
   const int m = layout.m();
   if (c.architecture == Architecture::kCentral) {
     const int f = layout.state_dim + m + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
     return Mlp::LayerSizes(f, k, c.hidden);
   }
-  const int d = PlantDim(layout);
-  const int f = d + 1 + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+  const int f = PerPlantFeatures(layout, c);
+  if (c.architecture == Architecture::kDeepSet) return {1, 1};  // placeholder; DeepSetNetwork holds the networks
   return Mlp::LayerSizes(f + c.embedding_dim, 1, c.hidden);
 }
 
@@ -61,7 +81,10 @@ std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyCon
 std::vector<int> CheckedNetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
   const std::vector<int> sizes = NetworkSizes(layout, c, k);
   long long n = c.architecture == Architecture::kPerPlant ? static_cast<long long>(layout.m()) * c.embedding_dim : 0;
-  for (std::size_t l = 1; l < sizes.size(); ++l) n += static_cast<long long>(sizes[l]) * (sizes[l - 1] + 1);
+  if (c.architecture == Architecture::kDeepSet)
+    n = DeepSetNetwork::NumParams(PerPlantFeatures(layout, c), c.hidden, c.unused_power_logit);
+  else
+    for (std::size_t l = 1; l < sizes.size(); ++l) n += static_cast<long long>(sizes[l]) * (sizes[l - 1] + 1);
   if (n > kMaxPolicyParams) {
     std::string list;
     for (std::size_t l = 0; l < sizes.size() && l < 6; ++l) list += (l ? ", " : "") + std::to_string(sizes[l]);
@@ -83,9 +106,19 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
       state_dim_(layout.state_dim),
       plant_dim_(PlantDim(layout)),
       p_max_(layout.p_max),
-      mlp_((config_.architecture == Architecture::kPerPlant && PlantDim(layout) <= 0)
-               ? throw InputError("policy.architecture per-plant needs every plant to have the same state dimension")
+      mlp_((config_.architecture != Architecture::kCentral && PlantDim(layout) <= 0)
+               ? throw InputError(std::string("policy.architecture ") + ToString(config_.architecture) +
+                                  " needs every plant to have the same state dimension")
                : CheckedNetworkSizes(layout, config_, head_.k())) {
+  if (config_.architecture == Architecture::kDeepSet) {
+    const int feat = PerPlantFeatures(layout, config_);
+    deep_set_.emplace(feat, config_.hidden, config_.unused_power_logit);
+    deep_set_->set_precision(config_.precision);
+    offset_ = Vector::Zero(feat);
+    scale_ = Vector::Ones(feat);
+    theta_ = Vector::Zero(deep_set_->num_params());
+    return;
+  }
   const int feat = config_.architecture == Architecture::kCentral
                        ? mlp_.input_dim()
                        : mlp_.input_dim() - config_.embedding_dim;
@@ -102,9 +135,17 @@ void LearnedPolicy::set_params(const Eigen::Ref<const Vector>& theta) {
   SyncNetwork();
 }
 
-void LearnedPolicy::SyncNetwork() { mlp_.set_params(theta_.head(mlp_.num_params())); }
+void LearnedPolicy::SyncNetwork() {
+  if (deep_set_) deep_set_->set_params(theta_);
+  else mlp_.set_params(theta_.head(mlp_.num_params()));
+}
 
 void LearnedPolicy::Initialize(std::uint64_t seed) {
+  if (deep_set_) {
+    deep_set_->Initialize(seed);
+    theta_ = deep_set_->params();
+    return;
+  }
   MlpInit init;
   init.seed = seed;
   init.last_layer_scale = 0.01;
@@ -153,8 +194,10 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
     // Column e * m + i holds plant i of sample e.
     const int d = plant_dim_;
     features->resize(f, N * m_);
+    // Deep set: the RMS state ||x|| / sqrt(m), which does not grow with m.
+    const double per = config_.architecture == Architecture::kDeepSet ? 1.0 / std::sqrt(static_cast<double>(m_)) : 1.0;
     for (Eigen::Index e = 0; e < N; ++e) {
-      const double s = invariant ? std::max(x_obs.col(e).norm(), 1e-12) : 1.0;
+      const double s = invariant ? std::max(x_obs.col(e).norm() * per, 1e-12) : 1.0;
       const double log_s = std::log(s);
       for (int i = 0; i < m_; ++i) {
         auto col = features->col(e * m_ + i);
@@ -188,6 +231,12 @@ const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const
   Features(x_obs, h_obs, &ws->features);
   const Eigen::Index cols = ws->features.cols(), N = x_obs.cols();
   const int f = feature_dim();
+  if (deep_set_) {
+    WCS_CHECK(sink == nullptr, "Logits: the deep-set architecture takes no activation sink");
+    ws->net_in = (ws->features.colwise() - offset_).array().colwise() / scale_.array();
+    deep_set_->Forward(ws->net_in, m_, &ws->deep_set, &ws->logits);
+    return ws->logits;
+  }
   // float64 with a sink: the input goes straight to the sink's layer 0, the network reads it there.
   const bool in_sink = sink != nullptr && mlp_.precision() == MlpPrecision::kFloat64;
   double* in_data = nullptr;
@@ -224,6 +273,11 @@ void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedP
                                    const Mlp::ActivationViewsF* activations_f) const {
   WCS_CHECK(grad.size() == theta_.size(), "gradient has the wrong size");
   const Eigen::Index N = dmu.cols();
+  if (deep_set_) {
+    WCS_CHECK(activations == nullptr && activations_f == nullptr, "BackwardLogits: the deep-set architecture keeps its own activations");
+    deep_set_->Backward(dmu, m_, &ws->deep_set, grad);
+    return;
+  }
   auto backward = [&](const Eigen::Ref<const Matrix>& dy, Matrix* dx) {
     if (activations) mlp_.BackwardFrom(*activations, dy, &ws->mlp, grad.head(mlp_.num_params()), dx, true);
     else if (activations_f) mlp_.BackwardFrom(*activations_f, dy, &ws->mlp, grad.head(mlp_.num_params()), dx, true);

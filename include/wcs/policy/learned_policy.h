@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
+#include "wcs/policy/deep_set.h"
 #include "wcs/policy/gaussian_softmax.h"
 #include "wcs/policy/mlp.h"
 #include "wcs/policy/policy.h"
@@ -32,10 +35,19 @@ enum class Architecture {
   /// invariant state entries, the global log-scale, its h_obs) and a learned embedding e_i.
   /// Permutation-equivariant apart from the embeddings; needs all plants of one state dimension.
   kPerPlant,
+  /// Permutation-equivariant with parameters independent of m (policy/deep_set.h): plant i's
+  /// features [x_i / s (|x_i| / s for scalar plants), log s, h_i] with s the RMS state
+  /// ||x_obs||_2 / sqrt(m) (scale-invariant features; raw: [x_i; h_i]), phi per plant, a mean
+  /// pool, rho on [own features, pool] to plant i's logit, and optionally an unused-power logit
+  /// from the pool. Needs all plants of one state dimension; a policy trained at one m runs at
+  /// any other.
+  kDeepSet,
 };
 
 const char* ToString(InputFeatures f);
 const char* ToString(Architecture a);
+/// The architecture named by ToString ("central", "per-plant" or "deep-set"); false for any other name.
+bool ParseArchitecture(const std::string& name, Architecture* a);
 /// "float64" or "float32".
 const char* ToString(MlpPrecision p);
 
@@ -51,7 +63,7 @@ struct LearnedPolicyConfig {
   InputFeatures features = InputFeatures::kScaleInvariant;
   std::vector<int> hidden = {64, 64};
   int embedding_dim = 4;            ///< per-plant architecture only
-  bool unused_power_logit = false;  ///< central architecture only
+  bool unused_power_logit = false;  ///< central and deep-set architectures
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
@@ -67,6 +79,7 @@ struct LearnedPolicyWorkspace {
   Matrix logits;     ///< k x N
   Matrix dnet;       ///< gradient w.r.t. the network output
   Matrix dinput;     ///< gradient w.r.t. the network input (per-plant embeddings)
+  DeepSetWorkspace deep_set;  ///< deep-set architecture
 };
 
 /// theta = [network parameters; embeddings (m x embedding_dim, column-major)], one vector for the
@@ -81,7 +94,15 @@ class LearnedPolicy : public AllocationPolicy {
 
   const LearnedPolicyConfig& config() const { return config_; }
   const GaussianSoftmaxHead& head() const { return head_; }
-  const Mlp& network() const { return mlp_; }
+  /// The network of the logits (deep-set: rho, the per-plant output network; see deep_set()).
+  const Mlp& network() const { return deep_set_ ? deep_set_->rho() : mlp_; }
+  /// The deep-set network (deep-set architecture only, else null).
+  const DeepSetNetwork* deep_set() const { return deep_set_ ? &*deep_set_ : nullptr; }
+  /// True when the parameters do not depend on m (deep-set): the policy runs on any number of
+  /// plants of its state dimension (formats/policy_file.h LoadPolicy).
+  bool transfers_across_m() const { return config_.architecture == Architecture::kDeepSet; }
+  /// Per-plant state dimension (per-plant and deep-set architectures; -1 when the plants differ).
+  int plant_dim() const { return plant_dim_; }
   int m() const { return m_; }
   int state_dim() const { return state_dim_; }
   double p_max() const { return p_max_; }
@@ -109,7 +130,8 @@ class LearnedPolicy : public AllocationPolicy {
   /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits. With
   /// `sink`, the network's activations (its input included) are written there instead of to
   /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
-  /// BackwardLogits from those views; the logits are the same to the bit.
+  /// BackwardLogits from those views; the logits are the same to the bit. The deep-set
+  /// architecture takes no sink (its three networks keep their activations in ws->deep_set).
   const Matrix& Logits(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                        LearnedPolicyWorkspace* ws, Mlp::ActivationSink* sink = nullptr) const;
   /// Adds dL/dtheta to grad for dL/dmu = dmu (k x N) at the last Logits on ws, or, when
@@ -131,7 +153,8 @@ class LearnedPolicy : public AllocationPolicy {
   int state_dim_ = 0;
   int plant_dim_ = 0;  // per-plant architecture: the common state dimension
   double p_max_ = 0.0;
-  Mlp mlp_;
+  Mlp mlp_;  // deep-set: unused (a 1 x 1 placeholder); deep_set_ holds the networks
+  std::optional<DeepSetNetwork> deep_set_;
   Vector theta_;
   Vector offset_, scale_;
 };
