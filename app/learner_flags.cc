@@ -9,7 +9,7 @@ void LearnerFlags::Add(po::options_description& options, bool training_shape) {
       ("preset", po::value(&preset_)->default_value(preset_),
        "learner defaults: tuned (then the scenario's learner: section) or paper (the paper's literal settings; the section is ignored)")
       ("iterations", po::value(&iterations_), "REINFORCE iterations [default: learner.iterations]")
-      ("architecture", po::value(&architecture_), "policy network: central or per-plant [default: learner.policy.architecture]")
+      ("architecture", po::value(&architecture_), "policy network: central, per-plant or deep-set [default: learner.policy.architecture]")
       ("hidden", po::value(&hidden_), "hidden layer sizes, e.g. 64,64 [default: learner.policy.hidden]")
       ("precision", po::value(&precision_),
        "network arithmetic: float64 or float32 (parameters stay double) [default: learner.policy.precision]");
@@ -26,8 +26,9 @@ void LearnerFlags::Validate(const po::variables_map& vm) const {
   WCS_REQUIRE(!vm.count("episodes") || (episodes_ > 0 && episodes_ <= 10000000),
               "--episodes must be in [1, 1e7], got " << episodes_);
   WCS_REQUIRE(!vm.count("horizon") || (horizon_ > 0 && horizon_ <= 1000000), "--horizon must be in [1, 1e6], got " << horizon_);
-  WCS_REQUIRE(!vm.count("architecture") || architecture_ == "central" || architecture_ == "per-plant",
-              "--architecture: expected central or per-plant, got '" << architecture_ << "'");
+  policy::Architecture a;
+  WCS_REQUIRE(!vm.count("architecture") || policy::ParseArchitecture(architecture_, &a),
+              "--architecture: expected central, per-plant or deep-set, got '" << architecture_ << "'");
   if (vm.count("hidden")) ParseSizes("--hidden", hidden_);
   WCS_REQUIRE(!vm.count("precision") || precision_ == "float64" || precision_ == "float32",
               "--precision: expected float64 or float32, got '" << precision_ << "'");
@@ -46,7 +47,7 @@ rl::LearnerSpec LearnerFlags::ApplyFlags(rl::LearnerSpec s, const po::variables_
     s.horizon_is_test = false;
   }
   if (vm.count("architecture"))
-    s.policy.architecture = architecture_ == "central" ? policy::Architecture::kCentral : policy::Architecture::kPerPlant;
+    policy::ParseArchitecture(architecture_, &s.policy.architecture);
   if (vm.count("hidden")) s.policy.hidden = ParseSizes("--hidden", hidden_);
   if (vm.count("precision"))
     s.policy.precision = precision_ == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;

@@ -128,8 +128,7 @@ class LearnerReader {
     for (const Entry& e : m.entries) {
       const Src x = R_.ValueOf(m, e);
       if (e.key == "architecture") {
-        c->architecture = R_.OneOf(x, {"central", "per-plant"}) == "central" ? policy::Architecture::kCentral
-                                                                             : policy::Architecture::kPerPlant;
+        policy::ParseArchitecture(R_.OneOf(x, {"central", "per-plant", "deep-set"}), &c->architecture);
       } else if (e.key == "features") {
         c->features = R_.OneOf(x, {"raw", "scale-invariant"}) == "raw" ? policy::InputFeatures::kRaw
                                                                        : policy::InputFeatures::kScaleInvariant;

@@ -103,8 +103,8 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
                      << "); pass --allow-other-scenario to evaluate it anyway");
     policy::LearnedPolicyConfig c;
     const std::string arch = get("architecture").get<std::string>();
-    WCS_REQUIRE(arch == "central" || arch == "per-plant", path << ": architecture: expected central or per-plant, got '" << arch << "'");
-    c.architecture = arch == "central" ? policy::Architecture::kCentral : policy::Architecture::kPerPlant;
+    WCS_REQUIRE(policy::ParseArchitecture(arch, &c.architecture),
+                path << ": architecture: expected central, per-plant or deep-set, got '" << arch << "'");
     const std::string feat = get("features").get<std::string>();
     WCS_REQUIRE(feat == "raw" || feat == "scale-invariant", path << ": features: expected raw or scale-invariant, got '" << feat << "'");
     c.features = feat == "raw" ? policy::InputFeatures::kRaw : policy::InputFeatures::kScaleInvariant;
@@ -126,11 +126,22 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       c.precision = prec == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
     }
     const long long plants = integer("plants", 1, 1000000000);
-    WCS_REQUIRE(plants == system.m(), path << ": plants: the policy is for " << plants << " plants, the scenario has " << system.m());
     const long long state_dim = integer("state_dim", 1, 1000000000);
-    WCS_REQUIRE(state_dim == system.state_dim(),
-                path << ": state_dim: the policy expects " << state_dim << " state entries, the scenario has "
-                     << system.state_dim());
+    if (c.architecture == policy::Architecture::kDeepSet) {
+      // Parameters independent of m: any number of plants of the trained per-plant state dimension.
+      const long long d = state_dim / plants;
+      const policy::SystemLayout& layout = system.layout();
+      bool fits = state_dim % plants == 0;
+      for (const auto& p : layout.plants) fits = fits && p.dim == d;
+      WCS_REQUIRE(fits, path << ": state_dim: the deep-set policy expects plants of state dimension " << d
+                             << " (" << state_dim << " entries over " << plants << " plants), the scenario's plants differ");
+    } else {
+      WCS_REQUIRE(plants == system.m(), path << ": plants: the policy is for " << plants << " plants, the scenario has "
+                                             << system.m() << " (only a deep-set policy runs on another number of plants)");
+      WCS_REQUIRE(state_dim == system.state_dim(),
+                  path << ": state_dim: the policy expects " << state_dim << " state entries, the scenario has "
+                       << system.state_dim());
+    }
     std::unique_ptr<policy::LearnedPolicy> pol;
     try {  // its sizes are checked (caps of docs/reliability.md) before anything is allocated
       pol = std::make_unique<policy::LearnedPolicy>(system.layout(), c);

@@ -79,8 +79,12 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   // returns/baselines and every layer's activations (per network column); checked before any of
   // it is allocated.
   double per_step = policy.k() + 3.0;
-  const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
-  for (int size : policy.network().layer_sizes()) per_step += per * size;
+  if (policy.deep_set()) {
+    per_step += policy.k() + policy.state_dim() + policy.m();  // mu and the observation, re-run in the gradient phase
+  } else {
+    const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
+    for (int size : policy.network().layer_sizes()) per_step += per * size;
+  }
   RequireMemory(8.0 * N_ * T_ * per_step, "training",
                 std::to_string(N_) + " episodes x " + std::to_string(T_) + " steps x " +
                     std::to_string(static_cast<long long>(per_step)) + " stored values per step of 8 bytes",
@@ -253,14 +257,22 @@ IterationStats Trainer::Iterate(int it) {
     const std::vector<int>& sizes = policy_.network().layer_sizes();
     const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
     const bool single = policy_.network().precision() == policy::MlpPrecision::kFloat32;
-    act_.resize(sizes.size());
-    act_f_.resize(single ? sizes.size() : 0);
-    for (std::size_t l = 0; l < sizes.size(); ++l) {
-      if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
-      if (single) act_f_[l].resize(sizes[l], cols * per);
+    if (policy_.deep_set()) {
+      // Deep set: the logits and the observations; the gradient phase runs the forward pass again.
+      act_.assign(1, Matrix(k, cols));
+      X_.resize(sys_.state_dim(), cols);
+      H_.resize(m, cols);
+    } else {
+      act_.resize(sizes.size());
+      act_f_.resize(single ? sizes.size() : 0);
+      for (std::size_t l = 0; l < sizes.size(); ++l) {
+        if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
+        if (single) act_f_[l].resize(sizes[l], cols * per);
+      }
     }
   }
-  const Eigen::Index per = k / policy_.network().output_dim();
+  const bool deep_set = policy_.deep_set() != nullptr;
+  const Eigen::Index per = deep_set ? 1 : k / policy_.network().output_dim();
   Matrix &Z = Z_, &R = R_, &L = L_;
   std::vector<unsigned char> diverged(N, 0);
   ForChunks(N, o_.threads, [&](int c, int first, int n) {
@@ -285,7 +297,12 @@ IterationStats Trainer::Iterate(int it) {
         else sink.d.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
       }
       for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
-      const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
+      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), env.h_obs(), &ws) : policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
+      if (deep_set) {
+        act_[0].middleCols(col, n) = mu;
+        X_.middleCols(col, n) = env.x_obs();
+        H_.middleCols(col, n) = env.h_obs();
+      }
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
@@ -376,7 +393,10 @@ IterationStats Trainer::Iterate(int it) {
     policy::LearnedPolicyWorkspace& ws = gradient_ws_[c];
     policy::Mlp::ActivationViews acts;
     policy::Mlp::ActivationViewsF acts_f;
-    if (act_f_.empty()) {
+    if (deep_set) {
+      // The forward pass again, for this block's activations (the stored mu is used below).
+      policy_.Logits(X_.middleCols(col, len), H_.middleCols(col, len), &ws);
+    } else if (act_f_.empty()) {
       for (const Matrix& layer : act_) acts.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
     } else {
       for (const Eigen::MatrixXf& layer : act_f_)

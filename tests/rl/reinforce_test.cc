@@ -115,5 +115,56 @@ TEST(Trainer, LearnsToBeatTheNearEqualSplitItStartsFrom) {
   EXPECT_GT(mean, 5.0 * se);
 }
 
+policy::LearnedPolicyConfig DeepSetNet() {
+  policy::LearnedPolicyConfig c;
+  c.architecture = policy::Architecture::kDeepSet;
+  c.hidden = {16, 16};
+  c.unused_power_logit = true;
+  return c;
+}
+
+// The deep-set path (no stored activations: the gradient phase runs the forward pass again) is as
+// deterministic as the others.
+TEST(Trainer, GivesBitwiseIdenticalDeepSetParametersForOneAndTwoThreads) {
+  const System sys(SmallScenario());
+  policy::LearnedPolicy a(sys.layout(), DeepSetNet()), b(sys.layout(), DeepSetNet());
+  a.Initialize(1);
+  b.Initialize(1);
+  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  oa.iterations = ob.iterations = 4;
+  oa.pretrain_iterations = ob.pretrain_iterations = 10;
+  const auto ha = Trainer(sys, a, oa).Run();
+  const auto hb = Trainer(sys, b, ob).Run();
+  ASSERT_EQ(a.params().size(), b.params().size());
+  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
+  for (std::size_t i = 0; i < ha.size(); ++i) {
+    EXPECT_EQ(ha[i].mean_cost, hb[i].mean_cost);
+    EXPECT_EQ(ha[i].grad_norm, hb[i].grad_norm);
+    EXPECT_GT(ha[i].grad_norm, 0.0);
+  }
+}
+
+TEST(Trainer, TrainsADeepSetPolicyToBeatTheNearEqualSplitItStartsFrom) {
+  const System sys(SmallScenario());
+  policy::LearnedPolicy pol(sys.layout(), DeepSetNet());
+  pol.Initialize(2);
+  Trainer trainer(sys, pol, SmallOptions(2));
+  trainer.Prepare();
+  SimulationOptions so;
+  so.episodes = 2000;
+  so.horizon = 20;
+  so.seed = 77;
+  so.threads = 2;
+  const SimulationResult before = Simulate(sys, pol, so);
+  for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
+  const SimulationResult after = Simulate(sys, pol, so);
+  const Vector d = before.cost - after.cost;
+  const double mean = d.mean();
+  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
+  std::printf("[ measure  ] deep set: mean test cost before %.1f, after %.1f (paired SE %.1f)\n", before.cost.mean(),
+              after.cost.mean(), se);
+  EXPECT_GT(mean, 5.0 * se);
+}
+
 }  // namespace
 }  // namespace wcs::rl

@@ -133,6 +133,8 @@ class Trainer {
   // output (double, for the Gaussian head).
   std::vector<Matrix> act_;
   std::vector<Eigen::MatrixXf> act_f_;
+  // Deep-set policies: the observations of the stored batch (act_ then holds only the logits).
+  Matrix X_, H_;
 };
 
 }  // namespace wcs::rl
