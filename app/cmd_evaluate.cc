@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "app/cli_util.h"
 #include "app/commands.h"
 #include "app/progress.h"
@@ -124,13 +126,35 @@ int RunEvaluate(const Args& args) {
     studies::WriteRunReport(out->path(), system, ev, info, vm.count("no-figures") == 0, trajectories);
     out->Commit();
   }
-  if (vm.count("json")) {
+  // A policy trained under an average-power constraint: the constraint's satisfaction, the mean
+  // power per step over the test episodes (finite ones) with its 95% interval, for every policy.
+  const double p_avg = learned ? policy_info.average_power : 0.0;
+  if (vm.count("json") && p_avg > 0) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(formats::EvaluationJson(ev, "control-aware"));
+    nlohmann::ordered_json power = nlohmann::ordered_json::array();
+    for (const rl::PolicyEvaluation& pe : ev.policies) {
+      const rl::CostSummary s = rl::Summarise(pe.result.power, pe.result.diverged);
+      power.push_back({{"policy", pe.name}, {"mean", s.mean}, {"std_error", s.std_error},
+                       {"ci95", {s.mean - 1.96 * s.std_error, s.mean + 1.96 * s.std_error}}});
+    }
+    j["average_power"] = {{"constraint", p_avg}, {"policies", power}};
+    std::cout << j.dump(1) << "\n";
+  } else if (vm.count("json")) {
     std::cout << formats::EvaluationJson(ev, "control-aware") << "\n";
   } else {
     std::printf("scenario %s: %d test episodes x %d steps, seed %llu, common random numbers\n", system.spec().name.c_str(),
                 so.episodes, so.horizon, static_cast<unsigned long long>(so.seed));
     std::cout << formats::EvaluationTable(ev, "control-aware");
     if (vm.count("per-plant")) std::cout << "per plant:\n" << formats::PlantBreakdownTable(ev);
+    if (p_avg > 0) {
+      std::printf("average power per step (constraint %s, from %s), mean and 95%% interval over the test episodes:\n",
+                  formats::FormatDouble(p_avg).c_str(), policy_file.c_str());
+      for (const rl::PolicyEvaluation& pe : ev.policies) {
+        const rl::CostSummary s = rl::Summarise(pe.result.power, pe.result.diverged);
+        std::printf("  %-16s %.4f [%.4f, %.4f]\n", pe.name.c_str(), s.mean, s.mean - 1.96 * s.std_error,
+                    s.mean + 1.96 * s.std_error);
+      }
+    }
   }
   return 0;
 }

@@ -69,11 +69,21 @@ void WriteCheckpoint(const std::string& dir, const TrainCheckpoint& c) {
                  {"normalisation_scale", VectorJson(c.norm_scale)}};
   j["adam"] = {{"steps", c.adam_steps}, {"m", VectorJson(c.adam_m)}, {"v", VectorJson(c.adam_v)}};
   json rows = json::array();
-  for (const rl::IterationStats& s : c.history)
-    rows.push_back({s.iteration, Num(s.mean_cost), Num(s.std_cost), Num(s.grad_norm), Num(s.exploration_std),
-                    Num(s.learning_rate), s.diverged, s.skipped, Num(s.seconds)});
+  for (const rl::IterationStats& s : c.history) {
+    json row = {s.iteration, Num(s.mean_cost), Num(s.std_cost), Num(s.grad_norm), Num(s.exploration_std),
+                Num(s.learning_rate), s.diverged, s.skipped, Num(s.seconds)};
+    if (c.constrained) {
+      row.push_back(Num(s.mean_power));
+      row.push_back(Num(s.dual));
+    }
+    rows.push_back(row);
+  }
   j["history_columns"] = {"iteration", "mean_cost", "std_cost", "grad_norm", "exploration_std", "learning_rate",
                           "diverged", "skipped", "seconds"};
+  if (c.constrained) {
+    j["history_columns"].push_back("mean_power");
+    j["history_columns"].push_back("dual");
+  }
   j["history"] = rows;
   WriteFileAtomic(CheckpointPath(dir), j.dump() + "\n");
 }
@@ -128,6 +138,9 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
     c.adam_steps = static_cast<long>(counter(adam.at("steps"), "adam.steps", 0, std::numeric_limits<long>::max()));
     c.adam_m = JsonVector(adam.at("m"));
     c.adam_v = JsonVector(adam.at("v"));
+    if (j.contains("history_columns") && j.at("history_columns").is_array())
+      c.constrained = j.at("history_columns").size() == 11;
+    const std::size_t columns = c.constrained ? 11 : 9;
     const json& rows = get("history");
     key = "history";
     WCS_REQUIRE(rows.is_array() && static_cast<int>(rows.size()) == c.next_iteration,
@@ -135,7 +148,7 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
                      << (rows.is_array() ? rows.size() : 0));
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const json& r = rows[i];
-      WCS_REQUIRE(r.is_array() && r.size() == 9, path << ": history[" << i << "]: expected 9 columns");
+      WCS_REQUIRE(r.is_array() && r.size() == columns, path << ": history[" << i << "]: expected " << columns << " columns");
       rl::IterationStats s;
       const std::string row = "history[" + std::to_string(i) + "]";
       s.iteration = static_cast<int>(counter(r[0], row + ".iteration", 0, kIntMax));
@@ -147,6 +160,10 @@ TrainCheckpoint ReadCheckpoint(const std::string& dir) {
       s.diverged = static_cast<int>(counter(r[6], row + ".diverged", 0, kIntMax));
       s.skipped = static_cast<int>(counter(r[7], row + ".skipped", 0, 1));
       s.seconds = ToDouble(r[8]);
+      if (c.constrained) {
+        s.mean_power = ToDouble(r[9]);
+        s.dual = ToDouble(r[10]);
+      }
       WCS_REQUIRE(s.iteration == static_cast<int>(i), path << ": history[" << i << "]: iteration " << s.iteration << " out of order");
       c.history.push_back(s);
     }

@@ -1,6 +1,7 @@
 #include "wcs/formats/learner_section.h"
 
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -24,14 +25,15 @@ namespace {
 // the scenario file.
 class LearnerReader {
  public:
-  explicit LearnerReader(const YamlReader& reader) : R_(reader) {}
+  LearnerReader(const YamlReader& reader, double p_max) : R_(reader), p_max_(p_max) {}
 
   void Parse(const Src& root, LearnerSpec* s) const {
     static const std::vector<std::string> keys = {
         "iterations", "episodes", "horizon", "exploration_std", "learning_rate", "initial_scale", "returns",
         "state_scale_baseline", "normalise_advantages", "discount_weighting", "grad_clip", "pretrain_iterations",
-        "pretrain_learning_rate", "policy"};
+        "pretrain_learning_rate", "policy", "constraint"};
     if (!root.node.IsMap()) R_.Fail(root, "expected a map of learner options, got " + Describe(root.node));
+    std::optional<Src> constraint;  // the average_power value, if the section sets one
     const YamlReader::MapView m = R_.ReadMap(root, &keys);
     for (const Entry& e : m.entries) {
       const Src v = R_.ValueOf(m, e);
@@ -62,8 +64,14 @@ class LearnerReader {
       else if (key == "grad_clip") s->train.grad_clip = R_.Number(v);
       else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v, 10000000);
       else if (key == "pretrain_learning_rate") s->train.pretrain_learning_rate = R_.Number(v);
+      else if (key == "constraint") constraint = ParseConstraint(v, &s->train);
       else ParsePolicy(v, &s->policy);  // "policy": ReadMap allowed no other key
     }
+    // Spending less than p_max takes the unused-power logit.
+    if (constraint && s->train.average_power < p_max_ && !s->policy.unused_power_logit)
+      R_.Fail(*constraint, "expected >= power_budget " + FormatDouble(p_max_) +
+                               " unless learner.policy.unused_power_logit is true (the policy spends all of p_max otherwise), got " +
+                               FormatDouble(s->train.average_power));
     try {
       s->train.Validate();
       s->policy.Validate();
@@ -83,7 +91,8 @@ class LearnerReader {
         {"learner.grad_clip", "grad_clip"}, {"learner.initial_scale", "initial_scale"},
         {"learner.pretrain_iterations", "pretrain_iterations"}, {"learner.pretrain_learning_rate", "pretrain_learning_rate"},
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
-        {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.architecture", "policy.architecture"}};
+        {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.architecture", "policy.architecture"},
+        {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
       if (message.find(said) == std::string::npos) continue;
       const std::string k = key;
@@ -121,6 +130,22 @@ class LearnerReader {
     return {R_.Number(a), R_.Number(b)};
   }
 
+  // constraint: {average_power: P_avg, dual_step: eta}; both keys required. Returns the source of
+  // average_power.
+  Src ParseConstraint(const Src& v, rl::TrainOptions* t) const {
+    static const std::vector<std::string> keys = {"average_power", "dual_step"};
+    const YamlReader::MapView m = R_.ReadMap(v, &keys);
+    const Entry* a = m.Find("average_power");
+    const Entry* d = m.Find("dual_step");
+    if (!a || !d) R_.Fail(v, std::string("expected {average_power: P_avg, dual_step: eta}, got no ") + (a ? "dual_step" : "average_power"));
+    const Src av = R_.ValueOf(m, *a), dv = R_.ValueOf(m, *d);
+    t->average_power = R_.Number(av);
+    t->dual_step = R_.Number(dv);
+    if (!(t->average_power > 0)) R_.Fail(av, "expected a number > 0, got " + FormatDouble(t->average_power));
+    if (!(t->dual_step > 0)) R_.Fail(dv, "expected a number > 0, got " + FormatDouble(t->dual_step));
+    return av;
+  }
+
   void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
     static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
                                                   "unused_power_logit", "precision"};
@@ -150,6 +175,7 @@ class LearnerReader {
   }
 
   const YamlReader& R_;
+  double p_max_;
 };
 
 }  // namespace
@@ -163,7 +189,7 @@ LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base
     if (!it->first.IsScalar() || it->first.Scalar() != "learner") continue;
     LearnerSpec parsed = s;
     // Errors about the value name the key's line (a block map starts on a later line).
-    LearnerReader(reader).Parse(Src{it->second, "learner", reader.Line(it->first, 0)}, &parsed);
+    LearnerReader(reader, scenario.spec.p_max).Parse(Src{it->second, "learner", reader.Line(it->first, 0)}, &parsed);
     if (apply) s = parsed;
   }
   return s;
@@ -195,6 +221,10 @@ std::string LearnerYaml(const LearnerSpec& s) {
      << "    embedding_dim: " << s.policy.embedding_dim << "\n"
      << "    unused_power_logit: " << (s.policy.unused_power_logit ? "true" : "false") << "\n"
      << "    precision: " << policy::ToString(s.policy.precision) << "\n";
+  if (t.average_power > 0)  // only when set: the section of a run without it is as before
+    os << "  constraint:\n"
+       << "    average_power: " << FormatDouble(t.average_power) << "\n"
+       << "    dual_step: " << FormatDouble(t.dual_step) << "\n";
   return os.str();
 }
 

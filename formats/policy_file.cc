@@ -54,6 +54,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["scenario_hash"] = info.scenario_hash;
   j["seed"] = info.seed;
   j["iterations"] = info.iterations;
+  if (info.average_power > 0) j["average_power"] = info.average_power;
   j["architecture"] = policy::ToString(c.architecture);
   j["features"] = policy::ToString(c.features);
   j["hidden"] = c.hidden;
@@ -171,6 +172,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       info->scenario_hash = hash;
       info->seed = get("seed").get<std::uint64_t>();
       info->iterations = static_cast<int>(integer("iterations", 0, std::numeric_limits<int>::max()));
+      if (j.contains("average_power")) {
+        const json& a = get("average_power");
+        WCS_REQUIRE(a.is_number() && a.get<double>() > 0, path << ": average_power: expected a number > 0, got " << OneLineJson(a));
+        info->average_power = a.get<double>();
+      }
     }
     return pol;
   } catch (const json::exception& e) {

@@ -61,8 +61,17 @@ void TrainOptions::Validate() const {
   WCS_REQUIRE(grad_clip >= 0, "learner.grad_clip must be >= 0, got " << grad_clip);
   WCS_REQUIRE(initial_scale_min > 0 && initial_scale_max >= initial_scale_min,
               "learner.initial_scale: expected 0 < min <= max, got [" << initial_scale_min << ", " << initial_scale_max << "]");
+  WCS_REQUIRE(std::isfinite(average_power) && average_power >= 0,
+              "learner.constraint.average_power: expected a number >= 0, got " << average_power);
+  WCS_REQUIRE(std::isfinite(dual_step) && dual_step >= 0 && (average_power == 0 || dual_step > 0),
+              "learner.constraint.dual_step: expected a number > 0 with an average power, got " << dual_step);
   WCS_REQUIRE(pretrain_iterations >= 0, "learner.pretrain_iterations must be >= 0, got " << pretrain_iterations);
   WCS_REQUIRE(pretrain_learning_rate > 0, "learner.pretrain_learning_rate must be > 0");
+}
+
+double Trainer::DualUpdate(double lambda, double step, double measured, double target) {
+  if (!std::isfinite(measured)) return lambda;
+  return std::max(0.0, lambda + step * (measured - target));
 }
 
 std::uint64_t Trainer::TrainingSeed(std::uint64_t seed) {
@@ -254,6 +263,7 @@ IterationStats Trainer::Iterate(int it) {
     R_.resize(N, T);  // stage cost r_{t+1}
     L_.resize(N, T);  // log ||x_obs,t||^2
     A_.resize(N, T);  // advantages
+    if (o_.average_power > 0) Pw_.resize(N, T);  // sum_i p_i per step
     const std::vector<int>& sizes = policy_.network().layer_sizes();
     const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
     const bool single = policy_.network().precision() == policy::MlpPrecision::kFloat32;
@@ -308,6 +318,7 @@ IterationStats Trainer::Iterate(int it) {
         if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
       }
       head.Power(a, p);
+      if (o_.average_power > 0) Pw_.block(first, t, n, 1) = p.colwise().sum().transpose();
       for (int e = 0; e < n; ++e) {
         const double s2 = env.x_obs().col(e).squaredNorm();
         L(first + e, t) = std::log(std::max(s2, 1e-300));
@@ -341,15 +352,29 @@ IterationStats Trainer::Iterate(int it) {
     st.mean_cost = st.std_cost = std::numeric_limits<double>::infinity();
   }
 
+  // Average-power constraint: the batch's mean power per step, and the dual variable of this
+  // iteration's Lagrangian.
+  const bool constrained = o_.average_power > 0;
+  if (constrained) {
+    st.dual = dual_;
+    double sum = 0.0;
+    for (int e = 0; e < N; ++e)
+      if (!diverged[e]) sum += Pw_.row(e).sum();
+    st.mean_power = N > st.diverged ? sum / (static_cast<double>(N - st.diverged) * T)
+                                    : std::numeric_limits<double>::quiet_NaN();
+  }
+
   // Returns-to-go G_t = sum_{j>=t} gamma^{j-t} c_{j+1}, minus the state-scale baseline, then the
-  // per-step batch mean and (optionally) normalisation. Diverged episodes get zero weight.
+  // per-step batch mean and (optionally) normalisation. Diverged episodes get zero weight. With a
+  // constraint, c_{j+1} is the Lagrangian signal c + lambda (sum_i p_i,j - average_power).
   Matrix& A = A_;
   A.setZero();
   for (int e = 0; e < N; ++e) {
     if (diverged[e]) continue;
     double g = 0.0, b = 0.0;
     for (int t = T - 1; t >= 0; --t) {
-      const double c = o_.returns == ReturnKind::kLogCost ? std::log(std::max(R(e, t), 1e-300)) : R(e, t);
+      double c = o_.returns == ReturnKind::kLogCost ? std::log(std::max(R(e, t), 1e-300)) : R(e, t);
+      if (constrained) c += dual_ * (Pw_(e, t) - o_.average_power);
       g = c + gamma * g;
       b = L(e, t) + gamma * b;
       A(e, t) = g - ((o_.returns == ReturnKind::kLogCost && o_.state_scale_baseline) ? b : 0.0);
@@ -426,6 +451,7 @@ IterationStats Trainer::Iterate(int it) {
   } else {
     st.skipped = 1;  // never a NaN step: the parameters and the optimiser stay as they are
   }
+  if (constrained) dual_ = DualUpdate(dual_, o_.dual_step, st.mean_power, o_.average_power);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return st;
 }

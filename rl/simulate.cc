@@ -84,6 +84,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
   for (SimulationResult& result : results) {
     result.cost.setZero(N);
     result.discounted_cost.setZero(N);
+    result.power.setZero(N);
     result.diverged.assign(N, 0);
     if (options.record_trajectory) {
       Trajectory tr;
@@ -148,6 +149,7 @@ std::vector<SimulationResult> SimulateAll(const System& system, const std::vecto
             if (options.per_plant) AccumulatePlants(system, env, pb, &pc[k], &pd[k], &pw[k], &live[k], &plant_sums[k][c]);
             result.cost.segment(first, n) += env.stage_cost();
             result.discounted_cost.segment(first, n) += discount * env.stage_cost();
+            result.power.segment(first, n) += pb.colwise().sum().transpose() / T;
             if (result.trajectory && c == 0) {
               Trajectory& tr = *result.trajectory;
               tr.x_obs.col(t) = env.x_obs().col(0);

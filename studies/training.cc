@@ -7,19 +7,26 @@
 #include "wcs/common/check.h"
 #include "wcs/formats/output.h"
 #include "wcs/formats/policy_file.h"
+#include "wcs/rl/simulate.h"
 #include "wcs/version.h"
 
 namespace wcs::studies {
 
 namespace {
 
-std::string TrainCsv(const std::vector<rl::IterationStats>& history) {
+// With an average-power constraint two more columns: the batch's mean power per step and the
+// dual variable of the iteration.
+std::string TrainCsv(const std::vector<rl::IterationStats>& history, bool constrained) {
   std::ostringstream csv;
-  csv << "iteration,mean_cost,std_cost,grad_norm,exploration_std,learning_rate,diverged,skipped\n";
-  for (const auto& s : history)
+  csv << "iteration,mean_cost,std_cost,grad_norm,exploration_std,learning_rate,diverged,skipped"
+      << (constrained ? ",mean_power,dual" : "") << "\n";
+  for (const auto& s : history) {
     csv << s.iteration << "," << formats::FormatDouble(s.mean_cost) << "," << formats::FormatDouble(s.std_cost) << ","
         << formats::FormatDouble(s.grad_norm) << "," << formats::FormatDouble(s.exploration_std) << "," << formats::FormatDouble(s.learning_rate)
-        << "," << s.diverged << "," << s.skipped << "\n";
+        << "," << s.diverged << "," << s.skipped;
+    if (constrained) csv << "," << formats::FormatDouble(s.mean_power) << "," << formats::FormatDouble(s.dual);
+    csv << "\n";
+  }
   return csv.str();
 }
 
@@ -76,6 +83,10 @@ TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::
     rl::Adam adam(r.policy->num_params());
     adam.Restore(c.adam_m, c.adam_v, c.adam_steps);
     trainer.Restore(adam, c.pretrain);
+    if (o.average_power > 0 && !c.history.empty()) {
+      const rl::IterationStats& last = c.history.back();
+      trainer.set_dual(rl::Trainer::DualUpdate(last.dual, o.dual_step, last.mean_power, o.average_power));
+    }
     r.history = c.history;
     first = c.next_iteration;
   } else {
@@ -98,9 +109,10 @@ TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::
     c.adam_steps = trainer.adam().steps();
     c.pretrain = trainer.pretrain_stats();
     c.history = r.history;
+    c.constrained = o.average_power > 0;
     // The checkpoint first: train.csv-so-far is for the reader, the checkpoint is what resumes.
     formats::WriteCheckpoint(job.checkpoint_dir, c);
-    formats::WriteFileAtomic(csv_path, TrainCsv(r.history));
+    formats::WriteFileAtomic(csv_path, TrainCsv(r.history, o.average_power > 0));
   };
   const int total = o.iterations;
   if (!job.resume && job.stop_requested && job.stop_requested()) {
@@ -143,6 +155,7 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
   info.scenario_hash = formats::ScenarioHash(spec);
   info.seed = job.learner.train.seed;
   info.iterations = job.learner.train.iterations;
+  info.average_power = job.learner.train.average_power;
   long long diverged = 0, skipped = 0;
   for (const auto& s : r.history) {
     diverged += s.diverged;
@@ -163,8 +176,33 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
   summary["diverged_episodes"] = diverged;
   summary["skipped_updates"] = skipped;
   summary["final_mean_cost"] = formats::JsonValue(r.history.empty() ? 0.0 : r.history.back().mean_cost);
+  const rl::TrainOptions& t = job.learner.train;
+  if (t.average_power > 0) {
+    // The constraint's satisfaction: the trained policy (mean action) on the scenario's test
+    // episodes (its seed), the mean power per step with its 95% interval; the dual variable.
+    rl::SimulationOptions so;
+    so.episodes = spec.test_episodes;
+    so.horizon = spec.test_horizon;
+    so.seed = spec.seed;
+    so.threads = t.threads;
+    so.per_plant = false;
+    const rl::SimulationResult sim = rl::Simulate(*r.system, *r.policy, so);
+    const rl::CostSummary s = rl::Summarise(sim.power, sim.diverged);
+    const rl::IterationStats* last = r.history.empty() ? nullptr : &r.history.back();
+    formats::Json& c = summary["constraint"];
+    c["average_power"] = t.average_power;
+    c["dual_step"] = t.dual_step;
+    c["final_dual"] = formats::JsonValue(
+        last ? rl::Trainer::DualUpdate(last->dual, t.dual_step, last->mean_power, t.average_power) : 0.0);
+    c["test_episodes"] = so.episodes;
+    c["test_horizon"] = so.horizon;
+    c["test_mean_power"] = formats::JsonValue(s.mean);
+    c["test_std_error"] = formats::JsonValue(s.std_error);
+    c["test_ci95"] = {formats::JsonValue(s.mean - 1.96 * s.std_error), formats::JsonValue(s.mean + 1.96 * s.std_error)};
+    c["satisfied"] = s.mean - 1.96 * s.std_error <= t.average_power;
+  }
   formats::WriteFileAtomic(dir + "/scenario.yaml", formats::ResolvedScenarioYaml(spec) + formats::LearnerYaml(job.learner));
-  formats::WriteFileAtomic(dir + "/train.csv", TrainCsv(r.history));
+  formats::WriteFileAtomic(dir + "/train.csv", TrainCsv(r.history, job.learner.train.average_power > 0));
   formats::WriteFileAtomic(dir + "/timing.csv", timing.str());
   formats::WriteFileAtomic(dir + "/policy.json", formats::PolicyJson(*r.policy, info));
   formats::WriteFileAtomic(dir + "/train-summary.json", summary.dump(1) + "\n");

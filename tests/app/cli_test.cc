@@ -187,7 +187,13 @@ TEST(Cli, BadLearnerSectionsNameFileLineAndKey) {
       {"learner:\n  exploration_std: [0.5, -1]\n", "std"},
       {"learner:\n  policy: {architecture: tree}\n", "learner.policy.architecture: expected one of central, per-plant"},
       {"learner:\n  policy: {precision: half}\n", "learner.policy.precision: expected one of float32, float64"},
-      {"learner:\n  horizon: forever\n", "learner.horizon"}};
+      {"learner:\n  horizon: forever\n", "learner.horizon"},
+      {"learner:\n  constraint: {average_power: 1.2, dual_step: 0.5}\n",
+       "learner.constraint.average_power: expected >= power_budget 3 unless learner.policy.unused_power_logit is true"},
+      {"learner:\n  constraint: {average_power: 1.2}\n", "learner.constraint: expected {average_power: P_avg, dual_step: eta}, got no dual_step"},
+      {"learner:\n  constraint: {average_power: -1, dual_step: 0.5}\n", "learner.constraint.average_power: expected a number > 0, got -1"},
+      {"learner:\n  constraint: {average_power: 1, dual_step: 0}\n", "learner.constraint.dual_step: expected a number > 0, got 0"},
+      {"learner:\n  constraint: {average_power: 1, dual_stp: 1}\n", "learner.constraint.dual_stp: unknown key"}};
   int k = 0;
   for (const auto& [section, expected] : cases) {
     const std::string path = tmp / ("s" + std::to_string(k++) + ".yaml");

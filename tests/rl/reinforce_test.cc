@@ -166,5 +166,82 @@ TEST(Trainer, TrainsADeepSetPolicyToBeatTheNearEqualSplitItStartsFrom) {
   EXPECT_GT(mean, 5.0 * se);
 }
 
+// Projected dual ascent by hand: lambda + eta (P - P_avg), clipped at 0; a non-finite measurement
+// (every episode diverged) leaves lambda as it is.
+TEST(Trainer, DualUpdateIsProjectedDualAscent) {
+  EXPECT_DOUBLE_EQ(Trainer::DualUpdate(0.5, 0.1, 2.0, 1.5), 0.55);
+  EXPECT_DOUBLE_EQ(Trainer::DualUpdate(0.5, 0.1, 1.0, 1.5), 0.45);
+  EXPECT_EQ(Trainer::DualUpdate(0.02, 0.1, 1.0, 1.5), 0.0);
+  EXPECT_EQ(Trainer::DualUpdate(0.0, 0.1, 1.4, 1.5), 0.0);
+  EXPECT_EQ(Trainer::DualUpdate(0.3, 0.1, std::nan(""), 1.5), 0.3);
+}
+
+// Without the unused-power logit every allocation spends p_max exactly, so the measured power
+// is p_max and the dual variable follows lambda_{k+1} = max(0, lambda_k + eta (p_max - P_avg)) by
+// hand; with P_avg >= p_max it stays 0 (the constraint is inactive) and training is unchanged.
+TEST(Trainer, DualVariableFollowsTheHandComputationAndStaysZeroWhenInactive) {
+  const System sys(SmallScenario());
+  const double p_max = sys.spec().p_max;
+  {
+    policy::LearnedPolicy pol(sys.layout(), SmallNet());
+    pol.Initialize(1);
+    TrainOptions o = SmallOptions(2);
+    o.iterations = 3;
+    o.average_power = 0.4 * p_max;
+    o.dual_step = 0.25;
+    const auto h = Trainer(sys, pol, o).Run();
+    double lambda = 0.0;
+    for (const IterationStats& s : h) {
+      EXPECT_NEAR(s.mean_power, p_max, 1e-12);
+      EXPECT_NEAR(s.dual, lambda, 1e-15);
+      lambda = std::max(0.0, lambda + 0.25 * (p_max - 0.4 * p_max));
+    }
+    EXPECT_GT(h.back().dual, 0.0);
+  }
+  policy::LearnedPolicy a(sys.layout(), DeepSetNet()), b(sys.layout(), DeepSetNet());
+  a.Initialize(1);
+  b.Initialize(1);
+  TrainOptions oa = SmallOptions(1), ob = SmallOptions(1);
+  oa.iterations = ob.iterations = 4;
+  ob.average_power = p_max;
+  ob.dual_step = 1.0;
+  const auto ha = Trainer(sys, a, oa).Run();
+  const auto hb = Trainer(sys, b, ob).Run();
+  for (const IterationStats& s : hb) {
+    EXPECT_EQ(s.dual, 0.0);
+    EXPECT_LT(s.mean_power, p_max);  // the unused-power logit keeps some back
+    EXPECT_GT(s.mean_power, 0.0);
+  }
+  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
+}
+
+// The must-show of the primal-dual learner: with a small P_avg (40% of p_max) the trained deep-set
+// policy's mean power per step on test episodes is within P_avg up to its 95% interval, while the
+// unconstrained one spends more than P_avg (the constraint is active).
+TEST(Trainer, PrimalDualTrainingSatisfiesASmallAveragePowerConstraint) {
+  const System sys(SmallScenario());
+  const double p_avg = 0.4 * sys.spec().p_max;
+  policy::LearnedPolicy pol(sys.layout(), DeepSetNet()), free(sys.layout(), DeepSetNet());
+  pol.Initialize(2);
+  free.Initialize(2);
+  TrainOptions o = SmallOptions(2);
+  o.average_power = p_avg;
+  o.dual_step = 0.5;
+  const auto h = Trainer(sys, pol, o).Run();
+  Trainer(sys, free, SmallOptions(2)).Run();
+  SimulationOptions so;
+  so.episodes = 2000;
+  so.horizon = 20;
+  so.seed = 77;
+  so.threads = 2;
+  const SimulationResult r = Simulate(sys, pol, so), rf = Simulate(sys, free, so);
+  const CostSummary s = Summarise(r.power, r.diverged), sf = Summarise(rf.power, rf.diverged);
+  std::printf("[ measure  ] P_avg %.3f: mean power %.4f (SE %.4f), unconstrained %.4f; final dual %.3f\n", p_avg, s.mean,
+              s.std_error, sf.mean, h.back().dual);
+  EXPECT_LE(s.mean - 1.96 * s.std_error, p_avg);
+  EXPECT_GT(sf.mean - 1.96 * sf.std_error, p_avg);
+  EXPECT_GT(h.back().dual, 0.0);
+}
+
 }  // namespace
 }  // namespace wcs::rl

@@ -30,6 +30,10 @@ struct TrainCheckpoint {
   long adam_steps = 0;
   rl::PretrainStats pretrain;
   std::vector<rl::IterationStats> history; ///< the rows of train.csv so far
+  /// With an average-power constraint the history rows also hold mean_power and dual (the
+  /// checkpoint's history_columns say so); the next iteration's dual variable follows from the
+  /// last row (rl::Trainer::DualUpdate).
+  bool constrained = false;
 };
 
 /// Writes `dir`/checkpoint.json atomically (temporary file, flush, fsync, rename).

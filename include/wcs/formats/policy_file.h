@@ -21,6 +21,9 @@ struct PolicyFileInfo {
   std::string scenario_hash;
   std::uint64_t seed = 0;
   int iterations = 0;
+  /// The average-power constraint it was trained under (learner.constraint.average_power);
+  /// 0: none (the key is then not written).
+  double average_power = 0.0;
 };
 
 /// The policy as JSON text (deterministic: the same policy gives the same bytes).

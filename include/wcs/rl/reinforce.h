@@ -52,6 +52,14 @@ struct TrainOptions {
   double initial_scale_min = 1.0;
   double initial_scale_max = 1.0;
 
+  // Average-power constraint by primal-dual learning (docs/training.md, "Average-power
+  // constraint"): with average_power > 0 the per-step learning signal c_t (r_t or log r_t)
+  // becomes the Lagrangian c_t + lambda (sum_i p_i,t - average_power), and after each iteration
+  // lambda <- max(0, lambda + dual_step (P - average_power)), P the mean of sum_i p_i,t over the
+  // steps of the iteration's finite episodes (DualUpdate). 0: no constraint (lambda stays 0).
+  double average_power = 0.0;
+  double dual_step = 0.0;
+
   // Supervised pre-training on the control-aware heuristic.
   int pretrain_iterations = 0;
   double pretrain_learning_rate = 1e-3;
@@ -71,6 +79,10 @@ struct IterationStats {
   int diverged = 0;         ///< episodes of the batch that diverged (excluded from the update)
   int skipped = 0;          ///< 1 if no update was taken: non-finite or zero gradient (e.g. every episode diverged)
   double seconds = 0.0;     ///< wall time of the iteration (not written when reproducibility matters)
+  /// With an average-power constraint: the batch's mean of sum_i p_i per step (finite episodes)
+  /// and the dual variable lambda the iteration's Lagrangian used.
+  double mean_power = 0.0;
+  double dual = 0.0;
 };
 
 struct PretrainStats {
@@ -104,6 +116,12 @@ class Trainer {
     adam_ = adam;
     pretrain_ = pretrain;
   }
+  /// The dual variable lambda of the next iteration (0 at the start; restored on resume).
+  double dual() const { return dual_; }
+  void set_dual(double lambda) { dual_ = lambda; }
+  /// Projected dual ascent: max(0, lambda + step (measured - target)); lambda itself when the
+  /// measurement is not finite (every episode diverged).
+  static double DualUpdate(double lambda, double step, double measured, double target);
   const PretrainStats& pretrain_stats() const { return pretrain_; }
   int episodes() const { return N_; }
   int horizon() const { return T_; }
@@ -135,6 +153,9 @@ class Trainer {
   std::vector<Eigen::MatrixXf> act_f_;
   // Deep-set policies: the observations of the stored batch (act_ then holds only the logits).
   Matrix X_, H_;
+  // Average-power constraint: the dual variable and sum_i p_i of every stored step (N x T).
+  double dual_ = 0.0;
+  Matrix Pw_;
 };
 
 }  // namespace wcs::rl

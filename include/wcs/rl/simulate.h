@@ -50,6 +50,7 @@ struct Trajectory {
 struct SimulationResult {
   Vector cost;             ///< per episode: sum_{t=1}^T r_t (undiscounted, the test cost)
   Vector discounted_cost;  ///< per episode: sum_{t=1}^T gamma^{t-1} r_t (the training cost)
+  Vector power;            ///< per episode: (1/T) sum_{t=1}^T sum_i p_i,t, the average power per step
   std::vector<unsigned char> diverged;  ///< per episode
   std::optional<Trajectory> trajectory; ///< episode first_episode, if recorded
   plants::IntegratorStats integrator;   ///< summed over threads (nonlinear mode)
