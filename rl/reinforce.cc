@@ -62,9 +62,18 @@ void TrainOptions::Validate() const {
   WCS_REQUIRE(grad_clip >= 0, "learner.grad_clip must be >= 0, got " << grad_clip);
   WCS_REQUIRE(initial_scale_min > 0 && initial_scale_max >= initial_scale_min,
               "learner.initial_scale: expected 0 < min <= max, got [" << initial_scale_min << ", " << initial_scale_max << "]");
+  WCS_REQUIRE(std::isfinite(average_power) && average_power >= 0,
+              "learner.constraint.average_power: expected a number >= 0, got " << average_power);
+  WCS_REQUIRE(std::isfinite(dual_step) && dual_step >= 0 && (average_power == 0 || dual_step > 0),
+              "learner.constraint.dual_step: expected a number > 0 with an average power, got " << dual_step);
   WCS_REQUIRE(pretrain_iterations >= 0, "learner.pretrain_iterations must be >= 0, got " << pretrain_iterations);
   WCS_REQUIRE(pretrain_learning_rate > 0, "learner.pretrain_learning_rate must be > 0");
   ac.Validate();
+}
+
+double Trainer::DualUpdate(double lambda, double step, double measured, double target) {
+  if (!std::isfinite(measured)) return lambda;
+  return std::max(0.0, lambda + step * (measured - target));
 }
 
 std::uint64_t Trainer::TrainingSeed(std::uint64_t seed) {
@@ -81,14 +90,18 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   // returns/baselines and every layer's activations (per network column); checked before any of
   // it is allocated.
   double per_step = policy.k() + 3.0;
-  const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
-  for (int size : policy.network().layer_sizes()) per_step += per * size;
+  if (policy.deep_set()) {
+    per_step += policy.k() + policy.state_dim() + policy.m();  // mu and the observation, re-run in the gradient phase
+  } else {
+    const double per = static_cast<double>(policy.k()) / policy.network().output_dim();
+    for (int size : policy.network().layer_sizes()) per_step += per * size;
+  }
   if (o_.ac.algorithm != Algorithm::kReinforce) {
     critic_ = std::make_unique<Critic>(sys_.layout(), T_, o_.ac.critic_hidden);
     critic_->Initialize(random::Mix64(train_seed_ ^ 0x637269746963ULL));  // "critic"
     critic_adam_ = std::make_unique<Adam>(critic_->num_params());
     per_step += critic_->feature_dim();
-    if (o_.ac.algorithm == Algorithm::kPpo) per_step += sys_.state_dim() + sys_.m();
+    if (o_.ac.algorithm == Algorithm::kPpo && !policy.deep_set()) per_step += sys_.state_dim() + sys_.m();
   }
   RequireMemory(8.0 * N_ * T_ * per_step, "training",
                 std::to_string(N_) + " episodes x " + std::to_string(T_) + " steps x " +
@@ -268,14 +281,22 @@ IterationStats Trainer::Iterate(int it) {
     L_.resize(N, T);  // log ||x_obs,t||^2
     A_.resize(N, T);  // advantages
     if (sched) C_.resize(sched->channels(), cols);
+    if (o_.average_power > 0) Pw_.resize(N, T);  // sum_i p_i per step
     const std::vector<int>& sizes = policy_.network().layer_sizes();
     const Eigen::Index per = k / policy_.network().output_dim();  // network columns per sample
     const bool single = policy_.network().precision() == policy::MlpPrecision::kFloat32;
-    act_.resize(sizes.size());
-    act_f_.resize(single ? sizes.size() : 0);
-    for (std::size_t l = 0; l < sizes.size(); ++l) {
-      if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
-      if (single) act_f_[l].resize(sizes[l], cols * per);
+    if (policy_.deep_set()) {
+      // Deep set: the logits and the observations; the gradient phase runs the forward pass again.
+      act_.assign(1, Matrix(k, cols));
+      X_.resize(sys_.state_dim(), cols);
+      H_.resize(m, cols);
+    } else {
+      act_.resize(sizes.size());
+      act_f_.resize(single ? sizes.size() : 0);
+      for (std::size_t l = 0; l < sizes.size(); ++l) {
+        if (!single || l + 1 == sizes.size()) act_[l].resize(sizes[l], cols * per);
+        if (single) act_f_[l].resize(sizes[l], cols * per);
+      }
     }
     if (critic_) F_.resize(critic_->feature_dim(), cols);
     if (o_.ac.algorithm == Algorithm::kPpo) {
@@ -283,7 +304,8 @@ IterationStats Trainer::Iterate(int it) {
       H_.resize(m, cols);
     }
   }
-  const Eigen::Index per = k / policy_.network().output_dim();
+  const bool deep_set = policy_.deep_set() != nullptr;
+  const Eigen::Index per = deep_set ? 1 : k / policy_.network().output_dim();
   Matrix &Z = Z_, &R = R_, &L = L_;
   std::vector<unsigned char> diverged(N, 0);
   ForChunks(N, o_.threads, [&](int c, int first, int n) {
@@ -308,8 +330,9 @@ IterationStats Trainer::Iterate(int it) {
         else sink.d.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
       }
       for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
-      const Matrix& mu = policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
+      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), env.h_obs(), &ws) : policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
       if (critic_) critic_->Features(env.x_obs(), env.h_obs(), t, F_.middleCols(col, n));
+      if (deep_set) act_[0].middleCols(col, n) = mu;
       if (X_.size() > 0) {
         X_.middleCols(col, n) = env.x_obs();
         H_.middleCols(col, n) = env.h_obs();
@@ -330,6 +353,7 @@ IterationStats Trainer::Iterate(int it) {
       } else {
         head.Power(a, p);
       }
+      if (o_.average_power > 0) Pw_.block(first, t, n, 1) = p.colwise().sum().transpose();
       for (int e = 0; e < n; ++e) {
         const double s2 = env.x_obs().col(e).squaredNorm();
         L(first + e, t) = std::log(std::max(s2, 1e-300));
@@ -363,15 +387,29 @@ IterationStats Trainer::Iterate(int it) {
     st.mean_cost = st.std_cost = std::numeric_limits<double>::infinity();
   }
 
+  // Average-power constraint: the batch's mean power per step, and the dual variable of this
+  // iteration's Lagrangian.
+  const bool constrained = o_.average_power > 0;
+  if (constrained) {
+    st.dual = dual_;
+    double sum = 0.0;
+    for (int e = 0; e < N; ++e)
+      if (!diverged[e]) sum += Pw_.row(e).sum();
+    st.mean_power = N > st.diverged ? sum / (static_cast<double>(N - st.diverged) * T)
+                                    : std::numeric_limits<double>::quiet_NaN();
+  }
+
   // Returns-to-go G_t = sum_{j>=t} gamma^{j-t} c_{j+1}, minus the state-scale baseline, then the
-  // per-step batch mean and (optionally) normalisation. Diverged episodes get zero weight.
+  // per-step batch mean and (optionally) normalisation. Diverged episodes get zero weight. With a
+  // constraint, c_{j+1} is the Lagrangian signal c + lambda (sum_i p_i,j - average_power).
   Matrix& A = A_;
   A.setZero();
   for (int e = 0; e < N; ++e) {
     if (diverged[e]) continue;
     double g = 0.0, b = 0.0;
     for (int t = T - 1; t >= 0; --t) {
-      const double c = o_.returns == ReturnKind::kLogCost ? std::log(std::max(R(e, t), 1e-300)) : R(e, t);
+      double c = o_.returns == ReturnKind::kLogCost ? std::log(std::max(R(e, t), 1e-300)) : R(e, t);
+      if (constrained) c += dual_ * (Pw_(e, t) - o_.average_power);
       g = c + gamma * g;
       b = L(e, t) + gamma * b;
       A(e, t) = g - ((o_.returns == ReturnKind::kLogCost && o_.state_scale_baseline) ? b : 0.0);
@@ -421,7 +459,10 @@ IterationStats Trainer::Iterate(int it) {
     policy::LearnedPolicyWorkspace& ws = gradient_ws_[c];
     policy::Mlp::ActivationViews acts;
     policy::Mlp::ActivationViewsF acts_f;
-    if (act_f_.empty()) {
+    if (deep_set) {
+      // The forward pass again, for this block's activations (the stored mu is used below).
+      policy_.Logits(X_.middleCols(col, len), H_.middleCols(col, len), &ws);
+    } else if (act_f_.empty()) {
       for (const Matrix& layer : act_) acts.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), len * per);
     } else {
       for (const Eigen::MatrixXf& layer : act_f_)
@@ -452,6 +493,7 @@ IterationStats Trainer::Iterate(int it) {
   } else {
     st.skipped = 1;  // never a NaN step: the parameters and the optimiser stay as they are
   }
+  if (constrained) dual_ = DualUpdate(dual_, o_.dual_step, st.mean_power, o_.average_power);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return st;
 }

@@ -41,6 +41,10 @@ struct TrainCheckpoint {
     bool fitted = false;  ///< the normalisation is fitted on the first iteration's batch
   };
   std::optional<CriticState> critic;
+  /// With an average-power constraint the history rows also hold mean_power and dual (the
+  /// checkpoint's history_columns say so); the next iteration's dual variable follows from the
+  /// last row (rl::Trainer::DualUpdate).
+  bool constrained = false;
 };
 
 /// Writes `dir`/checkpoint.json atomically (temporary file, flush, fsync, rename).
