@@ -411,7 +411,7 @@ TEST(BadFlags, CheckpointResumeAndBadStepFlagsExitTwoNamingTheFlag) {
       {"evaluate " + Noisy() + " --policy-file x.json --force --horizon 0", "--horizon must be in [1, 1e7], got 0"},
       {"reproduce paper-noisy --test-episodes 0 --out '" + tmp / "o" + "'", "--test-episodes must be in [1, 1e7]"},
       {"train " + Noisy() + " --hidden 0,4 --out '" + tmp / "o" + "'", "--hidden"},
-      {"train " + Noisy() + " --architecture tree --out '" + tmp / "o" + "'", "--architecture: expected central or per-plant, got 'tree'"},
+      {"train " + Noisy() + " --architecture tree --out '" + tmp / "o" + "'", "--architecture: expected central, per-plant or deep-set, got 'tree'"},
       {"train " + Noisy() + " --precision half --out '" + tmp / "o" + "'", "--precision: expected float64 or float32, got 'half'"}};
   for (const auto& [args, expected] : cases) {
     const CommandResult r = RunWcs(args);
