@@ -173,7 +173,6 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
       for (double x : v) out << FormatNumber(x);
       out << YAML::EndSeq;
     };
-    out << YAML::Key << "channel" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "fading" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "model" << YAML::Value << channel::ToString(c.fading);
     if (!c.correlation.empty()) list("correlation", c.correlation);

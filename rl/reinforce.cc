@@ -86,6 +86,11 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   T_ = o_.horizon > 0 ? o_.horizon : sys_.spec().train_horizon;
   train_seed_ = TrainingSeed(o_.seed);
   WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim(), "policy does not fit the system");
+  // PPO's ratio is that of the Gaussian head; the scheduling head's choice of plants is not in it.
+  WCS_REQUIRE(!(o_.ac.algorithm == Algorithm::kPpo && sys_.layout().scheduled()),
+              "learner.algorithm: expected reinforce or actor-critic with channel.channels = "
+                  << sys_.spec().channels << " < m = " << sys_.m()
+                  << " (PPO's ratio does not include the scheduling head's choice), got ppo");
   // The stored batch of an iteration (Iterate): per step and episode the k head outputs, three
   // returns/baselines and every layer's activations (per network column); checked before any of
   // it is allocated.
@@ -448,6 +453,7 @@ IterationStats Trainer::Iterate(int it) {
   }
   if (o_.ac.algorithm == Algorithm::kPpo) {
     PpoUpdate(it, diverged, kChunk, sigma, st);
+    if (constrained) dual_ = DualUpdate(dual_, o_.dual_step, st.mean_power, o_.average_power);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return st;
   }

@@ -304,3 +304,40 @@ TEST(ActorCriticAndPpo, LearnToBeatTheNearEqualSplitTheyStartFrom) {
 
 }  // namespace
 }  // namespace wcs::rl
+
+// The combinations of PPO with the scheduling head and the average-power constraint (added when
+// the branches were merged).
+namespace wcs::rl {
+namespace {
+
+TEST(Ppo, IsRefusedWithFewerChannelsThanPlants) {
+  ScenarioSpec spec = SmallScenario();
+  spec.channels = 2;
+  const System sys(spec);
+  policy::LearnedPolicy p(sys.layout(), SmallNet());
+  p.Initialize(1);
+  EXPECT_THROW(Trainer(sys, p, SmallOptions(Algorithm::kPpo, 1)), InputError);
+  EXPECT_NO_THROW(Trainer(sys, p, SmallOptions(Algorithm::kActorCritic, 1)));
+}
+
+TEST(Ppo, UpdatesTheDualVariableOfAnAveragePowerConstraint) {
+  const System sys(SmallScenario());
+  policy::LearnedPolicyConfig net = SmallNet();
+  net.unused_power_logit = true;
+  policy::LearnedPolicy p(sys.layout(), net);
+  p.Initialize(1);
+  TrainOptions o = SmallOptions(Algorithm::kPpo, 2);
+  o.iterations = 3;
+  o.average_power = 0.3;  // far below the initial near-full spending of p_max = 1.5
+  o.dual_step = 0.5;
+  Trainer t(sys, p, o);
+  const auto h = t.Run();
+  ASSERT_EQ(h.size(), 3u);
+  EXPECT_EQ(h[0].dual, 0.0);
+  for (std::size_t k = 0; k + 1 < h.size(); ++k)
+    EXPECT_DOUBLE_EQ(h[k + 1].dual, std::max(0.0, h[k].dual + 0.5 * (h[k].mean_power - 0.3))) << k;
+  EXPECT_GT(h[1].dual, 0.0);
+}
+
+}  // namespace
+}  // namespace wcs::rl
