@@ -5,8 +5,8 @@
 //
 // Every policy runs the same episodes with the same random draws (initial states, fading,
 // observation noise, packets, process noise), so differences come from the policies alone. The
-// first policy, max-weight, is the one the others are compared with: the "wins" column is the
-// fraction of episodes in which max-weight costs strictly less (ties count one half); the ratio
+// first policy, all-to-best, is the one the others are compared with: the "wins" column is the
+// fraction of episodes in which all-to-best costs strictly less (ties count one half); the ratio
 // is each policy's mean cost over control-aware's. Without --json a table, with --json the same
 // statistics as one JSON object (wcs::formats::EvaluationJson) and nothing else on stdout.
 // Bad input: one line on stderr, exit status 2.
@@ -86,8 +86,8 @@ int Run(int argc, char** argv) {
   options.seed = system.spec().seed;
   options.threads = static_cast<int>(threads);
 
-  // Ours first (max-weight is the one compared with every other), then the built-ins.
-  std::vector<std::string> names = {"max-weight", "round-robin"};
+  // Ours first (all-to-best is the one compared with every other), then the built-ins.
+  std::vector<std::string> names = {"all-to-best", "one-at-a-time"};
   for (const std::string& b : wcs::rl::BuiltinPolicyNames()) names.push_back(b);
   const wcs::rl::Evaluation ev = wcs::rl::EvaluateNamedPolicies(system, nullptr, names, options);
 

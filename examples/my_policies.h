@@ -20,12 +20,12 @@ namespace my_policies {
 using wcs::policy::Matrix;
 using wcs::policy::Observation;
 
-/// Round-robin by turns: at step t every episode gives all the power p_max to plant (t mod m)
+/// One at a time, by turns: at step t every episode gives all the power p_max to plant (t mod m)
 /// and nothing to the others, whatever is observed.
-class RoundRobinPolicy : public wcs::policy::AllocationPolicy {
+class OneAtATimePolicy : public wcs::policy::AllocationPolicy {
  public:
-  explicit RoundRobinPolicy(const wcs::policy::SystemLayout& layout) : m_(layout.m()), p_max_(layout.p_max) {}
-  std::string name() const override { return "round-robin"; }
+  explicit OneAtATimePolicy(const wcs::policy::SystemLayout& layout) : m_(layout.m()), p_max_(layout.p_max) {}
+  std::string name() const override { return "one-at-a-time"; }
   using AllocationPolicy::Allocate;
   void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override {
     p.setZero();
@@ -37,17 +37,17 @@ class RoundRobinPolicy : public wcs::policy::AllocationPolicy {
   double p_max_;
 };
 
-/// Max-weight: all the power p_max to the plant with the largest weight w_i = h_i D_i, with
+/// All-to-best: all the power p_max to the plant with the largest weight w_i = h_i D_i, with
 /// h_i = max(0, h_obs_i) (observation noise may make h_obs negative) and D_i the myopic gain of
 /// plant i (wcs::policy::MyopicGain: the expected next stage cost saved by closing loop i now).
 /// Ties go to the lowest plant index. When no weight is positive (every h_i D_i = 0, e.g. all
 /// states observed at equilibrium or all fading observed <= 0), nothing favours any plant and
 /// the power is split equally, p_i = p_max / m, as the built-in policies do. A NaN weight never
 /// wins.
-class MaxWeightPolicy : public wcs::policy::AllocationPolicy {
+class AllToBestPolicy : public wcs::policy::AllocationPolicy {
  public:
-  explicit MaxWeightPolicy(wcs::policy::MyopicGain gain) : gain_(std::move(gain)) {}
-  std::string name() const override { return "max-weight"; }
+  explicit AllToBestPolicy(wcs::policy::MyopicGain gain) : gain_(std::move(gain)) {}
+  std::string name() const override { return "all-to-best"; }
   using AllocationPolicy::Allocate;
   void Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const override {
     const int m = gain_.m();
@@ -82,11 +82,11 @@ class MaxWeightPolicy : public wcs::policy::AllocationPolicy {
 /// built-in ones. Call once, before anything looks policies up.
 inline void RegisterMyPolicies() {
   auto& registry = wcs::rl::PolicyRegistry::Global();
-  registry.Register("round-robin", "all power to plant (t mod m) at step t", [](const wcs::rl::System& s) {
-    return std::make_unique<RoundRobinPolicy>(s.layout());
+  registry.Register("one-at-a-time", "all power to plant (t mod m) at step t", [](const wcs::rl::System& s) {
+    return std::make_unique<OneAtATimePolicy>(s.layout());
   });
-  registry.Register("max-weight", "all power to the plant with the largest h_i D_i (myopic gain)",
-                    [](const wcs::rl::System& s) { return std::make_unique<MaxWeightPolicy>(wcs::rl::MakeMyopicGain(s)); });
+  registry.Register("all-to-best", "all power to the plant with the largest h_i D_i (myopic gain)",
+                    [](const wcs::rl::System& s) { return std::make_unique<AllToBestPolicy>(wcs::rl::MakeMyopicGain(s)); });
 }
 
 }  // namespace my_policies

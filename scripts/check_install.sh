@@ -51,13 +51,13 @@ cd "$tmp"
 
 "$compare" "$scenario" --episodes 400 --seed 3 --json >compare.json
 "$compare" "$scenario" --episodes 400 --seed 3 >compare.txt
-"$mine" evaluate "$scenario" --policy max-weight,round-robin,equal,control-aware,myopic-optimal \
+"$mine" evaluate "$scenario" --policy all-to-best,one-at-a-time,equal,control-aware,myopic-optimal \
         --episodes 400 --seed 3 --json >evaluate.json
-"$mine" simulate "$scenario" --policy round-robin,max-weight,control-aware --episodes 200 --json >simulate.json
+"$mine" simulate "$scenario" --policy one-at-a-time,all-to-best,control-aware --episodes 200 --json >simulate.json
 "$compare" "$scenario" --episodes 200 --json >compare200.json
 "$wcs" simulate "$scenario" --policy control-aware --episodes 200 --json >wcs-simulate.json
 set +e
-"$mine" simulate "$scenario" --policy round-robin,nope --episodes 10 >/dev/null 2>unknown.err
+"$mine" simulate "$scenario" --policy one-at-a-time,nope --episodes 10 >/dev/null 2>unknown.err
 unknown_status=$?
 set -e
 
@@ -69,35 +69,35 @@ import json, math, sys
 def fail(msg):
     sys.exit("check_install: " + msg)
 
-names = ["max-weight", "round-robin", "equal", "control-aware", "myopic-optimal"]
+names = ["all-to-best", "one-at-a-time", "equal", "control-aware", "myopic-optimal"]
 c = json.load(open("compare.json"))
 if [p["policy"] for p in c["policies"]] != names:
     fail("compare_policies lists %s, expected %s" % ([p["policy"] for p in c["policies"]], names))
-if (c["episodes"], c["seed"], c["compared"], c["ratio_to"]) != (400, 3, "max-weight", "control-aware"):
+if (c["episodes"], c["seed"], c["compared"], c["ratio_to"]) != (400, 3, "all-to-best", "control-aware"):
     fail("compare_policies header: %s" % {k: c[k] for k in ("episodes", "seed", "compared", "ratio_to")})
 P = {p["policy"]: p for p in c["policies"]}
 for n, p in P.items():
-    for k in ("mean", "std_error", "median", "ratio", "win_rate_of_max-weight"):
+    for k in ("mean", "std_error", "median", "ratio", "win_rate_of_all-to-best"):
         if not isinstance(p.get(k), (int, float)) or not math.isfinite(p[k]):
             fail("%s: %s is %r" % (n, k, p.get(k)))
     if p["diverged"] != 0 or p["finite_episodes"] != 400 or not p["mean"] > 0 or not 0 < p["std_error"] < p["mean"]:
         fail("%s: implausible statistics %s" % (n, p))
 mean = {n: P[n]["mean"] for n in names}
-win = {n: P[n]["win_rate_of_max-weight"] for n in names}
-# The paper's ordering of the baselines, and where the two policies of our own fall: max-weight
+win = {n: P[n]["win_rate_of_all-to-best"] for n in names}
+# The paper's ordering of the baselines, and where the two policies of our own fall: all-to-best
 # (all power where the myopic gain is largest) beats equal sharing but not the policies that
-# spread the power, round-robin (blind to states and fading) is by far the worst.
+# spread the power, one-at-a-time (blind to states and fading) is by far the worst.
 if not mean["myopic-optimal"] < mean["control-aware"] < mean["equal"]:
     fail("expected myopic-optimal < control-aware < equal, got %s" % mean)
-if not mean["control-aware"] < mean["max-weight"] < mean["equal"] < mean["round-robin"]:
-    fail("expected control-aware < max-weight < equal < round-robin, got %s" % mean)
-if win["max-weight"] != 0.5:
-    fail("max-weight's win rate against itself is %r, expected 0.5" % win["max-weight"])
-if not win["round-robin"] > 0.95:
-    fail("max-weight wins %r of the episodes against round-robin, expected nearly all" % win["round-robin"])
+if not mean["control-aware"] < mean["all-to-best"] < mean["equal"] < mean["one-at-a-time"]:
+    fail("expected control-aware < all-to-best < equal < one-at-a-time, got %s" % mean)
+if win["all-to-best"] != 0.5:
+    fail("all-to-best's win rate against itself is %r, expected 0.5" % win["all-to-best"])
+if not win["one-at-a-time"] > 0.95:
+    fail("all-to-best wins %r of the episodes against one-at-a-time, expected nearly all" % win["one-at-a-time"])
 for n in ("control-aware", "myopic-optimal"):
     if not win[n] < 0.05:
-        fail("max-weight wins %r of the episodes against %s, expected nearly none" % (win[n], n))
+        fail("all-to-best wins %r of the episodes against %s, expected nearly none" % (win[n], n))
 if abs(P["control-aware"]["ratio"] - 1.0) > 0:
     fail("control-aware's ratio to itself is %r" % P["control-aware"]["ratio"])
 if len(set(mean.values())) != len(names):
@@ -114,7 +114,7 @@ if len(rows) != 4 + len(names) or not rows[0].startswith("scenario paper-noisy: 
 # those of the same policy in compare_policies (same episodes and seed: common random numbers),
 # control-aware's those of the installed wcs.
 s = json.load(open("simulate.json"))["policies"]
-if [p["policy"] for p in s] != ["round-robin", "max-weight", "control-aware"]:
+if [p["policy"] for p in s] != ["one-at-a-time", "all-to-best", "control-aware"]:
     fail("simulate lists %s" % [p.get("policy") for p in s])
 c200 = {p["policy"]: p for p in json.load(open("compare200.json"))["policies"]}
 w = json.load(open("wcs-simulate.json"))["policies"][0]
@@ -131,7 +131,7 @@ for k in ("mean", "std_error", "median", "std_dev"):
 # An unknown name: exit 2 and one line naming every registered policy.
 err = open("unknown.err").read()
 if int(sys.argv[1]) != 2 or err.count("\n") != 1 or \
-   "unknown policy 'nope', expected one of equal, control-aware, myopic-optimal, round-robin, max-weight" not in err:
+   "unknown policy 'nope', expected one of equal, control-aware, myopic-optimal, round-robin, largest-x-first, max-weight, one-at-a-time, all-to-best" not in err:
     fail("unknown policy: exit %s, stderr %r" % (sys.argv[1], err))
 
 print("check_install: %s" % ", ".join("%s %.1f" % (n, mean[n]) for n in names))
