@@ -29,8 +29,10 @@
 // glibc's libmvec variants of sin: SSE2 (2 lanes), AVX2 (4), AVX-512 (8), the last two called
 // from functions compiled for their instruction set and chosen at run time (wcs/common/simd.h).
 extern "C" __m128d _ZGVbN2v_sin(__m128d);
-extern "C" __m256d _ZGVdN4v_sin(__m256d);
-extern "C" __m512d _ZGVeN8v_sin(__m512d);
+// The wider ones are declared with their instruction set, as clang requires of a function taking
+// 256- and 512-bit vectors by value (their ABI depends on it).
+extern "C" __attribute__((target("avx2"))) __m256d _ZGVdN4v_sin(__m256d);
+extern "C" __attribute__((target("avx512f"))) __m512d _ZGVeN8v_sin(__m512d);
 #endif
 
 namespace wcs::plants {
