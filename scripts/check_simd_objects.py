@@ -27,6 +27,10 @@ def main(paths):
             if len(parts) < 3:
                 continue
             name = parts[2]
+            # RTTI of a function type (UBSan's -fsanitize=function emits it, weak, for every
+            # function signature): data that names a type, no code, the same in every object.
+            if name.startswith(("typeinfo for ", "typeinfo name for ")):
+                continue
             if f"::{target}::" not in name:
                 bad.append(f"{path}: {parts[1]} {name} is outside namespace ...::{target}::")
     for b in bad:
