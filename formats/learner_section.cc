@@ -25,7 +25,8 @@ namespace {
 // the scenario file.
 class LearnerReader {
  public:
-  LearnerReader(const YamlReader& reader, double p_max) : R_(reader), p_max_(p_max) {}
+  LearnerReader(const YamlReader& reader, const rl::ScenarioSpec& spec)
+      : R_(reader), p_max_(spec.p_max), m_(static_cast<int>(spec.plants.size())), channels_(spec.channels) {}
 
   void Parse(const Src& root, LearnerSpec* s) const {
     static const std::vector<std::string> keys = {
@@ -86,6 +87,19 @@ class LearnerReader {
       R_.Fail(*constraint, "expected >= power_budget " + FormatDouble(p_max_) +
                                " unless learner.policy.unused_power_logit is true (the policy spends all of p_max otherwise), got " +
                                FormatDouble(s->train.average_power));
+    if (s->policy.head == policy::PolicyHead::kDirichlet) {
+      // The Dirichlet head is not wired into PPO nor into the scheduling head.
+      const Src head = HeadSource(m);
+      if (s->train.ac.algorithm == rl::Algorithm::kPpo) {
+        const Entry* a = m.Find("algorithm");
+        R_.Fail(a ? R_.ValueOf(m, *a) : head,
+                "expected reinforce or actor-critic with learner.policy.head = dirichlet (PPO's ratio is that of the "
+                "Gaussian-softmax head), got ppo");
+      }
+      if (channels_ > 0 && channels_ < m_)
+        R_.Fail(head, "expected gaussian-softmax with channel.channels = " + std::to_string(channels_) + " < m = " +
+                          std::to_string(m_) + " (the scheduling head's power split is Gaussian-softmax), got dirichlet");
+    }
     try {
       s->train.Validate();
       s->policy.Validate();
@@ -123,6 +137,17 @@ class LearnerReader {
       const Src pv = R_.ValueOf(m, *pe);
       const YamlReader::MapView pm = R_.ReadMap(pv, nullptr);
       if (const Entry* e = pm.Find(k.substr(7))) return R_.ValueOf(pm, *e);
+      return pv;
+    }
+    return Src{m.node, m.path, m.line};
+  }
+
+  // The learner.policy.head value (or the section when a base set it).
+  Src HeadSource(const YamlReader::MapView& m) const {
+    if (const Entry* pe = m.Find("policy")) {
+      const Src pv = R_.ValueOf(m, *pe);
+      const YamlReader::MapView pm = R_.ReadMap(pv, nullptr);
+      if (const Entry* e = pm.Find("head")) return R_.ValueOf(pm, *e);
       return pv;
     }
     return Src{m.node, m.path, m.line};
@@ -176,7 +201,7 @@ class LearnerReader {
 
   void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
     static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
-                                                  "unused_power_logit", "precision"};
+                                                  "unused_power_logit", "precision", "head"};
     const YamlReader::MapView m = R_.ReadMap(v, &keys);
     for (const Entry& e : m.entries) {
       const Src x = R_.ValueOf(m, e);
@@ -195,6 +220,8 @@ class LearnerReader {
         c->embedding_dim = Int(x);
       } else if (e.key == "unused_power_logit") {
         c->unused_power_logit = R_.Bool(x);
+      } else if (e.key == "head") {
+        policy::ParsePolicyHead(R_.OneOf(x, {"gaussian-softmax", "dirichlet"}), &c->head);
       } else {
         c->precision = R_.OneOf(x, {"float32", "float64"}) == "float32" ? policy::MlpPrecision::kFloat32
                                                                        : policy::MlpPrecision::kFloat64;
@@ -204,6 +231,7 @@ class LearnerReader {
 
   const YamlReader& R_;
   double p_max_;
+  int m_ = 0, channels_ = 0;
 };
 
 }  // namespace
@@ -217,7 +245,7 @@ LearnerSpec ParseLearner(const LoadedScenario& scenario, const LearnerSpec& base
     if (!it->first.IsScalar() || it->first.Scalar() != "learner") continue;
     LearnerSpec parsed = s;
     // Errors about the value name the key's line (a block map starts on a later line).
-    LearnerReader(reader, scenario.spec.p_max).Parse(Src{it->second, "learner", reader.Line(it->first, 0)}, &parsed);
+    LearnerReader(reader, scenario.spec).Parse(Src{it->second, "learner", reader.Line(it->first, 0)}, &parsed);
     if (apply) s = parsed;
   }
   return s;
@@ -264,6 +292,8 @@ std::string LearnerYaml(const LearnerSpec& s) {
      << "    embedding_dim: " << s.policy.embedding_dim << "\n"
      << "    unused_power_logit: " << (s.policy.unused_power_logit ? "true" : "false") << "\n"
      << "    precision: " << policy::ToString(s.policy.precision) << "\n";
+  // Only when not the default, so the section of a gaussian-softmax run is as before.
+  if (s.policy.head != policy::PolicyHead::kGaussianSoftmax) os << "    head: " << policy::ToString(s.policy.head) << "\n";
   if (t.average_power > 0)  // only when set: the section of a run without it is as before
     os << "  constraint:\n"
        << "    average_power: " << FormatDouble(t.average_power) << "\n"

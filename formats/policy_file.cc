@@ -1,5 +1,6 @@
 #include "wcs/formats/policy_file.h"
 
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -61,6 +62,8 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["embedding_dim"] = c.embedding_dim;
   j["unused_power_logit"] = c.unused_power_logit;
   j["precision"] = policy::ToString(c.precision);
+  j["head"] = policy::ToString(c.head);
+  if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
   j["plants"] = p.m();
   j["state_dim"] = p.state_dim();
   j["p_max"] = p.p_max();
@@ -126,6 +129,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");
       c.precision = prec == "float32" ? policy::MlpPrecision::kFloat32 : policy::MlpPrecision::kFloat64;
     }
+    if (j.contains("head")) {  // absent in files written before the option existed: gaussian-softmax
+      const json& h = get("head");
+      WCS_REQUIRE(h.is_string() && policy::ParsePolicyHead(h.get<std::string>(), &c.head),
+                  path << ": head: expected gaussian-softmax or dirichlet, got " << OneLineJson(h));
+    }
     const long long plants = integer("plants", 1, 1000000000);
     const long long state_dim = integer("state_dim", 1, 1000000000);
     if (c.architecture == policy::Architecture::kDeepSet) {
@@ -172,6 +180,12 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       info->scenario_hash = hash;
       info->seed = get("seed").get<std::uint64_t>();
       info->iterations = static_cast<int>(integer("iterations", 0, std::numeric_limits<int>::max()));
+      if (j.contains("exploration_std")) {
+        const json& a = get("exploration_std");
+        WCS_REQUIRE(a.is_number() && a.get<double>() > 0 && std::isfinite(a.get<double>()),
+                    path << ": exploration_std: expected a number > 0, got " << OneLineJson(a));
+        info->exploration_std = a.get<double>();
+      }
       if (j.contains("average_power")) {
         const json& a = get("average_power");
         WCS_REQUIRE(a.is_number() && a.get<double>() > 0, path << ": average_power: expected a number > 0, got " << OneLineJson(a));

@@ -121,6 +121,14 @@ void DirichletHead::Alpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> 
   }
 }
 
+void DirichletHead::LinkDerivative(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> d) const {
+  WCS_CHECK(u.rows() == k() && d.rows() == k() && d.cols() == u.cols(),
+            "link derivative: expected " << k() << " x " << u.cols());
+  for (Index n = 0; n < u.cols(); ++n) {
+    for (Index i = 0; i < k(); ++i) d(i, n) = AlphaDerivative(u(i, n));
+  }
+}
+
 void DirichletHead::Sample(const Eigen::Ref<const Matrix>& alpha, random::RandomStream& rng,
                            Eigen::Ref<Matrix> log_y) const {
   WCS_CHECK(alpha.rows() == k() && log_y.rows() == k() && log_y.cols() == alpha.cols(),

@@ -1,11 +1,35 @@
 #include "wcs/policy/learned_policy.h"
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
 
 namespace wcs::policy {
+
+const char* ToString(PolicyHead h) { return h == PolicyHead::kDirichlet ? "dirichlet" : "gaussian-softmax"; }
+
+bool ParsePolicyHead(const std::string& name, PolicyHead* h) {
+  for (PolicyHead c : {PolicyHead::kGaussianSoftmax, PolicyHead::kDirichlet})
+    if (name == ToString(c)) {
+      *h = c;
+      return true;
+    }
+  return false;
+}
+
+const char* ToString(ActionMode a) { return a == ActionMode::kSample ? "sample" : "mean"; }
+
+bool ParseActionMode(const std::string& name, ActionMode* a) {
+  for (ActionMode c : {ActionMode::kMean, ActionMode::kSample})
+    if (name == ToString(c)) {
+      *a = c;
+      return true;
+    }
+  return false;
+}
 
 const char* ToString(InputFeatures f) {
   return f == InputFeatures::kRaw ? "raw" : "scale-invariant";
@@ -113,7 +137,21 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   if (layout.scheduled()) {
     WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
                                                  << layout.channels << " < m (the scheduling head spends all of p_max), got true");
+    WCS_REQUIRE(config_.head != PolicyHead::kDirichlet,
+                "policy.head: expected gaussian-softmax with channel.channels = "
+                    << layout.channels << " < m = " << m_
+                    << " (the scheduling head's power split is Gaussian-softmax), got dirichlet");
     sched_.emplace(m_, layout.channels, p_max_);
+  }
+  if (config_.head == PolicyHead::kDirichlet) {
+    DirichletOptions d;
+    d.m = m_;
+    d.p_max = p_max_;
+    d.unused_power_entry = config_.unused_power_logit;
+    WCS_REQUIRE(d.m + (d.unused_power_entry ? 1 : 0) >= 2,
+                "policy.head: expected gaussian-softmax for a single plant without policy.unused_power_logit (a "
+                "Dirichlet needs at least 2 entries), got dirichlet");
+    dirichlet_.emplace(d);
   }
   if (config_.architecture == Architecture::kDeepSet) {
     const int feat = PerPlantFeatures(layout, config_);
@@ -302,6 +340,20 @@ void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedP
   }
 }
 
+void LearnedPolicy::DirichletAlpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> alpha) const {
+  for (Eigen::Index e = 0; e < u.cols(); ++e)
+    if (!u.col(e).allFinite())
+      throw NumericalError("dirichlet: column " + std::to_string(e) + " of the network outputs is not finite");
+  dirichlet_->Alpha(u, alpha);
+}
+
+void LearnedPolicy::set_action(ActionMode mode, double std) {
+  WCS_REQUIRE(mode == ActionMode::kMean || dirichlet_ || (std > 0 && std::isfinite(std)),
+              "action: expected an exploration std > 0 for sampled actions of a gaussian-softmax policy, got " << std);
+  action_mode_ = mode;
+  action_std_ = mode == ActionMode::kSample && !dirichlet_ ? std : 0.0;
+}
+
 void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
   const Eigen::Ref<const Matrix>& x_obs = obs.x;
   const Eigen::Ref<const Matrix>& h_obs = obs.h;
@@ -309,8 +361,49 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
   const Matrix& mu = Logits(x_obs, h_obs, &ws);
-  if (sched_) sched_->MeanPower(mu, p);
-  else head_.MeanPower(mu, p);
+  if (action_mode_ == ActionMode::kMean) {
+    if (sched_) sched_->MeanPower(mu, p);
+    else if (dirichlet_) {
+      thread_local Matrix alpha;
+      alpha.resize(mu.rows(), mu.cols());
+      DirichletAlpha(mu, alpha);
+      dirichlet_->MeanPower(alpha, p);
+    } else head_.MeanPower(mu, p);
+    return;
+  }
+  // Sampled actions: one policy stream per (seed, episode, step), column e is episode
+  // first_episode + e.
+  const Eigen::Index n = mu.cols(), k = mu.rows();
+  thread_local std::vector<random::EpisodeKey> keys;
+  thread_local Matrix draw;
+  keys.resize(n);
+  for (Eigen::Index e = 0; e < n; ++e) keys[e] = random::EpisodeKey(obs.seed, random::Purpose::kPolicy, obs.first_episode + e);
+  draw.resize(k, n);
+  const std::uint64_t step = static_cast<std::uint64_t>(obs.step);
+  if (dirichlet_) {
+    thread_local Matrix alpha;
+    alpha.resize(k, n);
+    DirichletAlpha(mu, alpha);
+    for (Eigen::Index e = 0; e < n; ++e) {
+      random::RandomStream rs(keys[e], step);
+      SampleLogDirichlet(alpha.col(e), rs, draw.col(e));
+    }
+    dirichlet_->Power(draw, p);
+    return;
+  }
+  random::Normals(keys.data(), step, static_cast<int>(n), static_cast<int>(k), draw.data(), draw.outerStride());
+  draw = mu + action_std_ * draw;
+  if (sched_) {
+    thread_local Matrix E;
+    thread_local IndexMatrix c;
+    E.resize(m_, n);
+    c.resize(sched_->channels(), n);
+    random::Exponentials(keys.data(), step + (std::uint64_t{1} << 32), static_cast<int>(n), m_, E.data(), E.outerStride());
+    sched_->Choose(mu, E, c);
+    sched_->Power(draw, c, p);
+  } else {
+    head_.Power(draw, p);
+  }
 }
 
 }  // namespace wcs::policy

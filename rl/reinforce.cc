@@ -11,6 +11,7 @@
 #include "wcs/common/memory.h"
 #include "wcs/common/random.h"
 #include "wcs/policy/baselines.h"
+#include "wcs/policy/dirichlet.h"
 #include "wcs/policy/scheduling_baselines.h"
 
 namespace wcs::rl {
@@ -91,6 +92,10 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
               "learner.algorithm: expected reinforce or actor-critic with channel.channels = "
                   << sys_.spec().channels << " < m = " << sys_.m()
                   << " (PPO's ratio does not include the scheduling head's choice), got ppo");
+  // PPO's ratio is that of the Gaussian head's logits.
+  WCS_REQUIRE(!(o_.ac.algorithm == Algorithm::kPpo && policy.dirichlet()),
+              "learner.algorithm: expected reinforce or actor-critic with learner.policy.head = dirichlet (PPO's "
+              "ratio is that of the Gaussian-softmax head), got ppo");
   // The stored batch of an iteration (Iterate): per step and episode the k head outputs, three
   // returns/baselines and every layer's activations (per network column); checked before any of
   // it is allocated.
@@ -215,8 +220,26 @@ PretrainStats Trainer::Prepare() {
       const Matrix& mu = policy_.Logits(X.middleCols(col, n), H.middleCols(col, n), &ws);
       Matrix& sm = softmax[c];
       sm.resize(k, n);
-      policy::ScaledSoftmax(mu, 1.0, sm);
       const auto y = Y.middleCols(col, n);
+      if (const policy::DirichletHead* dir = policy_.dirichlet()) {
+        // The Dirichlet mean q = alpha / alpha_0 in place of the softmax:
+        // dL/du_i = (sum_j y_j / alpha_0 - y_i / alpha_i) alpha'(u_i) / |B|.
+        Matrix alpha(k, n), dlink(k, n);
+        dir->Alpha(mu, alpha);
+        for (int j = 0; j < n; ++j) sm.col(j) = alpha.col(j) / alpha.col(j).sum();
+        losses[c] = -(y.array() * (sm.array().max(1e-300)).log()).sum() / static_cast<double>(count);
+        if (grad) {
+          dir->LinkDerivative(mu, dlink);
+          for (int j = 0; j < n; ++j) {
+            const double a0 = alpha.col(j).sum(), ysum = y.col(j).sum();
+            sm.col(j) = ((ysum / a0 - y.col(j).array() / alpha.col(j).array()) * dlink.col(j).array()).matrix() /
+                        static_cast<double>(count);
+          }
+          policy_.BackwardLogits(sm, &ws, parts[c]);
+        }
+        return;
+      }
+      policy::ScaledSoftmax(mu, 1.0, sm);
       losses[c] = -(y.array() * (sm.array().max(1e-300)).log()).sum() / static_cast<double>(count);
       if (grad) {
         sm = (sm - y) / static_cast<double>(count);
@@ -266,6 +289,9 @@ IterationStats Trainer::Iterate(int it) {
   // With channel.channels < m: the scheduling head (Plackett-Luce choice of N plants, Gaussian
   // logits of their power split); its choices are kept per stored sample for the gradient.
   const policy::SchedulingHead* sched = policy_.scheduling_head();
+  // With learner.policy.head = dirichlet: y ~ Dir(alpha(mu)), p = p_max y; Z_ then stores log y
+  // and sigma is not used.
+  const policy::DirichletHead* dir = policy_.dirichlet();
   auto finite = [](double v) { return std::isfinite(v) ? v : 0.0; };
 
   // Rollouts. Episode e of iteration it is global episode it * N + e of the training streams.
@@ -318,15 +344,15 @@ IterationStats Trainer::Iterate(int it) {
     const Vector scales = InitialScales(train_seed_, first_global + first, n, o_.initial_scale_min, o_.initial_scale_max);
     env.Reset(train_seed_, first_global + first, n, &scales);
     policy::LearnedPolicyWorkspace& ws = rollout_ws_[c];
-    Matrix a(k, n), p(m, n);
+    Matrix a(k, n), p(m, n), alpha(dir ? k : 0, n);
     policy::Mlp::ActivationSink sink;
     std::vector<random::EpisodeKey> policy_keys(n);
     for (int e = 0; e < n; ++e) policy_keys[e] = random::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
     for (int t = 0; t < T; ++t) {
       env.Observe();
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
-      auto z = Z.middleCols(col, n);
-      random::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
+      auto z = Z.middleCols(col, n);  // Dirichlet head: log y of the draws, filled below
+      if (!dir) random::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
       // The network writes this step's activations straight into their columns of the store.
       sink.d.clear();
       sink.f.clear();
@@ -342,11 +368,22 @@ IterationStats Trainer::Iterate(int it) {
         X_.middleCols(col, n) = env.x_obs();
         H_.middleCols(col, n) = env.h_obs();
       }
-      a = mu + sigma * z;
-      for (int e = 0; e < n; ++e) {
-        if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
+      if (!dir) {
+        a = mu + sigma * z;
+        for (int e = 0; e < n; ++e) {
+          if (!a.col(e).allFinite()) a.col(e).setZero();  // diverged episode: any allocation will do
+        }
       }
-      if (sched) {
+      if (dir) {
+        // y ~ Dir(alpha(u)) per episode from its policy stream at step t; a diverged episode's
+        // outputs may not be finite: any allocation will do (u = 0), its weight is zero.
+        dir->Alpha(mu.unaryExpr(finite), alpha);
+        for (int e = 0; e < n; ++e) {
+          RandomStream rs(policy_keys[e], static_cast<std::uint64_t>(t));
+          policy::SampleLogDirichlet(alpha.col(e), rs, z.col(e));
+        }
+        dir->Power(z, p);
+      } else if (sched) {
         // Gumbel top-N from unit exponentials of the policy stream at step t + 2^32 (disjoint
         // from the normals z at step t).
         Matrix E(m, n);
@@ -476,8 +513,24 @@ IterationStats Trainer::Iterate(int it) {
     }
     const Eigen::Map<const Matrix> mu(act_.back().data() + col * per * act_.back().rows(), k, len);
     Matrix a(k, len), dmu(k, len), dls(k, 1);
-    head.Sample(mu, log_std, Z.middleCols(col, len), a);
     Vector w = W_.segment(col, len);
+    if (dir) {
+      // The exact Dirichlet log-density gradient d/du_i = w (psi(alpha_0) - psi(alpha_i) + log y_i)
+      // alpha'(u_i); diverged episodes (zero weight) get u = 0, log y = log(1/k) so nothing
+      // non-finite leaks in.
+      a = Z.middleCols(col, len);
+      Matrix u = mu;
+      for (Eigen::Index j = 0; j < len; ++j)
+        if (w[j] == 0.0 || !a.col(j).allFinite() || !mu.col(j).allFinite()) {
+          w[j] = 0.0;
+          a.col(j).setConstant(-std::log(static_cast<double>(k)));
+          u.col(j).setZero();
+        }
+      dir->LogProbGradient(a, u, w, dmu);
+      policy_.BackwardLogits(dmu, &ws, parts[c], acts.empty() ? nullptr : &acts, acts_f.empty() ? nullptr : &acts_f);
+      return;
+    }
+    head.Sample(mu, log_std, Z.middleCols(col, len), a);
     // Diverged episodes carry zero weight; their (possibly non-finite) samples must not leak in.
     for (Eigen::Index j = 0; j < len; ++j)
       if (w[j] == 0.0 || !a.col(j).allFinite() || !mu.col(j).allFinite()) {

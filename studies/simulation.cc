@@ -167,7 +167,8 @@ void WriteSimulationOutputs(const std::string& dir, const rl::System& system, co
 }
 
 void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                            const std::string& policy_file, const formats::PolicyFileInfo& policy_info) {
+                            const std::string& policy_file, const formats::PolicyFileInfo& policy_info,
+                            const policy::LearnedPolicy* learned) {
   formats::Json summary;
   summary["wcs_version"] = WCS_VERSION;
   summary["simd_target"] = simd::ActiveName();  // the kernels' instruction set (wcs/common/simd.h)
@@ -179,6 +180,11 @@ void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, co
     summary["policy_file"] = policy_file;
     summary["policy_scenario_hash"] = policy_info.scenario_hash;
     summary["policy_training_seed"] = policy_info.seed;
+    if (learned) {
+      summary["policy_head"] = policy::ToString(learned->config().head);
+      summary["action"]["mode"] = policy::ToString(learned->action_mode());
+      if (learned->action_std() > 0) summary["action"]["std"] = learned->action_std();
+    }
   }
   summary["evaluation"] = formats::Json::parse(formats::EvaluationJson(ev, "control-aware"));
   formats::EnsureDirectory(dir);

@@ -178,6 +178,7 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
   info.seed = job.learner.train.seed;
   info.iterations = job.learner.train.iterations;
   info.average_power = job.learner.train.average_power;
+  info.exploration_std = job.learner.train.std_final;
   long long diverged = 0, skipped = 0;
   for (const auto& s : r.history) {
     diverged += s.diverged;
@@ -193,6 +194,7 @@ void WriteTrainOutputs(const std::string& dir, const TrainJob& job, const TrainR
   summary["iterations"] = info.iterations;
   summary["episodes"] = r.episodes;
   summary["horizon"] = r.horizon;
+  summary["head"] = policy::ToString(job.learner.policy.head);
   summary["pretrain"]["iterations"] = r.pretrain.iterations;
   summary["pretrain"]["initial_loss"] = formats::JsonValue(r.pretrain.initial_loss);
   summary["pretrain"]["final_loss"] = formats::JsonValue(r.pretrain.final_loss);

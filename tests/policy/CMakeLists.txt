@@ -5,6 +5,7 @@ wcs_add_test(learned_policy_test wcs::policy)
 wcs_add_test(deep_set_test wcs::policy)
 wcs_add_test(myopic_optimal_test wcs::policy)
 wcs_add_test(dirichlet_test wcs::policy)
+wcs_add_test(learned_policy_heads_test wcs::policy)
 wcs_add_test(baselines_test wcs::policy)
 
 # Built from the policy sources themselves with Eigen's runtime heap check (and assertions on, even

@@ -24,9 +24,14 @@ struct PolicyFileInfo {
   /// The average-power constraint it was trained under (learner.constraint.average_power);
   /// 0: none (the key is then not written).
   double average_power = 0.0;
+  /// The exploration std of the Gaussian-softmax logits at the end of training (learner
+  /// exploration_std, final value): the sigma of sampled actions (`--action sample`). 0: unknown
+  /// (not written; files before 0.2.0 and Dirichlet policies, whose spread is in alpha).
+  double exploration_std = 0.0;
 };
 
-/// The policy as JSON text (deterministic: the same policy gives the same bytes).
+/// The policy as JSON text (deterministic: the same policy gives the same bytes). Holds the head
+/// ("head": "gaussian-softmax" or "dirichlet"; a file without the key is gaussian-softmax).
 std::string PolicyJson(const policy::LearnedPolicy& policy, const PolicyFileInfo& info);
 
 /// Reads a policy file for `system`. Throws wcs::InputError naming the file and the key for a

@@ -74,6 +74,9 @@ class DirichletHead {
   /// alpha = link(u) + floor, elementwise (k x N). `alpha` may alias `u`.
   void Alpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> alpha) const;
 
+  /// dalpha/du = link'(u), elementwise (k x N): sigmoid(u) (softplus) or exp(u) (exp).
+  void LinkDerivative(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> d) const;
+
   /// One draw per column from the single stream `rng`, columns in order (so the draws depend on
   /// how the batch is split). For per-episode reproducibility call SampleLogDirichlet per column
   /// with one stream per (seed, Purpose::kPolicy, episode, step). alpha and log_y are k x N.

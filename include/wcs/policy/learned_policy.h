@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "wcs/policy/deep_set.h"
+#include "wcs/policy/dirichlet.h"
 #include "wcs/policy/gaussian_softmax.h"
 #include "wcs/policy/mlp.h"
 #include "wcs/policy/policy.h"
@@ -46,6 +47,29 @@ enum class Architecture {
   kDeepSet,
 };
 
+/// The distribution of the action given the network's k outputs u (docs/training.md, "Policy heads").
+enum class PolicyHead {
+  /// Gaussian logits a ~ N(u, sigma^2 I), p = p_max softmax(a) (GaussianSoftmaxHead); sigma is the
+  /// learner's scheduled exploration std. Mean action p_max softmax(u).
+  kGaussianSoftmax,
+  /// y ~ Dir(alpha), alpha = softplus(u) + 1e-3, p = p_max y (DirichletHead). Mean action
+  /// p_max alpha / alpha_0.
+  kDirichlet,
+};
+
+/// What Allocate returns.
+enum class ActionMode {
+  kMean,    ///< the head's mean action (deterministic; the default)
+  kSample,  ///< a draw of the head (set_action)
+};
+
+const char* ToString(PolicyHead h);
+/// "gaussian-softmax" or "dirichlet"; false for any other name.
+bool ParsePolicyHead(const std::string& name, PolicyHead* h);
+const char* ToString(ActionMode a);
+/// "mean" or "sample"; false for any other name.
+bool ParseActionMode(const std::string& name, ActionMode* a);
+
 const char* ToString(InputFeatures f);
 const char* ToString(Architecture a);
 /// The architecture named by ToString ("central", "per-plant" or "deep-set"); false for any other name.
@@ -66,6 +90,8 @@ struct LearnedPolicyConfig {
   std::vector<int> hidden = {64, 64};
   int embedding_dim = 4;            ///< per-plant architecture only
   bool unused_power_logit = false;  ///< central and deep-set architectures
+  /// The action distribution. Dirichlet: not with the scheduling head (channels < m).
+  PolicyHead head = PolicyHead::kGaussianSoftmax;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
@@ -85,7 +111,8 @@ struct LearnedPolicyWorkspace {
 };
 
 /// theta = [network parameters; embeddings (m x embedding_dim, column-major)], one vector for the
-/// optimiser. Allocation for evaluation is the mean action p = p_max softmax(mu).
+/// optimiser. Allocation for evaluation is the mean action p = p_max softmax(mu) (Dirichlet head:
+/// p = p_max alpha / alpha_0), or with set_action(kSample, ...) a draw of the head.
 class LearnedPolicy : public AllocationPolicy {
  public:
   LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig config);
@@ -96,6 +123,21 @@ class LearnedPolicy : public AllocationPolicy {
 
   const LearnedPolicyConfig& config() const { return config_; }
   const GaussianSoftmaxHead& head() const { return head_; }
+  /// The Dirichlet head (config().head == kDirichlet), else null. Its k() equals k().
+  const DirichletHead* dirichlet() const { return dirichlet_ ? &*dirichlet_ : nullptr; }
+
+  /// What Allocate returns from now on: the mean action (the default), or with kSample one draw
+  /// of the head per column e from RandomStream(obs.seed, Purpose::kPolicy, obs.first_episode + e,
+  /// obs.step), so a seed gives the same draws for any thread count and batch split, and the
+  /// channel's and plants' streams (other purposes) are untouched. Gaussian-softmax: logits
+  /// a = mu + sigma z with z the stream's first k normals and sigma = `std` (> 0; e.g. the final
+  /// exploration std of training, PolicyFileInfo::exploration_std); with the scheduling head the
+  /// choice of plants is the Gumbel top-N from the exponentials of step obs.step + 2^32, as in
+  /// training. Dirichlet: SampleLogDirichlet from the stream; `std` is not used. Not thread-safe
+  /// with a concurrent Allocate: set it before an evaluation.
+  void set_action(ActionMode mode, double std = 0.0);
+  ActionMode action_mode() const { return action_mode_; }
+  double action_std() const { return action_std_; }
   /// The scheduling head when the layout has fewer channels than plants (layout.scheduled()):
   /// the m logits are then Plackett-Luce scores and power logits (SchedulingHead), and Allocate
   /// is its mean action; nullptr otherwise.
@@ -151,11 +193,17 @@ class LearnedPolicy : public AllocationPolicy {
   void Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                 Matrix* features) const;
   void SyncNetwork();
+  /// alpha = the Dirichlet head's link of u; throws wcs::NumericalError "dirichlet: column ..."
+  /// for a column of u that is not finite.
+  void DirichletAlpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref<Matrix> alpha) const;
 
   SystemLayout layout_;
   LearnedPolicyConfig config_;
   GaussianSoftmaxHead head_;
+  std::optional<DirichletHead> dirichlet_;
   std::optional<SchedulingHead> sched_;
+  ActionMode action_mode_ = ActionMode::kMean;
+  double action_std_ = 0.0;
   int m_ = 0;
   int state_dim_ = 0;
   int plant_dim_ = 0;  // per-plant architecture: the common state dimension

@@ -72,8 +72,10 @@ std::vector<std::string> WriteTrajectories(const std::string& dir, const rl::Sys
 void WriteSimulationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev);
 
 /// wcs evaluate --out: scenario.yaml, eval.csv, trajectory-POLICY.csv (as simulate's) and summary.json (with the policy file's origin
-/// when a trained policy was evaluated: `policy_file` non-empty).
+/// when a trained policy was evaluated: `policy_file` non-empty; with `learned`, also its head and action mode,
+/// "policy_head" and "action": {"mode", "std"}).
 void WriteEvaluationOutputs(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
-                            const std::string& policy_file, const formats::PolicyFileInfo& policy_info);
+                            const std::string& policy_file, const formats::PolicyFileInfo& policy_info,
+                            const policy::LearnedPolicy* learned = nullptr);
 
 }  // namespace wcs::studies
