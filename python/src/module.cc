@@ -71,7 +71,26 @@ struct Policy {
   std::shared_ptr<const rl::System> system;
   std::shared_ptr<const policy::AllocationPolicy> policy;
   std::shared_ptr<const policy::LearnedPolicy> learned;  // set for trained and loaded policies
+  double exploration_std = 0.0;  // trained or loaded Gaussian-softmax policies: the final exploration std
 };
+
+// A copy of a trained policy whose Allocate returns the head's mean action ("mean") or draws of
+// the head ("sample"; Gaussian-softmax with `std`, default the policy's exploration std).
+Policy WithAction(const Policy& p, const std::string& mode, py::object std_arg) {
+  if (!p.learned) throw py::value_error("with_action: only a trained policy has an action mode, '" + p.policy->name() + "' is built in");
+  policy::ActionMode a;
+  if (!policy::ParseActionMode(mode, &a)) throw py::value_error("with_action: expected mode 'mean' or 'sample', got '" + mode + "'");
+  const double sigma = std_arg.is_none() ? p.exploration_std : std_arg.cast<double>();
+  if (a == policy::ActionMode::kSample && !p.learned->dirichlet() && !(sigma > 0 && std::isfinite(sigma)))
+    throw py::value_error("with_action: expected std > 0 for sampled actions of a gaussian-softmax policy (the policy records none), got " +
+                          Readable(sigma));
+  auto copy = std::make_shared<policy::LearnedPolicy>(*p.learned);
+  copy->set_action(a, sigma);
+  Policy out = p;
+  out.learned = copy;
+  out.policy = copy;
+  return out;
+}
 
 // Checks a (N, d) array and returns it as C-ordered float64 (converting when needed).
 CArray Batch(const py::handle& a, const char* what, py::ssize_t cols) {
@@ -598,6 +617,7 @@ py::dict Train(const Scenario& sc, std::optional<int> iterations, std::optional<
   std::shared_ptr<const policy::LearnedPolicy> learned(std::move(result.policy));
   p.policy = learned;
   p.learned = learned;
+  p.exploration_std = job.learner.train.std_final;
   d["policy"] = p;
   d["history"] = IterationDict(result.history);
   d["episodes"] = result.episodes;
@@ -716,8 +736,22 @@ PYBIND11_MODULE(_core, m) {
         info.scenario_hash = wcs::formats::ScenarioHash(p.system->spec());
         info.seed = p.system->spec().seed;
         info.iterations = iterations;
+        info.exploration_std = p.exploration_std;
         wcs::formats::WriteFileAtomic(path, wcs::formats::PolicyJson(*p.learned, info));
-      }, py::arg("path"), py::arg("iterations") = 0);
+      }, py::arg("path"), py::arg("iterations") = 0)
+      .def_property_readonly("head", [](const Policy& p) -> py::object {
+        if (!p.learned) return py::none();
+        return py::str(wcs::policy::ToString(p.learned->config().head));
+      })
+      .def_property_readonly("action", [](const Policy& p) -> py::object {
+        if (!p.learned) return py::none();
+        return py::str(wcs::policy::ToString(p.learned->action_mode()));
+      })
+      .def_property_readonly("action_std", [](const Policy& p) -> py::object {
+        if (!p.learned || p.learned->action_std() <= 0) return py::none();
+        return py::float_(p.learned->action_std());
+      })
+      .def("with_action", &WithAction, py::arg("mode"), py::arg("std") = py::none());
 
   m.def("make_policy", [](const Scenario& sc, const std::string& name) {
     Policy p;
@@ -728,10 +762,12 @@ PYBIND11_MODULE(_core, m) {
   m.def("load_policy", [](const std::string& path, const Scenario& sc, bool allow_other_scenario) {
     Policy p;
     p.system = sc.system;
+    wcs::formats::PolicyFileInfo info;
     std::shared_ptr<const wcs::policy::LearnedPolicy> learned(
-        wcs::formats::LoadPolicy(path, *sc.system, allow_other_scenario));
+        wcs::formats::LoadPolicy(path, *sc.system, allow_other_scenario, &info));
     p.policy = learned;
     p.learned = learned;
+    p.exploration_std = info.exploration_std;
     return p;
   }, py::arg("path"), py::arg("scenario"), py::arg("allow_other_scenario") = false);
   m.def("policy_names", [] { return rl::PolicyRegistry::Global().Names(); });

@@ -168,6 +168,29 @@ class Policy:
         """Writes a trained policy as policy.json (the format wcs evaluate --policy-file reads)."""
         self._core.save(os.fspath(path), int(iterations))
 
+    @property
+    def head(self):
+        """A trained policy's head, "gaussian-softmax" or "dirichlet"; None for a built-in one."""
+        return self._core.head
+
+    @property
+    def action(self):
+        """A trained policy's action mode, "mean" (the default) or "sample"; None for a built-in one."""
+        return self._core.action
+
+    @property
+    def action_std(self):
+        """The std of sampled Gaussian-softmax logits (action "sample"), else None."""
+        return self._core.action_std
+
+    def with_action(self, mode, std=None):
+        """A copy of this trained policy that returns its mean action (mode "mean") or draws of
+        its head (mode "sample", as `wcs evaluate --action sample`): per episode e and step t from
+        the policy stream of (seed, e, t), with the seed, step and episodes of the infos (or of
+        wcs.evaluate). Gaussian-softmax logits use `std`, by default the exploration std the
+        policy was trained with (policy.json "exploration_std"); Dirichlet draws need none."""
+        return Policy(self._core.with_action(str(mode), None if std is None else float(std)))
+
     def __repr__(self):
         return f"wcs.Policy({self.name!r})"
 
