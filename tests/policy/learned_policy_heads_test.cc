@@ -240,6 +240,31 @@ TEST(LearnedPolicySampledActions, DependOnlyOnSeedEpisodeAndStep) {
   }
 }
 
+// With fewer channels than plants: a sampled choice of N plants (the Gumbel top-N of the policy
+// stream) and a sampled power split among them; exactly N plants transmit and spend p_max.
+TEST(LearnedPolicySampledActions, TheSchedulingHeadSamplesItsChoiceAndSplit) {
+  SystemLayout l = Layout(4, 1);
+  l.channels = 2;
+  LearnedPolicyConfig cfg;
+  cfg.hidden = {8};
+  LearnedPolicy pol(l, cfg);
+  pol.Initialize(3);
+  const Matrix x = RandomMatrix(4, 400, 21, 2.0), h = RandomMatrix(4, 400, 22, 1.0).cwiseAbs();
+  Matrix mean(4, 400), a(4, 400), b(4, 400);
+  pol.Allocate(Observation(x, h, 1, 0, 5), mean);
+  pol.set_action(ActionMode::kSample, 0.5);
+  pol.Allocate(Observation(x, h, 1, 0, 5), a);
+  pol.Allocate(Observation(x, h, 1, 0, 5), b);
+  EXPECT_EQ(a, b);
+  int chosen_differently = 0;
+  for (int n = 0; n < 400; ++n) {
+    EXPECT_EQ((a.col(n).array() > 0).count(), 2);
+    EXPECT_NEAR(a.col(n).sum(), 3.0, 1e-12);
+    chosen_differently += ((a.col(n).array() > 0) != (mean.col(n).array() > 0)).any() ? 1 : 0;
+  }
+  EXPECT_GT(chosen_differently, 0);
+}
+
 TEST(LearnedPolicySampledActions, GaussianSoftmaxNeedsAPositiveStd) {
   LearnedPolicy pol = MakePolicy(PolicyHead::kGaussianSoftmax, false, 8, 0.3);
   EXPECT_THROW(pol.set_action(ActionMode::kSample, 0.0), InputError);
