@@ -63,6 +63,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["precision"] = policy::ToString(c.precision);
   j["plants"] = p.m();
   j["state_dim"] = p.state_dim();
+  if (p.fading_memory() > 0) j["fading_memory"] = p.fading_memory();  // absent: 0, as in earlier files
   j["p_max"] = p.p_max();
   j["layer_sizes"] = p.network().layer_sizes();
   j["normalisation"] = {{"offset", VectorJson(p.normalisation_offset())}, {"scale", VectorJson(p.normalisation_scale())}};
@@ -142,6 +143,14 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       WCS_REQUIRE(state_dim == system.state_dim(),
                   path << ": state_dim: the policy expects " << state_dim << " state entries, the scenario has "
                        << system.state_dim());
+    }
+    {
+      // The earlier fading observations are inputs of the network: the scenario must keep as many.
+      const long long memory = j.contains("fading_memory") ? integer("fading_memory", 0, rl::kMaxFadingMemory) : 0;
+      WCS_REQUIRE(memory == system.layout().fading_memory,
+                  path << ": fading_memory: the policy takes " << memory
+                       << " earlier fading observations as inputs, the scenario's observation.fading_memory is "
+                       << system.layout().fading_memory);
     }
     std::unique_ptr<policy::LearnedPolicy> pol;
     try {  // its sizes are checked (caps of docs/reliability.md) before anything is allocated

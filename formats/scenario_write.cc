@@ -141,6 +141,7 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   EmitNumber(out, "fading_variance", spec.observation_fading_variance);
   out << YAML::Key << "controller_uses_observation" << YAML::Value
       << (spec.controller_uses_observation ? "true" : "false");
+  if (spec.fading_memory != 0) out << YAML::Key << "fading_memory" << YAML::Value << std::to_string(spec.fading_memory);
   if (spec.estimator != rl::Estimator::kNone)
     out << YAML::Key << "estimator" << YAML::Value << rl::ToString(spec.estimator);
   out << YAML::EndMap;

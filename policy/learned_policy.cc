@@ -62,14 +62,15 @@ int PlantDim(const SystemLayout& layout) {
 
 // Features per plant of the per-plant and deep-set architectures: the state entries, the global
 // log-scale (scale-invariant features) and h.
+// With fading memory K, plant i's K earlier fading observations follow its h_i.
 int PerPlantFeatures(const SystemLayout& layout, const LearnedPolicyConfig& c) {
-  return PlantDim(layout) + 1 + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+  return PlantDim(layout) + 1 + layout.fading_memory + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
 }
 
 std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
   const int m = layout.m();
   if (c.architecture == Architecture::kCentral) {
-    const int f = layout.state_dim + m + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+    const int f = layout.state_dim + m * (1 + layout.fading_memory) + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
     return Mlp::LayerSizes(f, k, c.hidden);
   }
   const int f = PerPlantFeatures(layout, c);
@@ -174,7 +175,8 @@ void LearnedPolicy::set_normalisation(Vector offset, Vector scale) {
 void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                              Matrix* features) const {
   const Eigen::Index N = x_obs.cols();
-  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == m_ && h_obs.cols() == N, "observation shapes");
+  const int K = layout_.fading_memory;
+  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == m_ * (1 + K) && h_obs.cols() == N, "observation shapes");
   const bool invariant = config_.features == InputFeatures::kScaleInvariant;
   const int f = feature_dim();
   if (config_.architecture == Architecture::kCentral) {
@@ -189,10 +191,10 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
             col[p.offset + j] = p.dim == 1 ? std::abs(v) : v;
           }
         col[state_dim_] = std::log(s);
-        col.tail(m_) = h_obs.col(e);
+        col.tail(m_ * (1 + K)) = h_obs.col(e);
       } else {
         col.head(state_dim_) = x_obs.col(e);
-        col.tail(m_) = h_obs.col(e);
+        col.tail(m_ * (1 + K)) = h_obs.col(e);
       }
     }
   } else {
@@ -212,7 +214,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
           col[j] = (invariant && d == 1) ? std::abs(v) : v;
         }
         if (invariant) col[d] = log_s;
-        col[f - 1] = h_obs(i, e);
+        for (int j = 0; j <= K; ++j) col[f - 1 - K + j] = h_obs(j * m_ + i, e);
       }
     }
   }
@@ -308,6 +310,20 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // One workspace per thread, kept across calls: a fresh one per call cost a page-faulting
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
+  const int K = layout_.fading_memory;
+  if (K > 0) {
+    WCS_CHECK(obs.h_past.rows() == Eigen::Index{K} * m_ && obs.h_past.cols() == h_obs.cols(),
+              "learned policy: the observation carries " << obs.h_past.rows() << " rows of earlier fading, expected "
+                                                         << K * m_ << " (observation.fading_memory " << K << ")");
+    thread_local Matrix stacked;
+    stacked.resize(Eigen::Index{1 + K} * m_, h_obs.cols());
+    stacked.topRows(m_) = h_obs;
+    stacked.bottomRows(Eigen::Index{K} * m_) = obs.h_past;
+    const Matrix& mu = Logits(x_obs, stacked, &ws);
+    if (sched_) sched_->MeanPower(mu, p);
+    else head_.MeanPower(mu, p);
+    return;
+  }
   const Matrix& mu = Logits(x_obs, h_obs, &ws);
   if (sched_) sched_->MeanPower(mu, p);
   else head_.MeanPower(mu, p);

@@ -43,6 +43,7 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedCh
   const double Ts = spec_.sample_period;
   layout_.p_max = spec_.p_max;
   layout_.channels = spec_.channels;
+  layout_.fading_memory = spec_.fading_memory;
   for (std::size_t i = 0; i < spec_.plants.size(); ++i) {
     const PlantSpec& ps = spec_.plants[i];
     PlantModel pm;
@@ -113,6 +114,8 @@ Environment::Environment(const System& system, int capacity)
   obs_noise_x_.setZero(nx, capacity);
   process_noise_.setZero(nx, capacity);
   h_obs_.setZero(m, capacity);
+  memory_ = sys_.spec().fading_memory;
+  h_mem_.setZero(memory_ > 0 ? (1 + memory_) * m : m, memory_ > 0 ? capacity : 0);
   success_.setZero(m, capacity);
   u_cmd_.setZero(nu, capacity);
   u_applied_.setZero(nu, capacity);
@@ -216,6 +219,11 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
 
 void Environment::Observe() {
   const channel::Channel& ch = sys_.channel();
+  const int m = sys_.m();
+  // Fading memory: the blocks move one step back (block j holds step t - j) before this step's
+  // observation lands in block 0; at step 0 every block is step 0's.
+  if (memory_ > 0 && t_ > 0 && observed_ != t_)
+    for (int j = memory_; j >= 1; --j) h_mem_.middleRows(j * m, m).leftCols(n_) = h_mem_.middleRows((j - 1) * m, m).leftCols(n_);
   observed_ = t_;
   // The channel draws all episodes' numbers of a purpose at once (the numbers one scalar call
   // per entry gives). Fading and its observation do not depend on the state: a follower copies
@@ -231,6 +239,11 @@ void Environment::Observe() {
   }
   const Matrix& noise = leader_ != nullptr ? leader_->obs_noise_x_ : obs_noise_x_;
   ch.ObserveStates(x_.leftCols(n_), noise.leftCols(n_), x_obs_.leftCols(n_));
+  if (memory_ > 0) {
+    h_mem_.topRows(m).leftCols(n_) = h_obs_.leftCols(n_);
+    if (t_ == 0)
+      for (int j = 1; j <= memory_; ++j) h_mem_.middleRows(j * m, m).leftCols(n_) = h_obs_.leftCols(n_);
+  }
 }
 
 const Matrix& Environment::PacketAndNoiseDraws() {

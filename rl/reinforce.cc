@@ -85,7 +85,9 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   N_ = o_.episodes > 0 ? o_.episodes : sys_.spec().train_episodes;
   T_ = o_.horizon > 0 ? o_.horizon : sys_.spec().train_horizon;
   train_seed_ = TrainingSeed(o_.seed);
-  WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim(), "policy does not fit the system");
+  WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim() &&
+                policy.fading_memory() == sys_.layout().fading_memory,
+            "policy does not fit the system");
   // PPO's ratio is that of the Gaussian head; the scheduling head's choice of plants is not in it.
   WCS_REQUIRE(!(o_.ac.algorithm == Algorithm::kPpo && sys_.layout().scheduled()),
               "learner.algorithm: expected reinforce or actor-critic with channel.channels = "
@@ -138,7 +140,9 @@ PretrainStats Trainer::Prepare() {
   const int m = sys_.m(), nx = sys_.state_dim(), k = policy_.k();
   const std::uint64_t seed = random::Mix64(train_seed_ ^ 0x7072657472616eULL);  // "pretran"
   const int N = N_, T = T_;
-  Matrix X(nx, Eigen::Index{N} * T), H(m, Eigen::Index{N} * T), P(m, Eigen::Index{N} * T);
+  // H holds the policy's fading input [h_obs; h_past] ((1 + K) m rows with fading memory K).
+  const int mh = m * (1 + sys_.layout().fading_memory);
+  Matrix X(nx, Eigen::Index{N} * T), H(mh, Eigen::Index{N} * T), P(m, Eigen::Index{N} * T);
   // With fewer channels than plants the heuristic is its scheduling form (largest-x-first).
   const policy::ControlAwarePolicy control_aware(sys_.layout());
   const policy::LargestFirstPolicy largest_first(sys_.layout());
@@ -154,7 +158,7 @@ PretrainStats Trainer::Prepare() {
       heuristic.Allocate(env.observation(), p);
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       X.middleCols(col, n) = env.x_obs();
-      H.middleCols(col, n) = env.h_obs();
+      H.middleCols(col, n) = env.policy_fading();
       P.middleCols(col, n) = p;
       env.Step(p);
     }
@@ -165,7 +169,7 @@ PretrainStats Trainer::Prepare() {
     if (X.col(c).allFinite() && H.col(c).allFinite()) keep.push_back(c);
   WCS_REQUIRE(keep.size() > 1, "pre-training: every heuristic rollout diverged; the scenario is too unstable to learn on");
   if (keep.size() < static_cast<std::size_t>(X.cols())) {
-    Matrix X2(nx, keep.size()), H2(m, keep.size()), P2(m, keep.size());
+    Matrix X2(nx, keep.size()), H2(mh, keep.size()), P2(m, keep.size());
     for (std::size_t j = 0; j < keep.size(); ++j) {
       X2.col(j) = X.col(keep[j]);
       H2.col(j) = H.col(keep[j]);
@@ -294,7 +298,7 @@ IterationStats Trainer::Iterate(int it) {
       // Deep set: the logits and the observations; the gradient phase runs the forward pass again.
       act_.assign(1, Matrix(k, cols));
       X_.resize(sys_.state_dim(), cols);
-      H_.resize(m, cols);
+      H_.resize(m * (1 + sys_.layout().fading_memory), cols);
     } else {
       act_.resize(sizes.size());
       act_f_.resize(single ? sizes.size() : 0);
@@ -306,7 +310,7 @@ IterationStats Trainer::Iterate(int it) {
     if (critic_) F_.resize(critic_->feature_dim(), cols);
     if (o_.ac.algorithm == Algorithm::kPpo) {
       X_.resize(sys_.state_dim(), cols);
-      H_.resize(m, cols);
+      H_.resize(m * (1 + sys_.layout().fading_memory), cols);
     }
   }
   const bool deep_set = policy_.deep_set() != nullptr;
@@ -335,12 +339,12 @@ IterationStats Trainer::Iterate(int it) {
         else sink.d.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
       }
       for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
-      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), env.h_obs(), &ws) : policy_.Logits(env.x_obs(), env.h_obs(), &ws, &sink);
+      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), env.policy_fading(), &ws) : policy_.Logits(env.x_obs(), env.policy_fading(), &ws, &sink);
       if (critic_) critic_->Features(env.x_obs(), env.h_obs(), t, F_.middleCols(col, n));
       if (deep_set) act_[0].middleCols(col, n) = mu;
       if (X_.size() > 0) {
         X_.middleCols(col, n) = env.x_obs();
-        H_.middleCols(col, n) = env.h_obs();
+        H_.middleCols(col, n) = env.policy_fading();
       }
       a = mu + sigma * z;
       for (int e = 0; e < n; ++e) {

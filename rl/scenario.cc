@@ -141,6 +141,8 @@ void ScenarioSpec::Validate() const {
                  "expected a number >= 0, got " << Num(observation_state_variance));
   WCS_REQUIRE_AT("observation.fading_variance", std::isfinite(observation_fading_variance) && observation_fading_variance >= 0,
                  "expected a number >= 0, got " << Num(observation_fading_variance));
+  WCS_REQUIRE_AT("observation.fading_memory", fading_memory >= 0 && fading_memory <= kMaxFadingMemory,
+                 "expected an integer in [0, " << kMaxFadingMemory << "] (earlier fading observations), got " << fading_memory);
   if (estimator == Estimator::kKalman) {
     WCS_REQUIRE_AT("observation.estimator", controller_uses_observation,
                    "expected none because observation.controller_uses_observation is false (the controller sees "

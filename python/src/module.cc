@@ -84,7 +84,7 @@ CArray Batch(const py::handle& a, const char* what, py::ssize_t cols) {
 }
 
 py::array_t<double> CallPolicy(const Policy& p, const py::handle& x_obs, const py::handle& h_obs, int step,
-                               std::uint64_t first_episode, std::uint64_t seed) {
+                               std::uint64_t first_episode, std::uint64_t seed, const py::object& h_past) {
   const rl::System& sys = *p.system;
   CArray x = Batch(x_obs, "x", sys.state_dim());
   CArray h = Batch(h_obs, "h", sys.m());
@@ -92,18 +92,33 @@ py::array_t<double> CallPolicy(const Policy& p, const py::handle& x_obs, const p
     throw py::value_error("x and h: expected the same number of rows, got " + std::to_string(x.shape(0)) + " and " +
                           std::to_string(h.shape(0)));
   const py::ssize_t N = x.shape(0);
+  // observation.fading_memory K: the earlier fading observations, (N, K m), plant i of step
+  // t - 1 - j in column j m + i.
+  const int K = sys.layout().fading_memory;
+  const py::ssize_t km = static_cast<py::ssize_t>(K) * sys.m();
+  if (K > 0 && h_past.is_none())
+    throw py::value_error("h_past: expected an array of shape (N, " + std::to_string(km) +
+                          ") (the scenario's observation.fading_memory is " + std::to_string(K) + "), got None");
+  if (K == 0 && !h_past.is_none())
+    throw py::value_error("h_past: expected None (the scenario's observation.fading_memory is 0)");
+  CArray hp = K > 0 ? Batch(h_past, "h_past", km) : CArray();
+  if (K > 0 && hp.shape(0) != N)
+    throw py::value_error("h_past: expected " + std::to_string(N) + " rows, got " + std::to_string(hp.shape(0)));
   py::array_t<double> out = NewArray(N, sys.m());
   {
     Eigen::Map<const Matrix> xm(x.data(), sys.state_dim(), N), hm(h.data(), sys.m(), N);
+    Eigen::Map<const Matrix> hpm(K > 0 ? hp.data() : nullptr, km, K > 0 ? N : 0);
     Eigen::Map<Matrix> pm(out.mutable_data(), sys.m(), N);
     py::gil_scoped_release release;
-    p.policy->Allocate(policy::Observation(xm, hm, step, first_episode, seed), pm);
+    if (K > 0) p.policy->Allocate(policy::Observation(xm, hm, hpm, step, first_episode, seed), pm);
+    else p.policy->Allocate(policy::Observation(xm, hm, step, first_episode, seed), pm);
   }
   return out;
 }
 
 // A Python callable as an allocation policy. It is called with the GIL held (from whichever
-// worker thread runs the batch) with a dict {"x": (N, n), "h": (N, m), "step": t,
+// worker thread runs the batch) with a dict {"x": (N, n), "h": (N, m), "step": t, "h_past":
+// (N, K m) when observation.fading_memory K > 0,
 // "episode": (N,) global indices} and returns powers of shape (N, m). A Python exception is kept
 // and raised again once the simulation has stopped.
 class PythonPolicy : public policy::AllocationPolicy {
@@ -132,6 +147,12 @@ class PythonPolicy : public policy::AllocationPolicy {
       d["h"] = h;
       d["step"] = obs.step;
       d["episode"] = episode;
+      if (sys_.layout().fading_memory > 0) {  // (N, K m): plant i of step t - 1 - j in column j m + i
+        const auto km = static_cast<py::ssize_t>(obs.h_past.rows());
+        py::array_t<double> hp = NewArray(N, km);
+        Eigen::Map<Matrix>(hp.mutable_data(), km, N) = obs.h_past;
+        d["h_past"] = hp;
+      }
       py::object r = fn_(d);
       // float32 powers (PyTorch's default) may exceed the budget by a few roundings of float32
       const bool single = py::isinstance<py::array>(r) && py::reinterpret_borrow<py::array>(r).dtype().itemsize() < 8;
@@ -708,7 +729,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("name", [](const Policy& p) { return p.policy->name(); })
       .def_property_readonly("trained", [](const Policy& p) { return p.learned != nullptr; })
       .def("__call__", &CallPolicy, py::arg("x"), py::arg("h"), py::arg("step") = 0, py::arg("first_episode") = 0,
-           py::arg("seed") = 0)
+           py::arg("seed") = 0, py::arg("h_past") = py::none())
       .def("save", [](const Policy& p, const std::string& path, int iterations) {
         if (!p.learned) throw py::value_error("save: only a trained policy can be saved, '" + p.policy->name() + "' is built in");
         wcs::formats::PolicyFileInfo info;

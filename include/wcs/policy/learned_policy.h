@@ -111,6 +111,8 @@ class LearnedPolicy : public AllocationPolicy {
   int plant_dim() const { return plant_dim_; }
   int m() const { return m_; }
   int state_dim() const { return state_dim_; }
+  /// K earlier fading observations among the inputs (SystemLayout::fading_memory).
+  int fading_memory() const { return layout_.fading_memory; }
   double p_max() const { return p_max_; }
   /// Number of logits k (m, or m + 1 with the unused-power logit).
   int k() const { return head_.k(); }
@@ -133,7 +135,8 @@ class LearnedPolicy : public AllocationPolicy {
   const Vector& normalisation_offset() const { return offset_; }
   const Vector& normalisation_scale() const { return scale_; }
 
-  /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits. With
+  /// Logits mu (k x N) for a batch of observations; h_obs is [h_obs; Observation::h_past]
+  /// ((1 + K) m x N) with fading memory K = layout.fading_memory (rl::Environment::policy_fading); kept in ws->logits for BackwardLogits. With
   /// `sink`, the network's activations (its input included) are written there instead of to
   /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
   /// BackwardLogits from those views; the logits are the same to the bit. The deep-set

@@ -30,6 +30,8 @@ struct SystemLayout {
   double p_max = 0.0;  ///< power budget, sum p_i <= p_max
   /// Orthogonal channels N: at most N plants get p_i > 0 per instant; 0 means every plant may.
   int channels = 0;
+  /// K earlier fading observations every Observation carries (Observation::h_past, K m rows).
+  int fading_memory = 0;
   int m() const { return static_cast<int>(plants.size()); }
   /// True when fewer channels than plants restrict who transmits (0 < channels < m).
   bool scheduled() const { return channels > 0 && channels < m(); }
@@ -44,14 +46,28 @@ struct SystemLayout {
 struct Observation {
   Observation(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs, int step_ = 0,
               std::uint64_t first_episode_ = 0, std::uint64_t seed_ = 0)
-      : x(x_obs), h(h_obs), step(step_), first_episode(first_episode_), seed(seed_) {}
+      : x(x_obs), h(h_obs), step(step_), first_episode(first_episode_), seed(seed_), h_past(NoPast()) {}
+  /// With the earlier fading observations (layout.fading_memory = K > 0): h_past is K m x N.
+  Observation(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
+              const Eigen::Ref<const Matrix>& h_past_, int step_, std::uint64_t first_episode_, std::uint64_t seed_)
+      : x(x_obs), h(h_obs), step(step_), first_episode(first_episode_), seed(seed_), h_past(h_past_) {}
 
   Eigen::Ref<const Matrix> x;      ///< x_obs, state_dim x N (plants stacked in scenario order)
   Eigen::Ref<const Matrix> h;      ///< h_obs, m x N (may be negative: observation noise)
   int step = 0;                    ///< t of every episode of the batch, 0-based
   std::uint64_t first_episode = 0; ///< global index of the episode in column 0
   std::uint64_t seed = 0;          ///< the run's seed
+  /// The K earlier fading observations (SystemLayout::fading_memory), K m x N: rows j m .. j m +
+  /// m - 1 hold h_obs of step t - 1 - j. Before the first step of an episode (t - 1 - j < 0) they
+  /// repeat h_obs at step 0. 0 x 0 when the layout keeps no memory.
+  Eigen::Ref<const Matrix> h_past;
   Eigen::Index episodes() const { return x.cols(); }
+
+ private:
+  static const Matrix& NoPast() {
+    static const Matrix empty;
+    return empty;
+  }
 };
 
 /// A batched allocation policy, the extension point for allocation rules of one's own

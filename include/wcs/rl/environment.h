@@ -105,12 +105,27 @@ class Environment {
   std::uint64_t seed() const { return seed_; }
   std::uint64_t first_episode() const { return first_; }
   /// What a policy sees at this step (after Observe): x_obs, h_obs, the step and the episodes.
-  policy::Observation observation() const { return policy::Observation(x_obs(), h_obs(), t_, first_, seed_); }
+  /// With observation.fading_memory = K > 0 it carries the K earlier fading observations
+  /// (h_past()).
+  policy::Observation observation() const {
+    return memory_ > 0 ? policy::Observation(x_obs(), h_obs(), h_past(), t_, first_, seed_)
+                       : policy::Observation(x_obs(), h_obs(), t_, first_, seed_);
+  }
   /// Current true states, state_dim x n (a view into the batch's storage).
   Columns x() const { return x_.leftCols(n_); }
   Columns x_obs() const { return x_obs_.leftCols(n_); }
   Columns h() const { return h_.leftCols(n_); }
   Columns h_obs() const { return h_obs_.leftCols(n_); }
+  /// The K = observation.fading_memory earlier fading observations, K m x n: rows j m .. j m + m - 1
+  /// hold h_obs of step t - 1 - j, or of step 0 while t - 1 - j < 0 (policy::Observation::h_past).
+  /// 0 x n without memory.
+  Eigen::Ref<const Matrix> h_past() const { return h_mem_.bottomRows(h_mem_.rows() - h_obs_.rows()).leftCols(n_); }
+  /// [h_obs; h_past] ((1 + K) m x n), the fading input of a learned policy
+  /// (policy::LearnedPolicy::Logits); h_obs without memory.
+  Eigen::Ref<const Matrix> policy_fading() const {
+    if (memory_ == 0) return h_obs_.leftCols(n_);
+    return h_mem_.leftCols(n_);
+  }
   /// 1 where plant i's packet arrived in the last Step, else 0 (m x n).
   Columns success() const { return success_.leftCols(n_); }
   /// Inputs the plants applied in the last Step (input_dim x n).
@@ -182,6 +197,10 @@ class Environment {
   int limited_per_step_ = 0;
   std::vector<long long> clipped_, limited_;
   Matrix x_hat_, x_pred_, pending_cmd_, pending_ok_;
+  // observation.fading_memory: K, and [h_obs; h_obs(t-1); ...; h_obs(t-K)], (1 + K) m x capacity
+  // (m x capacity without memory, unused).
+  int memory_ = 0;
+  Matrix h_mem_;
   void KalmanUpdate();
   void KalmanPredict();
   void Saturate();

@@ -59,6 +59,9 @@ struct PlantSpec {
   void Validate() const;
 };
 
+/// Upper bound of ScenarioSpec::fading_memory.
+inline constexpr int kMaxFadingMemory = 8;
+
 /// A whole scenario. Defaults are the paper's where it has one.
 struct ScenarioSpec {
   std::string name = "scenario";
@@ -69,6 +72,10 @@ struct ScenarioSpec {
   double observation_state_variance = 0.0;
   double observation_fading_variance = 0.0;
   bool controller_uses_observation = false;  ///< default: controller sees the true state
+  /// `observation.fading_memory`: K, the number of earlier fading observations the access point
+  /// keeps besides the current one (h_obs at t-1, ..., t-K; policy::Observation::h_past). 0 (the
+  /// paper) keeps none. Learned policies take them as inputs (docs/channel-models.md).
+  int fading_memory = 0;
   LossAction loss_action = LossAction::kOperatingPoint;
   /// The controller's estimator when controller_uses_observation (kKalman needs it, and
   /// observation_state_variance > 0).

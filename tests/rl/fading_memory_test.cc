@@ -1,0 +1,201 @@
+// observation.fading_memory (docs/channel-models.md, "Fading memory"): the access point keeps the
+// last K fading observations. The environment's h_past is checked against a history recorded by
+// the test from a run without memory (which must otherwise be the same run: memory changes no
+// draw); a deep-set policy with memory stays permutation-equivariant when the plants' earlier
+// observations are permuted with them (so plant i's features hold plant i's history); training
+// with memory is bitwise identical for one and two threads and learns.
+
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "wcs/policy/learned_policy.h"
+#include "wcs/rl/environment.h"
+#include "wcs/rl/presets.h"
+#include "wcs/rl/reinforce.h"
+#include "wcs/rl/simulate.h"
+
+namespace wcs::rl {
+namespace {
+
+ScenarioSpec MemoryScenario(int memory, double rho = 0.9) {
+  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy, 4);
+  s.channel.fading = channel::FadingModel::kGaussMarkov;
+  s.channel.correlation.assign(4, rho);
+  s.fading_memory = memory;
+  s.train_episodes = 100;
+  s.train_horizon = 20;
+  s.test_horizon = 20;
+  return s;
+}
+
+TEST(FadingMemory, EnvironmentKeepsTheLastKObservationsAndRepeatsStepZeroBeforeIt) {
+  constexpr int K = 3, kN = 5, kSteps = 12;
+  const System with(MemoryScenario(K)), without(MemoryScenario(0));
+  Environment a(with, kN), b(without, kN);
+  a.Reset(4, 20, kN);
+  b.Reset(4, 20, kN);
+  const Matrix p = Matrix::Constant(4, kN, 0.5);
+  std::vector<Matrix> history;  // h_obs of the run without memory, step by step
+  for (int t = 0; t < kSteps; ++t) {
+    a.Observe();
+    b.Observe();
+    history.push_back(Matrix(b.h_obs()));
+    ASSERT_EQ(a.h_past().rows(), K * 4);
+    ASSERT_EQ(a.h_past().cols(), kN);
+    EXPECT_EQ(Matrix(a.h_obs()), history.back()) << "memory changed the fading draws at step " << t;
+    for (int j = 0; j < K; ++j) {
+      const int s = std::max(t - 1 - j, 0);
+      EXPECT_EQ(Matrix(a.h_past().middleRows(j * 4, 4)), history[s]) << "step " << t << ", block " << j;
+    }
+    const policy::Observation obs = a.observation();
+    EXPECT_EQ(Matrix(obs.h_past), Matrix(a.h_past()));
+    EXPECT_EQ(Matrix(a.policy_fading().topRows(4)), history.back());
+    EXPECT_EQ(Matrix(a.policy_fading().bottomRows(K * 4)), Matrix(a.h_past()));
+    a.Step(p);
+    b.Step(p);
+    EXPECT_EQ(Matrix(a.x()), Matrix(b.x())) << "step " << t;
+    EXPECT_EQ(Vector(a.stage_cost()), Vector(b.stage_cost())) << "step " << t;
+  }
+  EXPECT_EQ(b.observation().h_past.size(), 0);
+  EXPECT_EQ(b.policy_fading().rows(), 4);
+}
+
+TEST(FadingMemory, ANewEpisodeStartsItsMemoryAfresh) {
+  const System sys(MemoryScenario(2));
+  Environment env(sys, 3), fresh(sys, 3);
+  env.Reset(1, 0, 3);
+  const Matrix p = Matrix::Constant(4, 3, 0.5);
+  for (int t = 0; t < 5; ++t) {
+    env.Observe();
+    env.Step(p);
+  }
+  env.Reset(1, 30, 3);
+  fresh.Reset(1, 30, 3);
+  env.Observe();
+  fresh.Observe();
+  EXPECT_EQ(Matrix(env.h_past()), Matrix(fresh.h_past()));
+  for (int j = 0; j < 2; ++j) EXPECT_EQ(Matrix(env.h_past().middleRows(j * 4, 4)), Matrix(env.h_obs()));
+}
+
+policy::LearnedPolicyConfig DeepSetNet() {
+  policy::LearnedPolicyConfig c;
+  c.architecture = policy::Architecture::kDeepSet;
+  c.hidden = {16, 16};
+  return c;
+}
+
+TEST(FadingMemory, DeepSetPolicyPermutesWithThePlantsAndTheirHistories) {
+  constexpr int K = 2, m = 4, kN = 6;
+  const System sys(MemoryScenario(K));
+  policy::LearnedPolicy pol(sys.layout(), DeepSetNet());
+  pol.Initialize(3);
+  // Larger weights than the nearly-equal initial split, so that every input visibly matters.
+  pol.set_params(pol.params() * 20.0);
+  ASSERT_EQ(pol.feature_dim(), 1 + 1 + 1 + K);  // |x_i| / s, log s, h_i, 2 earlier h_i
+  Environment env(sys, kN);
+  env.Reset(8, 0, kN);
+  const Matrix pw = Matrix::Constant(m, kN, 0.5);
+  for (int t = 0; t < 3; ++t) {
+    env.Observe();
+    env.Step(pw);
+  }
+  env.Observe();
+  const Matrix x = env.x_obs(), h = env.h_obs(), hp = env.h_past();
+  Matrix p(m, kN), q(m, kN);
+  pol.Allocate(policy::Observation(x, h, hp, 3, 0, 8), p);
+  const int perm[m] = {2, 0, 3, 1};  // plant i of the permuted system is plant perm[i]
+  Matrix xs(m, kN), hs(m, kN), hps(K * m, kN);
+  for (int i = 0; i < m; ++i) {
+    xs.row(i) = x.row(perm[i]);
+    hs.row(i) = h.row(perm[i]);
+    for (int j = 0; j < K; ++j) hps.row(j * m + i) = hp.row(j * m + perm[i]);
+  }
+  pol.Allocate(policy::Observation(xs, hs, hps, 3, 0, 8), q);
+  for (int i = 0; i < m; ++i)
+    for (int e = 0; e < kN; ++e) EXPECT_NEAR(q(i, e), p(perm[i], e), 1e-12) << "plant " << i << ", episode " << e;
+  // The history is an input: another history gives another allocation.
+  Matrix hp2 = hp;
+  hp2.row(1) = hp.row(1).array() + 1.5;
+  pol.Allocate(policy::Observation(x, h, hp2, 3, 0, 8), q);
+  EXPECT_GT((q.row(1) - p.row(1)).cwiseAbs().maxCoeff(), 1e-6);
+  // Without the history the policy refuses to guess.
+  EXPECT_THROW(pol.Allocate(policy::Observation(x, h, 3, 0, 8), q), std::logic_error);
+}
+
+TEST(FadingMemory, CentralAndPerPlantNetworksTakeEveryEarlierObservation) {
+  constexpr int K = 1;
+  const System sys(MemoryScenario(K));
+  policy::LearnedPolicyConfig central, per_plant;
+  per_plant.architecture = policy::Architecture::kPerPlant;
+  // Central: 4 state entries, log s, 4 current and 4 earlier fading observations.
+  EXPECT_EQ(policy::LearnedPolicy(sys.layout(), central).feature_dim(), 4 + 1 + 4 * (1 + K));
+  // Per plant: |x_i| / s, log s, h_i and its earlier observation.
+  EXPECT_EQ(policy::LearnedPolicy(sys.layout(), per_plant).feature_dim(), 1 + 1 + 1 + K);
+}
+
+TrainOptions SmallOptions(int threads) {
+  TrainOptions o;
+  o.iterations = 60;
+  o.seed = 5;
+  o.threads = threads;
+  o.learning_rate = 3e-3;
+  o.final_learning_rate = 3e-4;
+  o.std_initial = 0.5;
+  o.std_final = 0.2;
+  o.pretrain_iterations = 10;
+  return o;
+}
+
+TEST(FadingMemory, TrainingIsBitwiseIdenticalForOneAndTwoThreads) {
+  const System sys(MemoryScenario(2));
+  for (const policy::Architecture arch : {policy::Architecture::kCentral, policy::Architecture::kDeepSet}) {
+    policy::LearnedPolicyConfig c;
+    c.architecture = arch;
+    c.hidden = {16, 16};
+    policy::LearnedPolicy a(sys.layout(), c), b(sys.layout(), c);
+    a.Initialize(1);
+    b.Initialize(1);
+    TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+    oa.iterations = ob.iterations = 4;
+    const auto ha = Trainer(sys, a, oa).Run();
+    const auto hb = Trainer(sys, b, ob).Run();
+    ASSERT_EQ(a.params().size(), b.params().size());
+    EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()))
+        << policy::ToString(arch);
+    for (std::size_t i = 0; i < ha.size(); ++i) EXPECT_EQ(ha[i].mean_cost, hb[i].mean_cost);
+  }
+}
+
+TEST(FadingMemory, APolicyWithMemoryLearnsToBeatTheNearEqualSplitItStartsFrom) {
+  const System sys(MemoryScenario(1));
+  policy::LearnedPolicyConfig c;
+  c.hidden = {32, 32};
+  policy::LearnedPolicy pol(sys.layout(), c);
+  pol.Initialize(2);
+  TrainOptions o = SmallOptions(2);
+  o.pretrain_iterations = 0;
+  Trainer trainer(sys, pol, o);
+  trainer.Prepare();
+  SimulationOptions so;
+  so.episodes = 2000;
+  so.horizon = 20;
+  so.seed = 77;
+  so.threads = 2;
+  const SimulationResult before = Simulate(sys, pol, so);
+  for (int k = 0; k < o.iterations; ++k) trainer.Iterate(k);
+  const SimulationResult after = Simulate(sys, pol, so);
+  const Vector d = before.cost - after.cost;
+  const double mean = d.mean();
+  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
+  std::printf("[ measure  ] fading memory 1: mean test cost before %.1f, after %.1f (paired SE %.1f)\n",
+              before.cost.mean(), after.cost.mean(), se);
+  EXPECT_GT(mean, 5.0 * se);
+}
+
+}  // namespace
+}  // namespace wcs::rl
