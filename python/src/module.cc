@@ -718,6 +718,7 @@ PYBIND11_MODULE(_core, m) {
                              [](const Scenario& s) { return s.system->spec().observation_state_variance; })
       .def_property_readonly("fading_observation_variance",
                              [](const Scenario& s) { return s.system->spec().observation_fading_variance; })
+      .def_property_readonly("fading_memory", [](const Scenario& s) { return s.system->spec().fading_memory; })
       .def_property_readonly("channel", &ChannelDict)
       .def_property_readonly("hash", [](const Scenario& s) { return wcs::formats::ScenarioHash(s.system->spec()); })
       .def("resolved_yaml", [](const Scenario& s) { return wcs::formats::ResolvedScenarioYaml(s.system->spec()); })

@@ -60,3 +60,41 @@ def test_gauss_markov_fading_has_lag_one_autocorrelation_rho_squared():
     prod = ((h[1:] - 1) * (h[:-1] - 1)).mean(axis=0)  # per env and plant: independent chains
     r, se = prod.mean(), prod.std(ddof=1) / np.sqrt(prod.size)
     assert abs(r - rho**2) <= 4 * se, (r, se)
+
+
+def test_fading_memory_reaches_the_vector_env_and_every_kind_of_policy():
+    # observation.fading_memory: VectorEnv's "h_past" is the history of its own "h" (step 0's
+    # repeated before it), and a trained policy stepped through VectorEnv with it gives exactly
+    # the costs of the library's own loop (wcs.simulate) on the same seed.
+    K = 2
+    sc = wcs.load_scenario(SCENARIOS / "gauss-markov.yaml",
+                           overrides={"observation.fading_memory": K, "learner.pretrain_iterations": 5})
+    assert sc.fading_memory == K
+    m = sc.m
+    pol = wcs.train(sc, iterations=3, episodes=40)["policy"]
+    n, seed = 60, 3
+    ref = wcs.simulate(sc, policies=[pol], episodes=n, seed=seed)
+    env = wcs.VectorEnv(sc, num_envs=n, seed=seed)
+    assert env.single_observation_space["h_past"].shape == (K * m,)
+    obs, infos = env.reset()
+    seen = [obs["h"]]
+    cost = np.zeros(n)
+    for t in range(env.horizon):
+        want = np.concatenate([seen[max(t - 1 - j, 0)] for j in range(K)], axis=1)
+        np.testing.assert_array_equal(obs["h_past"], want)
+        obs, rewards, _, truncated, infos = env.step(pol(obs, infos))
+        cost -= rewards
+        seen.append(obs["h"] if not truncated.any() else infos["final_observation"]["h"])
+    assert truncated.all()
+    np.testing.assert_array_equal(cost, ref["costs"]["learned"])
+    # A Python policy sees the same history.
+    shapes = []
+
+    def mine(o):
+        shapes.append(o["h_past"].shape)
+        return np.full((o["x"].shape[0], m), sc.power_budget / m)
+
+    wcs.evaluate(sc, policies={"mine": mine}, baselines=(), episodes=10)
+    assert shapes and all(s == (10, K * m) for s in shapes)
+    with pytest.raises(ValueError, match="h_past"):
+        pol({"x": obs["x"], "h": obs["h"]})

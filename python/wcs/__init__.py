@@ -142,6 +142,8 @@ class Policy:
 
     Called with an observation dict {"x": (N, n), "h": (N, m)} (and optionally the infos of the
     vector environment, for the step, the episodes and the seed), it returns the powers (N, m).
+    With observation.fading_memory K > 0 the dict also holds "h_past", (N, K m), as VectorEnv's
+    observations do.
     """
 
     def __init__(self, core):
@@ -162,7 +164,7 @@ class Policy:
             if "episode" in infos and len(infos["episode"]):
                 first = int(infos["episode"][0])
             seed = int(infos.get("seed", 0))
-        return self._core(obs["x"], obs["h"], step, first, seed)
+        return self._core(obs["x"], obs["h"], step, first, seed, obs.get("h_past"))
 
     def save(self, path, iterations=0):
         """Writes a trained policy as policy.json (the format wcs evaluate --policy-file reads)."""
@@ -306,6 +308,10 @@ class VectorEnv:
     (beyond 1e100 or not finite) is terminated: terminations is True for it, its rewards are -inf,
     until the common restart.
 
+    With observation.fading_memory K > 0 the observation also holds "h_past", shape (num_envs,
+    K m): column j m + i is plant i's observed fading j + 1 steps before (before step j + 1 of an
+    episode, the episode's first observation), as the library's policies see it.
+
     infos: "x" and "h", the true states and fading behind the observation; "success", the packet
     outcomes of the transition (1 = arrived, shape (num_envs, m)); "u", the inputs the plants
     applied (num_envs, input_dim); "episode", the global episode index of each environment;
@@ -323,9 +329,15 @@ class VectorEnv:
         self.horizon = self._core.horizon
         n, m = sc.state_dim, sc.m
         h_low = 0.0 if sc.fading_observation_variance == 0 else -np.inf
-        self.single_observation_space = Dict({"x": Box(-np.inf, np.inf, (n,)), "h": Box(h_low, np.inf, (m,))})
-        self.observation_space = Dict({"x": Box(-np.inf, np.inf, (self.num_envs, n)),
-                                       "h": Box(h_low, np.inf, (self.num_envs, m))})
+        self._memory = sc.fading_memory
+        single = {"x": Box(-np.inf, np.inf, (n,)), "h": Box(h_low, np.inf, (m,))}
+        batch = {"x": Box(-np.inf, np.inf, (self.num_envs, n)), "h": Box(h_low, np.inf, (self.num_envs, m))}
+        if self._memory:
+            single["h_past"] = Box(h_low, np.inf, (self._memory * m,))
+            batch["h_past"] = Box(h_low, np.inf, (self.num_envs, self._memory * m))
+        self.single_observation_space = Dict(single)
+        self.observation_space = Dict(batch)
+        self._h_past = None
         self.single_action_space = PowerBox(sc.power_budget, (m,))
         self.action_space = PowerBox(sc.power_budget, (self.num_envs, m))
         self.closed = False
@@ -340,7 +352,20 @@ class VectorEnv:
         if options:
             raise ValueError("reset: options are not supported (got %r)" % (options,))
         x_obs, h_obs, x, h, episode, used_seed = self._core.reset(_count("seed", seed))
-        return {"x": x_obs, "h": h_obs}, {"x": x, "h": h, "episode": episode, "step": 0, "seed": used_seed}
+        return self._observation(x_obs, h_obs, True), {"x": x, "h": h, "episode": episode, "step": 0, "seed": used_seed}
+
+    def _observation(self, x_obs, h_obs, first):
+        obs = {"x": x_obs, "h": h_obs}
+        if self._memory:
+            # The fading memory of rl::Environment: the earlier observations move one block
+            # back; an episode's first observation fills every block.
+            if first:
+                self._h_past = np.tile(h_obs, (1, self._memory))
+            else:
+                self._h_past = np.concatenate([self._h_last, self._h_past[:, :-h_obs.shape[1]]], axis=1)
+            self._h_last = h_obs.copy()
+            obs["h_past"] = self._h_past.copy()
+        return obs
 
     def step(self, actions):
         """Applies the powers and advances one sample period. Returns (obs, rewards,
@@ -352,7 +377,10 @@ class VectorEnv:
             infos["final_observation"] = {"x": final[0], "h": final[1]}
             infos["final_info"] = {"x": final[2], "h": final[3], "episode": episode - self.num_envs}
             infos["_final_observation"] = truncated.copy()
-        return {"x": x_obs, "h": h_obs}, rewards, terminated, truncated, infos
+            if self._memory:
+                infos["final_observation"]["h_past"] = np.concatenate(
+                    [self._h_last, self._h_past[:, :-h_obs.shape[1]]], axis=1)
+        return self._observation(x_obs, h_obs, final[0] is not None), rewards, terminated, truncated, infos
 
     def close(self):
         self.closed = True
