@@ -165,7 +165,7 @@ void Trainer::PpoUpdate(int it, const std::vector<unsigned char>& diverged, int 
     const std::vector<Eigen::Index> perm = Shuffled(S, RandomStream(seed, Purpose::kTraining, it, ep));
     for (int b = 0; b < M; ++b) {
       const Eigen::Index lo = S * b / M, len = S * (b + 1) / M - lo;
-      Matrix x(nx, len), h(m, len), a(k, len), mu(k, len);
+      Matrix x(nx, len), h(H_.rows(), len), a(k, len), mu(k, len);
       Vector w(len);
       // W_ holds A / S (S live samples); a minibatch of len takes the mean: A / len.
       const double rescale = total / static_cast<double>(len);
