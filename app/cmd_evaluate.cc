@@ -67,8 +67,9 @@ int RunEvaluate(const Args& args) {
   WCS_REQUIRE(!vm.count("seed") || seed >= 0, "--seed must be >= 0, got " << seed);
   WCS_REQUIRE(threads >= 1 && threads <= 1024, "--threads must be in [1, 1024], got " << threads);
   const bool trained = vm.count("policy-file") > 0;
-  const std::vector<std::string> names =
-      vm.count("policy") ? rl::ParsePolicyList("--policy", policies_arg) : rl::BuiltinPolicyNames();
+  // Without --policy: the baselines that fit the scenario (rl::DefaultPolicyNames), once it is built.
+  std::vector<std::string> names =
+      vm.count("policy") ? rl::ParsePolicyList("--policy", policies_arg) : std::vector<std::string>{};
   WCS_REQUIRE(trained || names.size() >= 2 || vm.count("policy") == 0,
               "--policy: expected at least two policies to compare (or a --policy-file), got '" << policies_arg << "'");
   const rl::StatisticsOptions stats = StatisticsFromFlags(stats_flags);
@@ -79,6 +80,7 @@ int RunEvaluate(const Args& args) {
   formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
+  if (!vm.count("policy")) names = rl::DefaultPolicyNames(system);
   formats::PolicyFileInfo policy_info;
   std::unique_ptr<policy::LearnedPolicy> learned;
   if (trained) learned = formats::LoadPolicy(policy_file, system, vm.count("allow-other-scenario") > 0, &policy_info);

@@ -109,7 +109,8 @@ class LearnerReader {
         {"learner.critic_minibatches", "critic_minibatches"}, {"learner.ppo_epochs", "ppo_epochs"},
         {"learner.ppo_minibatches", "ppo_minibatches"}, {"learner.ppo_clip", "ppo_clip"},
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
-        {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.architecture", "policy.architecture"},
+        {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.graph", "policy.graph"},
+        {"policy.architecture", "policy.architecture"},
         {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
       if (message.find(said) == std::string::npos) continue;
@@ -176,7 +177,7 @@ class LearnerReader {
 
   void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
     static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
-                                                  "unused_power_logit", "precision"};
+                                                  "unused_power_logit", "precision", "graph"};
     const YamlReader::MapView m = R_.ReadMap(v, &keys);
     for (const Entry& e : m.entries) {
       const Src x = R_.ValueOf(m, e);
@@ -195,6 +196,8 @@ class LearnerReader {
         c->embedding_dim = Int(x);
       } else if (e.key == "unused_power_logit") {
         c->unused_power_logit = R_.Bool(x);
+      } else if (e.key == "graph") {
+        c->interference_graph = R_.OneOf(x, {"none", "interference"}) == "interference";
       } else {
         c->precision = R_.OneOf(x, {"float32", "float64"}) == "float32" ? policy::MlpPrecision::kFloat32
                                                                        : policy::MlpPrecision::kFloat64;
@@ -264,6 +267,7 @@ std::string LearnerYaml(const LearnerSpec& s) {
      << "    embedding_dim: " << s.policy.embedding_dim << "\n"
      << "    unused_power_logit: " << (s.policy.unused_power_logit ? "true" : "false") << "\n"
      << "    precision: " << policy::ToString(s.policy.precision) << "\n";
+  if (s.policy.interference_graph) os << "    graph: interference\n";  // only when set: sections as before
   if (t.average_power > 0)  // only when set: the section of a run without it is as before
     os << "  constraint:\n"
        << "    average_power: " << FormatDouble(t.average_power) << "\n"

@@ -60,6 +60,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["hidden"] = c.hidden;
   j["embedding_dim"] = c.embedding_dim;
   j["unused_power_logit"] = c.unused_power_logit;
+  if (c.interference_graph) j["graph"] = "interference";  // absent: none, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["plants"] = p.m();
   j["state_dim"] = p.state_dim();
@@ -122,6 +123,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     }
     c.embedding_dim = static_cast<int>(integer("embedding_dim", 0, 64));
     c.unused_power_logit = get("unused_power_logit").get<bool>();
+    if (j.contains("graph")) {
+      const json& g = get("graph");
+      WCS_REQUIRE(g == "none" || g == "interference", path << ": graph: expected none or interference, got " << OneLineJson(g));
+      c.interference_graph = g == "interference";
+    }
     if (j.contains("precision")) {  // absent in files written before the option existed: float64
       const std::string prec = get("precision").get<std::string>();
       WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");

@@ -11,25 +11,28 @@ std::vector<int> DeepSetNetwork::PhiSizes(int feature_dim, const std::vector<int
   return Mlp::LayerSizes(feature_dim, hidden.back(), hidden);
 }
 
-std::vector<int> DeepSetNetwork::RhoSizes(int feature_dim, const std::vector<int>& hidden) {
-  return Mlp::LayerSizes(feature_dim + hidden.back(), 1, hidden);
+std::vector<int> DeepSetNetwork::RhoSizes(int feature_dim, const std::vector<int>& hidden, bool graph_pool) {
+  return Mlp::LayerSizes(feature_dim + hidden.back() * (graph_pool ? 2 : 1), 1, hidden);
 }
 
-long long DeepSetNetwork::NumParams(int feature_dim, const std::vector<int>& hidden, bool unused_power_logit) {
+long long DeepSetNetwork::NumParams(int feature_dim, const std::vector<int>& hidden, bool unused_power_logit,
+                                    bool graph_pool) {
   auto count = [](const std::vector<int>& s) {
     long long n = 0;
     for (std::size_t l = 1; l < s.size(); ++l) n += static_cast<long long>(s[l]) * (s[l - 1] + 1);
     return n;
   };
-  return count(PhiSizes(feature_dim, hidden)) + count(RhoSizes(feature_dim, hidden)) +
+  return count(PhiSizes(feature_dim, hidden)) + count(RhoSizes(feature_dim, hidden, graph_pool)) +
          (unused_power_logit ? hidden.back() + 1 : 0);
 }
 
-DeepSetNetwork::DeepSetNetwork(int feature_dim, const std::vector<int>& hidden, bool unused_power_logit)
+DeepSetNetwork::DeepSetNetwork(int feature_dim, const std::vector<int>& hidden, bool unused_power_logit,
+                               bool graph_pool)
     : phi_(PhiSizes(feature_dim, hidden)),
-      rho_(RhoSizes(feature_dim, hidden)),
+      rho_(RhoSizes(feature_dim, hidden, graph_pool)),
       omega_(std::vector<int>{hidden.back(), 1}),
-      unused_(unused_power_logit) {}
+      unused_(unused_power_logit),
+      graph_(graph_pool) {}
 
 void DeepSetNetwork::set_params(const Eigen::Ref<const Vector>& theta) {
   WCS_CHECK(theta.size() == num_params(), "deep set: expected " << num_params() << " parameters, got " << theta.size());
@@ -63,16 +66,22 @@ void DeepSetNetwork::Initialize(std::uint64_t seed) {
   omega_.Initialize(init);
 }
 
-void DeepSetNetwork::Forward(const Eigen::Ref<const Matrix>& in, int m, DeepSetWorkspace* ws, Matrix* logits) const {
+void DeepSetNetwork::Forward(const Eigen::Ref<const Matrix>& in, int m, DeepSetWorkspace* ws, Matrix* logits,
+                             const Matrix* graph) const {
   const int F = feature_dim(), P = pooled_dim();
   WCS_CHECK(m > 0 && in.rows() == F && in.cols() % m == 0, "deep set: input shape");
+  WCS_CHECK(graph_ == (graph != nullptr) && (!graph || (graph->rows() == m && graph->cols() == m)),
+            "deep set: the graph pool needs an m x m graph, and only it");
   const Eigen::Index N = in.cols() / m;
   const Matrix& y = phi_.Forward(in, &ws->phi);
   ws->pooled.resize(P, N);
   for (Eigen::Index e = 0; e < N; ++e) ws->pooled.col(e) = y.middleCols(e * m, m).rowwise().sum() / m;
-  ws->rho_in.resize(F + P, N * m);
+  ws->rho_in.resize(F + P * (graph_ ? 2 : 1), N * m);
   ws->rho_in.topRows(F) = in;
   for (Eigen::Index e = 0; e < N; ++e) ws->rho_in.block(F, e * m, P, m).colwise() = ws->pooled.col(e);
+  // n_{e,i} = sum_j W_ij phi_{e,j}: the P x m block of sample e times W'.
+  if (graph_)
+    for (Eigen::Index e = 0; e < N; ++e) ws->rho_in.block(F + P, e * m, P, m).noalias() = y.middleCols(e * m, m) * graph->transpose();
   const Matrix& z = rho_.Forward(ws->rho_in, &ws->rho);
   logits->resize(m + (unused_ ? 1 : 0), N);
   logits->topRows(m) = Eigen::Map<const Matrix>(z.data(), m, N);
@@ -83,7 +92,8 @@ void DeepSetNetwork::Forward(const Eigen::Ref<const Matrix>& in, int m, DeepSetW
 }
 
 void DeepSetNetwork::Backward(const Eigen::Ref<const Matrix>& dmu, int m, DeepSetWorkspace* ws,
-                              Eigen::Ref<Vector> grad) const {
+                              Eigen::Ref<Vector> grad, const Matrix* graph) const {
+  WCS_CHECK(graph_ == (graph != nullptr), "deep set: the graph pool needs its graph, and only it");
   WCS_CHECK(grad.size() == num_params(), "deep set: gradient has the wrong size");
   const int F = feature_dim(), P = pooled_dim();
   const Eigen::Index N = dmu.cols();
@@ -102,6 +112,9 @@ void DeepSetNetwork::Backward(const Eigen::Ref<const Matrix>& dmu, int m, DeepSe
   // g_e = (1/m) sum_i phi_{e,i}: each phi column receives d_pooled / m.
   ws->d_phi.resize(P, N * m);
   for (Eigen::Index e = 0; e < N; ++e) ws->d_phi.middleCols(e * m, m).colwise() = ws->d_pooled.col(e) / m;
+  // n = phi W' per sample: dL/dphi += dL/dn W.
+  if (graph_)
+    for (Eigen::Index e = 0; e < N; ++e) ws->d_phi.middleCols(e * m, m).noalias() += ws->d_rho_in.block(F + P, e * m, P, m) * *graph;
   phi_.Backward(ws->d_phi, &ws->phi, grad.head(n_phi), nullptr, /*accumulate=*/true);
 }
 

@@ -83,7 +83,7 @@ std::vector<int> CheckedNetworkSizes(const SystemLayout& layout, const LearnedPo
   const std::vector<int> sizes = NetworkSizes(layout, c, k);
   long long n = c.architecture == Architecture::kPerPlant ? static_cast<long long>(layout.m()) * c.embedding_dim : 0;
   if (c.architecture == Architecture::kDeepSet)
-    n = DeepSetNetwork::NumParams(PerPlantFeatures(layout, c), c.hidden, c.unused_power_logit);
+    n = DeepSetNetwork::NumParams(PerPlantFeatures(layout, c), c.hidden, c.unused_power_logit, c.interference_graph);
   else
     for (std::size_t l = 1; l < sizes.size(); ++l) n += static_cast<long long>(sizes[l]) * (sizes[l - 1] + 1);
   if (n > kMaxPolicyParams) {
@@ -111,6 +111,11 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
                ? throw InputError(std::string("policy.architecture ") + ToString(config_.architecture) +
                                   " needs every plant to have the same state dimension")
                : CheckedNetworkSizes(layout, config_, head_.k())) {
+  // Checked here rather than in Validate: --architecture may change the architecture after the
+  // learner section was read.
+  WCS_REQUIRE(!config_.interference_graph || config_.architecture == Architecture::kDeepSet,
+              "policy.graph: expected none with the " << ToString(config_.architecture)
+                                                      << " architecture (the interference graph is the deep-set's), got interference");
   if (layout.scheduled()) {
     WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
                                                  << layout.channels << " < m (the scheduling head spends all of p_max), got true");
@@ -118,7 +123,15 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   }
   if (config_.architecture == Architecture::kDeepSet) {
     const int feat = PerPlantFeatures(layout, config_);
-    deep_set_.emplace(feat, config_.hidden, config_.unused_power_logit);
+    deep_set_.emplace(feat, config_.hidden, config_.unused_power_logit, config_.interference_graph);
+    if (config_.interference_graph) {
+      const Matrix& G = layout.interference;
+      const double mean_row = G.size() == 0 ? 0.0 : G.sum() / m_;
+      WCS_REQUIRE(G.rows() == m_ && G.cols() == m_ && mean_row > 0,
+                  "policy.graph: expected none because the scenario's plants do not interfere (no "
+                  "channel.interference), got interference");
+      graph_ = G / mean_row;
+    }
     deep_set_->set_precision(config_.precision);
     offset_ = Vector::Zero(feat);
     scale_ = Vector::Ones(feat);
@@ -241,7 +254,7 @@ const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const
   if (deep_set_) {
     WCS_CHECK(sink == nullptr, "Logits: the deep-set architecture takes no activation sink");
     ws->net_in = (ws->features.colwise() - offset_).array().colwise() / scale_.array();
-    deep_set_->Forward(ws->net_in, m_, &ws->deep_set, &ws->logits);
+    deep_set_->Forward(ws->net_in, m_, &ws->deep_set, &ws->logits, config_.interference_graph ? &graph_ : nullptr);
     return ws->logits;
   }
   // float64 with a sink: the input goes straight to the sink's layer 0, the network reads it there.
@@ -282,7 +295,7 @@ void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedP
   const Eigen::Index N = dmu.cols();
   if (deep_set_) {
     WCS_CHECK(activations == nullptr && activations_f == nullptr, "BackwardLogits: the deep-set architecture keeps its own activations");
-    deep_set_->Backward(dmu, m_, &ws->deep_set, grad);
+    deep_set_->Backward(dmu, m_, &ws->deep_set, grad, config_.interference_graph ? &graph_ : nullptr);
     return;
   }
   auto backward = [&](const Eigen::Ref<const Matrix>& dy, Matrix* dx) {

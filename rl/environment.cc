@@ -44,6 +44,7 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedCh
   layout_.p_max = spec_.p_max;
   layout_.channels = spec_.channels;
   layout_.fading_memory = spec_.fading_memory;
+  layout_.interference = spec_.channel.interference;
   for (std::size_t i = 0; i < spec_.plants.size(); ++i) {
     const PlantSpec& ps = spec_.plants[i];
     PlantModel pm;

@@ -205,7 +205,13 @@ std::vector<std::string> BuiltinPolicyNames() { return {"equal", "control-aware"
 std::vector<std::string> SchedulingPolicyNames() { return {"round-robin", "largest-x-first", "max-weight"}; }
 
 std::vector<std::string> DefaultPolicyNames(const System& system) {
-  return system.layout().scheduled() ? SchedulingPolicyNames() : BuiltinPolicyNames();
+  std::vector<std::string> names = system.layout().scheduled() ? SchedulingPolicyNames() : BuiltinPolicyNames();
+  // The water-filling rules exist for the exponential success law only (RequireExponentialLaw).
+  if (system.channel().model().success != channel::SuccessModel::kExponential)
+    names.erase(std::remove_if(names.begin(), names.end(),
+                               [](const std::string& n) { return n == "myopic-optimal" || n == "max-weight"; }),
+                names.end());
+  return names;
 }
 
 std::unique_ptr<policy::AllocationPolicy> MakePolicy(const std::string& name, const System& system) {

@@ -66,6 +66,10 @@ struct LearnedPolicyConfig {
   std::vector<int> hidden = {64, 64};
   int embedding_dim = 4;            ///< per-plant architecture only
   bool unused_power_logit = false;  ///< central and deep-set architectures
+  /// Deep-set architecture only: rho also sees each plant's neighbourhood pool over the
+  /// interference graph, W = G / (mean row sum of G) (DeepSetNetwork, graph_pool); needs a
+  /// scenario whose plants interfere (`policy.graph: interference`).
+  bool interference_graph = false;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
@@ -165,6 +169,7 @@ class LearnedPolicy : public AllocationPolicy {
   double p_max_ = 0.0;
   Mlp mlp_;  // deep-set: unused (a 1 x 1 placeholder); deep_set_ holds the networks
   std::optional<DeepSetNetwork> deep_set_;
+  Matrix graph_;  // interference_graph: W (m x m)
   Vector theta_;
   Vector offset_, scale_;
 };

@@ -32,6 +32,9 @@ struct SystemLayout {
   int channels = 0;
   /// K earlier fading observations every Observation carries (Observation::h_past, K m rows).
   int fading_memory = 0;
+  /// The interference gains G (m x m, G_ij: from plant j's transmitter to plant i's receiver,
+  /// zero diagonal) when plants interfere (channel.interference); empty otherwise.
+  Matrix interference;
   int m() const { return static_cast<int>(plants.size()); }
   /// True when fewer channels than plants restrict who transmits (0 < channels < m).
   bool scheduled() const { return channels > 0 && channels < m(); }

@@ -73,7 +73,8 @@ std::vector<std::string> BuiltinPolicyNames();
 std::vector<std::string> SchedulingPolicyNames();
 
 /// The baselines a report compares with: SchedulingPolicyNames() when the system has fewer
-/// channels than plants, else BuiltinPolicyNames().
+/// channels than plants, else BuiltinPolicyNames(); without the water-filling rules
+/// (myopic-optimal, max-weight) when the success law is not the exponential one.
 std::vector<std::string> DefaultPolicyNames(const System& system);
 
 /// PolicyRegistry::Global().Make(name, system).
