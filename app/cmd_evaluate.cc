@@ -82,8 +82,9 @@ int RunEvaluate(const Args& args) {
   WCS_REQUIRE(!vm.count("action-std") || (action == policy::ActionMode::kSample && std::isfinite(action_std) && action_std > 0),
               "--action-std: expected a number > 0 with --action sample, got " << formats::FormatDouble(action_std)
                                                                                << (action == policy::ActionMode::kSample ? "" : " without it"));
-  const std::vector<std::string> names =
-      vm.count("policy") ? rl::ParsePolicyList("--policy", policies_arg) : rl::BuiltinPolicyNames();
+  // Without --policy: the baselines that fit the scenario (rl::DefaultPolicyNames), once it is built.
+  std::vector<std::string> names =
+      vm.count("policy") ? rl::ParsePolicyList("--policy", policies_arg) : std::vector<std::string>{};
   WCS_REQUIRE(trained || names.size() >= 2 || vm.count("policy") == 0,
               "--policy: expected at least two policies to compare (or a --policy-file), got '" << policies_arg << "'");
   const rl::StatisticsOptions stats = StatisticsFromFlags(stats_flags);
@@ -94,6 +95,7 @@ int RunEvaluate(const Args& args) {
   formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   if (vm.count("seed")) scenario.spec.seed = static_cast<std::uint64_t>(seed);
   const rl::System system = formats::BuildSystem(scenario);
+  if (!vm.count("policy")) names = rl::DefaultPolicyNames(system);
   formats::PolicyFileInfo policy_info;
   std::unique_ptr<policy::LearnedPolicy> learned;
   if (trained) {

@@ -61,11 +61,13 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["hidden"] = c.hidden;
   j["embedding_dim"] = c.embedding_dim;
   j["unused_power_logit"] = c.unused_power_logit;
+  if (c.interference_graph) j["graph"] = "interference";  // absent: none, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
   j["plants"] = p.m();
   j["state_dim"] = p.state_dim();
+  if (p.fading_memory() > 0) j["fading_memory"] = p.fading_memory();  // absent: 0, as in earlier files
   j["p_max"] = p.p_max();
   j["layer_sizes"] = p.network().layer_sizes();
   j["normalisation"] = {{"offset", VectorJson(p.normalisation_offset())}, {"scale", VectorJson(p.normalisation_scale())}};
@@ -124,6 +126,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     }
     c.embedding_dim = static_cast<int>(integer("embedding_dim", 0, 64));
     c.unused_power_logit = get("unused_power_logit").get<bool>();
+    if (j.contains("graph")) {
+      const json& g = get("graph");
+      WCS_REQUIRE(g == "none" || g == "interference", path << ": graph: expected none or interference, got " << OneLineJson(g));
+      c.interference_graph = g == "interference";
+    }
     if (j.contains("precision")) {  // absent in files written before the option existed: float64
       const std::string prec = get("precision").get<std::string>();
       WCS_REQUIRE(prec == "float64" || prec == "float32", path << ": precision: expected float64 or float32, got '" << prec << "'");
@@ -150,6 +157,14 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       WCS_REQUIRE(state_dim == system.state_dim(),
                   path << ": state_dim: the policy expects " << state_dim << " state entries, the scenario has "
                        << system.state_dim());
+    }
+    {
+      // The earlier fading observations are inputs of the network: the scenario must keep as many.
+      const long long memory = j.contains("fading_memory") ? integer("fading_memory", 0, rl::kMaxFadingMemory) : 0;
+      WCS_REQUIRE(memory == system.layout().fading_memory,
+                  path << ": fading_memory: the policy takes " << memory
+                       << " earlier fading observations as inputs, the scenario's observation.fading_memory is "
+                       << system.layout().fading_memory);
     }
     std::unique_ptr<policy::LearnedPolicy> pol;
     try {  // its sizes are checked (caps of docs/reliability.md) before anything is allocated

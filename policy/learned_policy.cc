@@ -86,14 +86,15 @@ int PlantDim(const SystemLayout& layout) {
 
 // Features per plant of the per-plant and deep-set architectures: the state entries, the global
 // log-scale (scale-invariant features) and h.
+// With fading memory K, plant i's K earlier fading observations follow its h_i.
 int PerPlantFeatures(const SystemLayout& layout, const LearnedPolicyConfig& c) {
-  return PlantDim(layout) + 1 + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+  return PlantDim(layout) + 1 + layout.fading_memory + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
 }
 
 std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
   const int m = layout.m();
   if (c.architecture == Architecture::kCentral) {
-    const int f = layout.state_dim + m + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+    const int f = layout.state_dim + m * (1 + layout.fading_memory) + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
     return Mlp::LayerSizes(f, k, c.hidden);
   }
   const int f = PerPlantFeatures(layout, c);
@@ -106,7 +107,7 @@ std::vector<int> CheckedNetworkSizes(const SystemLayout& layout, const LearnedPo
   const std::vector<int> sizes = NetworkSizes(layout, c, k);
   long long n = c.architecture == Architecture::kPerPlant ? static_cast<long long>(layout.m()) * c.embedding_dim : 0;
   if (c.architecture == Architecture::kDeepSet)
-    n = DeepSetNetwork::NumParams(PerPlantFeatures(layout, c), c.hidden, c.unused_power_logit);
+    n = DeepSetNetwork::NumParams(PerPlantFeatures(layout, c), c.hidden, c.unused_power_logit, c.interference_graph);
   else
     for (std::size_t l = 1; l < sizes.size(); ++l) n += static_cast<long long>(sizes[l]) * (sizes[l - 1] + 1);
   if (n > kMaxPolicyParams) {
@@ -134,6 +135,11 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
                ? throw InputError(std::string("policy.architecture ") + ToString(config_.architecture) +
                                   " needs every plant to have the same state dimension")
                : CheckedNetworkSizes(layout, config_, head_.k())) {
+  // Checked here rather than in Validate: --architecture may change the architecture after the
+  // learner section was read.
+  WCS_REQUIRE(!config_.interference_graph || config_.architecture == Architecture::kDeepSet,
+              "policy.graph: expected none with the " << ToString(config_.architecture)
+                                                      << " architecture (the interference graph is the deep-set's), got interference");
   if (layout.scheduled()) {
     WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
                                                  << layout.channels << " < m (the scheduling head spends all of p_max), got true");
@@ -155,7 +161,15 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   }
   if (config_.architecture == Architecture::kDeepSet) {
     const int feat = PerPlantFeatures(layout, config_);
-    deep_set_.emplace(feat, config_.hidden, config_.unused_power_logit);
+    deep_set_.emplace(feat, config_.hidden, config_.unused_power_logit, config_.interference_graph);
+    if (config_.interference_graph) {
+      const Matrix& G = layout.interference;
+      const double mean_row = G.size() == 0 ? 0.0 : G.sum() / m_;
+      WCS_REQUIRE(G.rows() == m_ && G.cols() == m_ && mean_row > 0,
+                  "policy.graph: expected none because the scenario's plants do not interfere (no "
+                  "channel.interference), got interference");
+      graph_ = G / mean_row;
+    }
     deep_set_->set_precision(config_.precision);
     offset_ = Vector::Zero(feat);
     scale_ = Vector::Ones(feat);
@@ -212,7 +226,8 @@ void LearnedPolicy::set_normalisation(Vector offset, Vector scale) {
 void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                              Matrix* features) const {
   const Eigen::Index N = x_obs.cols();
-  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == m_ && h_obs.cols() == N, "observation shapes");
+  const int K = layout_.fading_memory;
+  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == m_ * (1 + K) && h_obs.cols() == N, "observation shapes");
   const bool invariant = config_.features == InputFeatures::kScaleInvariant;
   const int f = feature_dim();
   if (config_.architecture == Architecture::kCentral) {
@@ -227,10 +242,10 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
             col[p.offset + j] = p.dim == 1 ? std::abs(v) : v;
           }
         col[state_dim_] = std::log(s);
-        col.tail(m_) = h_obs.col(e);
+        col.tail(m_ * (1 + K)) = h_obs.col(e);
       } else {
         col.head(state_dim_) = x_obs.col(e);
-        col.tail(m_) = h_obs.col(e);
+        col.tail(m_ * (1 + K)) = h_obs.col(e);
       }
     }
   } else {
@@ -250,7 +265,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
           col[j] = (invariant && d == 1) ? std::abs(v) : v;
         }
         if (invariant) col[d] = log_s;
-        col[f - 1] = h_obs(i, e);
+        for (int j = 0; j <= K; ++j) col[f - 1 - K + j] = h_obs(j * m_ + i, e);
       }
     }
   }
@@ -277,7 +292,7 @@ const Matrix& LearnedPolicy::Logits(const Eigen::Ref<const Matrix>& x_obs, const
   if (deep_set_) {
     WCS_CHECK(sink == nullptr, "Logits: the deep-set architecture takes no activation sink");
     ws->net_in = (ws->features.colwise() - offset_).array().colwise() / scale_.array();
-    deep_set_->Forward(ws->net_in, m_, &ws->deep_set, &ws->logits);
+    deep_set_->Forward(ws->net_in, m_, &ws->deep_set, &ws->logits, config_.interference_graph ? &graph_ : nullptr);
     return ws->logits;
   }
   // float64 with a sink: the input goes straight to the sink's layer 0, the network reads it there.
@@ -318,7 +333,7 @@ void LearnedPolicy::BackwardLogits(const Eigen::Ref<const Matrix>& dmu, LearnedP
   const Eigen::Index N = dmu.cols();
   if (deep_set_) {
     WCS_CHECK(activations == nullptr && activations_f == nullptr, "BackwardLogits: the deep-set architecture keeps its own activations");
-    deep_set_->Backward(dmu, m_, &ws->deep_set, grad);
+    deep_set_->Backward(dmu, m_, &ws->deep_set, grad, config_.interference_graph ? &graph_ : nullptr);
     return;
   }
   auto backward = [&](const Eigen::Ref<const Matrix>& dy, Matrix* dx) {
@@ -360,6 +375,20 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // One workspace per thread, kept across calls: a fresh one per call cost a page-faulting
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
+  const int K = layout_.fading_memory;
+  if (K > 0) {
+    WCS_CHECK(obs.h_past.rows() == Eigen::Index{K} * m_ && obs.h_past.cols() == h_obs.cols(),
+              "learned policy: the observation carries " << obs.h_past.rows() << " rows of earlier fading, expected "
+                                                         << K * m_ << " (observation.fading_memory " << K << ")");
+    thread_local Matrix stacked;
+    stacked.resize(Eigen::Index{1 + K} * m_, h_obs.cols());
+    stacked.topRows(m_) = h_obs;
+    stacked.bottomRows(Eigen::Index{K} * m_) = obs.h_past;
+    const Matrix& mu = Logits(x_obs, stacked, &ws);
+    if (sched_) sched_->MeanPower(mu, p);
+    else head_.MeanPower(mu, p);
+    return;
+  }
   const Matrix& mu = Logits(x_obs, h_obs, &ws);
   if (action_mode_ == ActionMode::kMean) {
     if (sched_) sched_->MeanPower(mu, p);

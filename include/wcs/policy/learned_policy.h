@@ -92,6 +92,10 @@ struct LearnedPolicyConfig {
   bool unused_power_logit = false;  ///< central and deep-set architectures
   /// The action distribution. Dirichlet: not with the scheduling head (channels < m).
   PolicyHead head = PolicyHead::kGaussianSoftmax;
+  /// Deep-set architecture only: rho also sees each plant's neighbourhood pool over the
+  /// interference graph, W = G / (mean row sum of G) (DeepSetNetwork, graph_pool); needs a
+  /// scenario whose plants interfere (`policy.graph: interference`).
+  bool interference_graph = false;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
@@ -153,6 +157,8 @@ class LearnedPolicy : public AllocationPolicy {
   int plant_dim() const { return plant_dim_; }
   int m() const { return m_; }
   int state_dim() const { return state_dim_; }
+  /// K earlier fading observations among the inputs (SystemLayout::fading_memory).
+  int fading_memory() const { return layout_.fading_memory; }
   double p_max() const { return p_max_; }
   /// Number of logits k (m, or m + 1 with the unused-power logit).
   int k() const { return head_.k(); }
@@ -175,7 +181,8 @@ class LearnedPolicy : public AllocationPolicy {
   const Vector& normalisation_offset() const { return offset_; }
   const Vector& normalisation_scale() const { return scale_; }
 
-  /// Logits mu (k x N) for a batch of observations; kept in ws->logits for BackwardLogits. With
+  /// Logits mu (k x N) for a batch of observations; h_obs is [h_obs; Observation::h_past]
+  /// ((1 + K) m x N) with fading memory K = layout.fading_memory (rl::Environment::policy_fading); kept in ws->logits for BackwardLogits. With
   /// `sink`, the network's activations (its input included) are written there instead of to
   /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
   /// BackwardLogits from those views; the logits are the same to the bit. The deep-set
@@ -210,6 +217,7 @@ class LearnedPolicy : public AllocationPolicy {
   double p_max_ = 0.0;
   Mlp mlp_;  // deep-set: unused (a 1 x 1 placeholder); deep_set_ holds the networks
   std::optional<DeepSetNetwork> deep_set_;
+  Matrix graph_;  // interference_graph: W (m x m)
   Vector theta_;
   Vector offset_, scale_;
 };
