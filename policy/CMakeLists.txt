@@ -5,4 +5,5 @@ wcs_library(policy
   PUBLIC wcs::common Eigen3::Eigen)
 if(WCS_SIMD_KERNELS)
   wcs_simd_kernels(policy gemm_kernels.cc)
+  wcs_simd_kernels(policy water_fill_kernels.cc OPTIONS -ffp-contract=off)
 endif()

@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "wcs/common/check.h"
+#include "wcs/common/simd.h"
+#include "policy/water_fill_targets.h"
 
 namespace wcs::policy {
 
@@ -174,6 +176,32 @@ void MyopicOptimalPolicy::WaterFill(const double* h, const double* D, int m, dou
   for (int j = 0; j < active; ++j) p[idx[j]] *= scale;
 }
 
+void MyopicOptimalPolicy::WaterFillColumns(const double* h, std::ptrdiff_t ldh, const double* D, std::ptrdiff_t ldd,
+                                           int m, int n, double p_max, double* p, std::ptrdiff_t ldp) {
+#if WCS_SIMD_KERNELS
+  const simd::Target target = m <= water_fill::kMaxPlants ? simd::Active() : simd::Target::kScalar;
+  if (target != simd::Target::kScalar) {
+    constexpr int kBlock = 256;  // columns per kernel call (the redo list lives on the stack)
+    int redo[kBlock];
+    for (int e0 = 0; e0 < n; e0 += kBlock) {
+      const int cols = n - e0 < kBlock ? n - e0 : kBlock;
+      const double* hb = h + e0 * ldh;
+      const double* db = D + e0 * ldd;
+      double* pb = p + e0 * ldp;
+      const int again = target == simd::Target::kAvx512
+                            ? water_fill::avx512::WaterFillColumns(hb, ldh, db, ldd, m, cols, p_max, pb, ldp, redo)
+                            : water_fill::avx2::WaterFillColumns(hb, ldh, db, ldd, m, cols, p_max, pb, ldp, redo);
+      for (int j = 0; j < again; ++j) {
+        const std::ptrdiff_t e = redo[j];
+        WaterFill(hb + e * ldh, db + e * ldd, m, p_max, pb + e * ldp);
+      }
+    }
+    return;
+  }
+#endif
+  for (int e = 0; e < n; ++e) WaterFill(h + e * ldh, D + e * ldd, m, p_max, p + e * ldp);
+}
+
 void MyopicOptimalPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const {
   const Eigen::Ref<const Matrix>& x_obs = obs.x;
   const Eigen::Ref<const Matrix>& h_obs = obs.h;
@@ -181,26 +209,13 @@ void MyopicOptimalPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p)
   const Eigen::Index N = x_obs.cols();
   WCS_CHECK(x_obs.rows() == gain_.layout().state_dim && h_obs.rows() == m && p.rows() == m && p.cols() == N,
             "myopic-optimal: wrong shapes");
-  constexpr int kStackPlants = 64;
-  double hbuf[kStackPlants], dbuf[kStackPlants], pbuf[kStackPlants];
-  std::vector<double> hv, dv, pv;  // only for systems larger than the stack buffers
-  double* hh = hbuf;
-  double* dd = dbuf;
-  double* pp = pbuf;
-  if (m > kStackPlants) {
-    hv.resize(m);
-    dv.resize(m);
-    pv.resize(m);
-    hh = hv.data();
-    dd = dv.data();
-    pp = pv.data();
-  }
-  for (Eigen::Index e = 0; e < N; ++e) {
-    for (int i = 0; i < m; ++i) hh[i] = std::max(0.0, h_obs(i, e));
-    gain_.Column(x_obs, e, dd);
-    WaterFill(hh, dd, m, gain_.layout().p_max, pp);
-    for (int i = 0; i < m; ++i) p(i, e) = pp[i];
-  }
+  // D of every column, then the water-filling of all columns at once. The observed fading goes
+  // in unclamped: WaterFill uses h_i only where h_i > 0, so clamping at 0 changes nothing.
+  thread_local std::vector<double> gains;
+  if (gains.size() < static_cast<std::size_t>(m) * N) gains.resize(static_cast<std::size_t>(m) * N);
+  for (Eigen::Index e = 0; e < N; ++e) gain_.Column(x_obs, e, gains.data() + e * m);
+  WaterFillColumns(h_obs.data(), h_obs.outerStride(), gains.data(), m, m, static_cast<int>(N), gain_.layout().p_max,
+                   p.data(), p.outerStride());
 }
 
 }  // namespace wcs::policy

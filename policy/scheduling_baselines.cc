@@ -80,20 +80,34 @@ void MaxWeightPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) con
   const Eigen::Index N = x_obs.cols();
   WCS_CHECK(x_obs.rows() == gain_.layout().state_dim && h_obs.rows() == m && p.rows() == m && p.cols() == N,
             "max-weight: wrong shapes");
-  std::vector<double> h(m), D(m), w(m), hc(n_), Dc(n_), pc(n_);
+  std::vector<double> h(m), D(m), w(m);
   std::vector<int> order(m), chosen(n_);
+  // The chosen plants' fading and gains of every column, then one batched water-filling.
+  thread_local std::vector<double> hc, Dc, pc;
+  thread_local std::vector<int> picked;
+  const std::size_t size = static_cast<std::size_t>(n_) * N;
+  if (hc.size() < size) {
+    hc.resize(size);
+    Dc.resize(size);
+    pc.resize(size);
+    picked.resize(size);
+  }
   for (Eigen::Index e = 0; e < N; ++e) {
     for (int i = 0; i < m; ++i) h[i] = std::max(0.0, h_obs(i, e));
     gain_.Column(x_obs, e, D.data());
     for (int i = 0; i < m; ++i) w[i] = h[i] * D[i];
     TopN(w.data(), m, n_, order.data(), chosen.data());
     for (int k = 0; k < n_; ++k) {
-      hc[k] = h[chosen[k]];
-      Dc[k] = D[chosen[k]];
+      hc[e * n_ + k] = h[chosen[k]];
+      Dc[e * n_ + k] = D[chosen[k]];
+      picked[e * n_ + k] = chosen[k];
     }
-    MyopicOptimalPolicy::WaterFill(hc.data(), Dc.data(), n_, gain_.layout().p_max, pc.data());
+  }
+  MyopicOptimalPolicy::WaterFillColumns(hc.data(), n_, Dc.data(), n_, n_, static_cast<int>(N), gain_.layout().p_max,
+                                        pc.data(), n_);
+  for (Eigen::Index e = 0; e < N; ++e) {
     p.col(e).setZero();
-    for (int k = 0; k < n_; ++k) p(chosen[k], e) = pc[k];
+    for (int k = 0; k < n_; ++k) p(picked[e * n_ + k], e) = pc[e * n_ + k];
   }
 }
 

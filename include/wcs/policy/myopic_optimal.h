@@ -1,6 +1,7 @@
 #pragma once
 // The model-based myopic-optimal allocation: a baseline beyond the paper that knows the plants.
 
+#include <cstddef>
 #include <vector>
 
 #include "wcs/policy/policy.h"
@@ -59,6 +60,15 @@ class MyopicOptimalPolicy : public AllocationPolicy {
   /// The water-filling solution for one instant: gains g_i = D_i (>= 0 used), fading h_i.
   /// Writes p (m entries). Exposed for tests.
   static void WaterFill(const double* h, const double* D, int m, double p_max, double* p);
+
+  /// WaterFill of every column of the m x n blocks h and D (column-major, column strides ldh and
+  /// ldd) into p (m x n, stride ldp), bit for bit the same as WaterFill column by column. With
+  /// m <= 32 on the avx2 and avx512 targets (wcs/common/simd.h) the columns run side by side in
+  /// the vector lanes (policy/water_fill_kernels.cc): the libm logarithms one at a time, the
+  /// ranking, the level search and the powers in vectors; a column whose closed form meets a
+  /// non-finite intermediate is redone by WaterFill (its bisection). Otherwise WaterFill per column.
+  static void WaterFillColumns(const double* h, std::ptrdiff_t ldh, const double* D, std::ptrdiff_t ldd, int m, int n,
+                               double p_max, double* p, std::ptrdiff_t ldp);
 
   /// The same solution with the level found by bisection on log nu to 1e-15 (the previous
   /// method): kept as an independent reference for tests and as the fallback when the closed
