@@ -22,6 +22,48 @@ void AccumulatePlants(const System& system, const Environment& env, const Eigen:
   const int n = env.size();
   const auto x = env.x();
   const auto success = env.success();
+  const int m = system.m();
+  bool scalar = true;
+  for (const PlantModel& pm : system.plants()) scalar = scalar && pm.n == 1;
+  if (scalar && m <= 64) {
+    // Every plant scalar (the paper's systems): the same operations as the general loop below,
+    // with the plants' constants and the columns' addresses hoisted out of the loops (the
+    // general loop reloaded them for every plant: 17% of a baseline simulate).
+    int offset[64];
+    double x_op[64], q[64];
+    for (int i = 0; i < m; ++i) {
+      const PlantModel& pm = system.plants()[i];
+      offset[i] = pm.offset;
+      x_op[i] = pm.x_op[0];
+      q[i] = pm.cost_Q(0, 0);
+    }
+    unsigned char* alive = live->data();
+    double* diverged_count = &(*sums)(3, 0);
+    const Eigen::Index sums_ld = sums->rows();
+    for (int e = 0; e < n; ++e) {
+      if (!alive[e]) continue;
+      const bool diverged_now = env.diverged(e);
+      const double* xe = x.data() + e * x.outerStride();
+      const double* se = success.data() + e * success.outerStride();
+      const double* pe = p.data() + e * p.outerStride();
+      double* ce = &(*pc)(0, e);
+      double* de = &(*pd)(0, e);
+      double* we = &(*pw)(0, e);
+      for (int i = 0; i < m; ++i) {
+        const double v = xe[offset[i]], d = v - x_op[i];
+        const double cost = d * (q[i] * d);
+        ce[i] += cost;
+        de[i] += se[i];
+        we[i] += pe[i];
+        if (diverged_now) {
+          const bool bad = !std::isfinite(v) || std::abs(v) > Environment::kDivergenceBound;
+          if (bad || !std::isfinite(cost)) diverged_count[i * sums_ld] += 1.0;
+        }
+      }
+      if (diverged_now) alive[e] = 0;
+    }
+    return;
+  }
   for (int e = 0; e < n; ++e) {
     if (!(*live)[e]) continue;
     const bool diverged_now = env.diverged(e);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
@@ -219,9 +220,48 @@ Statistics ComputeStatistics(const std::vector<Vector>& costs, const std::vector
   std::vector<std::vector<double>> rep_mean(P, std::vector<double>(B)), rep_diff(P, std::vector<double>(B)),
       rep_ratio(P, std::vector<double>(B));
   const auto n_u = static_cast<std::uint64_t>(N);
+  // The 5 P columns a resample takes dot products with, request 5 k + (cost, finite, pair_k,
+  // pair_r, pair_f) of policy k. Most are repeats: with every episode finite, pair_k is cost,
+  // pair_r is the reference's cost, and finite and pair_f are all ones. A column equal (bit for
+  // bit) to an earlier one takes that one's dot product (the same products summed in the same
+  // order: Eigen's dot of a vector and a matrix column starts at index 0 with unaligned loads,
+  // whatever the addresses), and a column of ones gives N exactly (w holds integer counts that
+  // sum to N; their sum is exact in any order). Resamples are unchanged to the bit.
+  const Matrix* kinds[5] = {&cost_m, &finite_m, &pair_k, &pair_r, &pair_f};
+  constexpr int kOnes = -1;
+  std::vector<int> source(5 * P);  // request -> the request that computes it, or kOnes
+  std::vector<int> computed;       // requests whose dot product a resample computes
+  {
+    std::vector<std::uint64_t> hash(5 * P);
+    for (int q = 0; q < 5 * P; ++q) {
+      const double* col = kinds[q % 5]->col(q / 5).data();
+      std::uint64_t hsh = 0x9e3779b97f4a7c15ULL;
+      bool ones = true;
+      for (Eigen::Index e = 0; e < N; ++e) {
+        std::uint64_t bits;
+        std::memcpy(&bits, col + e, sizeof bits);
+        hsh = (hsh ^ bits) * 0xbf58476d1ce4e5b9ULL;
+        ones = ones && col[e] == 1.0;
+      }
+      hash[q] = hsh;
+      source[q] = q;
+      if (ones) {
+        source[q] = kOnes;
+        continue;
+      }
+      for (int earlier : computed)
+        if (hash[earlier] == hsh &&
+            std::memcmp(kinds[earlier % 5]->col(earlier / 5).data(), col, sizeof(double) * N) == 0) {
+          source[q] = earlier;
+          break;
+        }
+      if (source[q] == q) computed.push_back(q);
+    }
+  }
 #pragma omp parallel num_threads(options.threads)
   {
     Vector w(N);
+    std::vector<double> dot(5 * P);
     Eigen::RowVectorXd sum(P), cnt(P), psk(P), psr(P), pcnt(P);
 #pragma omp for schedule(static)
     for (int b = 0; b < B; ++b) {
@@ -235,12 +275,14 @@ Statistics ComputeStatistics(const std::vector<Vector>& costs, const std::vector
         w[static_cast<Eigen::Index>(hi)] += 1.0;
       }
       // Column by column: a policy's numbers do not depend on the other policies evaluated with it.
+      for (int q : computed) dot[q] = w.dot(kinds[q % 5]->col(q / 5));
+      auto value = [&](int q) { return source[q] == kOnes ? static_cast<double>(N) : dot[source[q]]; };
       for (int k = 0; k < P; ++k) {
-        sum[k] = w.dot(cost_m.col(k));
-        cnt[k] = w.dot(finite_m.col(k));
-        psk[k] = w.dot(pair_k.col(k));
-        psr[k] = w.dot(pair_r.col(k));
-        pcnt[k] = w.dot(pair_f.col(k));
+        sum[k] = value(5 * k);
+        cnt[k] = value(5 * k + 1);
+        psk[k] = value(5 * k + 2);
+        psr[k] = value(5 * k + 3);
+        pcnt[k] = value(5 * k + 4);
       }
       for (int k = 0; k < P; ++k) {
         rep_mean[k][b] = cnt[k] > 0 ? sum[k] / cnt[k] : kNaN;
