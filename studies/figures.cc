@@ -124,7 +124,8 @@ std::string PanelMargins(int row, int col, int rows, int cols, double left, doub
 }
 
 bool GnuplotAvailable() {
-  return std::system("gnuplot -e \"set terminal pngcairo\" >/dev/null 2>&1") == 0;
+  static const bool available = std::system("gnuplot -e \"set terminal pngcairo\" >/dev/null 2>&1") == 0;
+  return available;
 }
 
 bool RunGnuplot(const std::string& dir, const std::string& name, const std::string& script) {
@@ -138,6 +139,35 @@ bool RunGnuplot(const std::string& dir, const std::string& name, const std::stri
   std::fprintf(stderr, "wcs: warning: gnuplot could not draw %s/%s.png (see %s.gp.log); the results are written\n", dir.c_str(),
                name.c_str(), name.c_str());
   return false;
+}
+
+void GnuplotBatch::Add(const std::string& name, const std::string& script) {
+  formats::WriteFileAtomic(dir_ + "/" + name + ".gp", script);
+  std::remove((dir_ + "/" + name + ".png").c_str());  // as RunGnuplot: never write into a staged link
+  std::remove((dir_ + "/" + name + ".gp.log").c_str());
+  figures_.emplace_back(name, script);
+}
+
+std::vector<std::string> GnuplotBatch::Draw() {
+  std::vector<std::string> drawn;
+  if (figures_.empty()) return drawn;
+  const std::string log = dir_ + "/figures.gp.log";
+  std::remove(log.c_str());
+  const std::string cmd = "cd '" + dir_ + "' && gnuplot 2>figures.gp.log";
+  bool ok = false;
+  if (FILE* pipe = ::popen(cmd.c_str(), "w")) {
+    for (const auto& f : figures_) std::fprintf(pipe, "load '%s.gp'\nreset session\n", f.first.c_str());
+    ok = ::pclose(pipe) == 0;
+  }
+  std::remove(log.c_str());
+  if (ok) {
+    for (const auto& f : figures_) drawn.push_back(f.first + ".png");
+  } else {
+    for (const auto& f : figures_)
+      if (RunGnuplot(dir_, f.first, f.second)) drawn.push_back(f.first + ".png");
+  }
+  figures_.clear();
+  return drawn;
 }
 
 std::string TrainingCurveScript(const std::string& title, int window) {

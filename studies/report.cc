@@ -260,9 +260,11 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
   std::vector<std::string> drawn;
   // A figure that gnuplot cannot draw is reported on stderr and left out of the report; the run's
   // results are written already.
+  // The figures are drawn by one gnuplot, after the last is added (GnuplotBatch).
+  GnuplotBatch batch(dir);
   auto draw = [&](const std::string& name, const std::string& script) {
     try {
-      if (RunGnuplot(dir, name, script)) drawn.push_back(name + ".png");
+      batch.Add(name, script);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "warning: %s\n", e.what());
     }
@@ -323,6 +325,11 @@ std::vector<std::string> WriteRunReport(const std::string& dir, const rl::System
     const std::string stem = "fig-trajectory-" + std::to_string(et.chosen.episode);
     const std::string script = TrajectoryFigure(dir, system, ev, et, stem);
     if (figures && GnuplotAvailable()) draw(stem, script);
+  }
+  try {
+    drawn = batch.Draw();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: %s\n", e.what());
   }
 
   // report.html

@@ -221,15 +221,15 @@ ReproduceResult Reproduce(const ReproduceOptions& options, const std::function<v
     const std::string tag = options.experiment + " (" + std::to_string(system.m()) + " plants, p_{max} = " +
                             formats::FormatDouble(system.spec().p_max) + ")";
     const int window = std::max(1, static_cast<int>(r.trained.history.size()) / 20);
-    auto draw = [&](const std::string& name, const std::string& script) {
-      if (RunGnuplot(out_dir, name, script)) drawn.push_back(name + ".png");
-    };
+    GnuplotBatch batch(out_dir);  // one gnuplot for the five figures
+    auto draw = [&](const std::string& name, const std::string& script) { batch.Add(name, script); };
     draw("fig-training", TrainingCurveScript("training: " + tag, window));
     draw("fig-episode", EpisodeScript(csvs.front(), plants, state_columns, so.first_episode,
                                       "learned policy, test episode " + std::to_string(so.first_episode) + ": " + tag));
     draw("fig-states-by-policy", StatesByPolicyScript(csvs, titles, plants, state_columns, so.first_episode));
     draw("fig-policy-slice", PolicySliceScript("learned power to " + plants.front() + ", other plants at x = x*, h = 1/lambda"));
     draw("fig-test-comparison", TestComparisonScript(titles, std::min(so.episodes, 100), "test comparison: " + tag));
+    drawn = batch.Draw();
     r.figures = true;
   }
   RunInfo info;
