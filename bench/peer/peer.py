@@ -240,14 +240,76 @@ def numpy_peer(args):
     return [("numpy evaluate 2000x40 baselines", s, 2000 * 40 * 3)]
 
 
+def numpy_whole(args):
+    """`--whole POLICIES`: one evaluation of the named baselines (equal, control-aware,
+    myopic-optimal) on args.episodes x args.horizon with common random numbers (each step's draws
+    made once and shared by the policies, as wcs simulate does), then exit: timed from outside as
+    a whole process (interpreter start and numpy import included), like `wcs simulate`."""
+    rng = np.random.default_rng(7)
+    a, b, K = plant_constants()
+    Md = a ** 2 - (a - b * K) ** 2
+    names = args.whole.split(",")
+    E, T = args.episodes, args.horizon
+
+    def water_fill(h, D):  # numpy_peer's vectorised 60-step bisection
+        hp = np.maximum(h, 0.0)
+        w = hp * D
+        logw = np.where(w > 0, np.log(np.maximum(w, 1e-300)), -1e300)
+        hi = logw.max(axis=1, keepdims=True)
+        lo = hi - 60.0
+        hs = np.maximum(hp, 1e-300)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            s = (np.maximum(logw - mid, 0.0) / hs).sum(axis=1, keepdims=True)
+            big = s > PMAX
+            lo = np.where(big, mid, lo)
+            hi = np.where(big, hi, mid)
+        p = np.maximum(logw - 0.5 * (lo + hi), 0.0) / hs
+        tot = p.sum(axis=1, keepdims=True)
+        return np.where(tot > 0, p * PMAX / np.maximum(tot, 1e-300), PMAX / M)
+
+    def allocate(name, xo, ho):
+        if name == "equal":
+            return np.full_like(xo, PMAX / M)
+        if name == "control-aware":
+            d = np.abs(xo)
+            return d / d.sum(axis=1, keepdims=True) * PMAX
+        return water_fill(ho, Md * xo * xo)
+
+    x0 = rng.standard_normal((E, M))
+    xs = [x0.copy() for _ in names]
+    totals = [np.zeros(E) for _ in names]
+    for t in range(T):
+        h = rng.exponential(1.0, (E, M))
+        nx = math.sqrt(VX) * rng.standard_normal((E, M))
+        ho = h + math.sqrt(VH) * rng.standard_normal((E, M))
+        u01 = rng.random((E, M))
+        w = rng.standard_normal((E, M))
+        for k, name in enumerate(names):
+            x = xs[k]
+            p = allocate(name, x + nx, ho)
+            ok = u01 < -np.expm1(-h * p)
+            u = np.where(ok, -K * x, 0.0)
+            xs[k] = a * x + b * u + w
+            totals[k] += (xs[k] * xs[k]).sum(axis=1)
+    for name, tot in zip(names, totals):
+        print(f"{name},mean cost {tot.mean():.6g}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--whole", help="comma-separated baselines: one evaluation with common random numbers, then exit")
+    ap.add_argument("--episodes", type=int, default=20000)
+    ap.add_argument("--horizon", type=int, default=40)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--min-time", type=float, default=1.0)
     ap.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     ap.add_argument("--skip-torch", action="store_true")
     args = ap.parse_args()
+    if args.whole:
+        numpy_whole(args)
+        return
     rows = []
     if not args.skip_torch:
         rows += torch_peer(args)
