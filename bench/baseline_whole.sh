@@ -13,7 +13,7 @@ repeats=${2:-3}
 policies=${3:-control-aware,myopic-optimal}
 wcs=$build/wcs
 cd "$root"
-echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; kernels: $("$wcs" bench --only peak 2>/dev/null | sed -n 's/^kernels: target \([a-z0-9]*\).*/\1/p'); load: $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; kernels: $("$wcs" bench --only peak 2>&1 | sed -n 's/^kernels: target \([a-z0-9]*\).*/\1/p'); load: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "policies: $policies; 20000 episodes x 40 steps"
 now() { date +%s.%N; }
 for r in $(seq "$repeats"); do

@@ -163,6 +163,27 @@ void BM_WaterFill(benchmark::State& state) {
 }
 BENCHMARK(BM_WaterFill)->Arg(10)->Arg(30)->Arg(100);
 
+// The same 1024 instants water-filled as columns of one m x 1024 block
+// (MyopicOptimalPolicy::WaterFillColumns: episodes in the vector lanes on avx2 and avx512, the
+// per-column WaterFill on scalar and beyond 32 plants; WCS_SIMD_TARGET chooses); counter: instants/s.
+void BM_WaterFillColumns(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  constexpr int kInstances = 1024;
+  wcs::random::RandomStream rs(3, wcs::random::Purpose::kTest, 0, 0);
+  std::vector<double> h(std::size_t{kInstances} * m), D(h.size()), p(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    h[i] = rs.Exponential();
+    const double d = 3.0 * rs.Normal();
+    D[i] = 0.8 * d * d;
+  }
+  for (auto _ : state) {
+    wcs::policy::MyopicOptimalPolicy::WaterFillColumns(h.data(), m, D.data(), m, m, kInstances, 1.0 * m, p.data(), m);
+    benchmark::DoNotOptimize(p.data());
+  }
+  state.counters["instants/s"] = benchmark::Counter(kInstances, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WaterFillColumns)->Arg(10)->Arg(30)->Arg(100);
+
 // Random draws as the simulator takes them (random::Normals / Exponentials): one step of `streams`
 // episode streams, `len` draws each; counter: draws/s.
 template <bool kNormal>
