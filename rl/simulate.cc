@@ -14,6 +14,25 @@ namespace wcs::rl {
 namespace {
 constexpr int kChunk = 128;  // episodes per work item; fixed so results never depend on threads
 
+// One live episode's per-plant sums when every plant is scalar and plant i is state i:
+// ce += d (q d) with d = x - x_op, de += success, we += p, over the m plants, in vectors. The
+// cost and its sum stay two roundings, as in the general loop (where the cost has another use,
+// so GCC never fuses them): this function is compiled without contraction on GCC (clang fuses
+// only within one expression).
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("fp-contract=off")))
+#endif
+void AddScalarPlantSums(int m, const double* x, const double* x_op, const double* q, const double* success,
+                        const double* p, double* __restrict ce, double* __restrict de, double* __restrict we) {
+  for (int i = 0; i < m; ++i) {
+    const double d = x[i] - x_op[i];
+    const double cost = d * (q[i] * d);
+    ce[i] += cost;
+    de[i] += success[i];
+    we[i] += p[i];
+  }
+}
+
 // After env.Step(p): adds each live episode's per-plant stage cost, packet outcome and power to
 // pc, pd, pw (m x n), and counts in row 3 of sums the plants of the episodes that diverged at this
 // step (a plant counts when its state is non-finite or beyond the bound, or its cost non-finite).
@@ -37,6 +56,8 @@ void AccumulatePlants(const System& system, const Environment& env, const Eigen:
       x_op[i] = pm.x_op[0];
       q[i] = pm.cost_Q(0, 0);
     }
+    bool contiguous = true;  // plant i is state i (the paper's systems)
+    for (int i = 0; i < m; ++i) contiguous = contiguous && offset[i] == i;
     unsigned char* alive = live->data();
     double* diverged_count = &(*sums)(3, 0);
     const Eigen::Index sums_ld = sums->rows();
@@ -49,6 +70,10 @@ void AccumulatePlants(const System& system, const Environment& env, const Eigen:
       double* ce = &(*pc)(0, e);
       double* de = &(*pd)(0, e);
       double* we = &(*pw)(0, e);
+      if (contiguous && !diverged_now) {
+        AddScalarPlantSums(m, xe, x_op, q, se, pe, ce, de, we);
+        continue;
+      }
       for (int i = 0; i < m; ++i) {
         const double v = xe[offset[i]], d = v - x_op[i];
         const double cost = d * (q[i] * d);
