@@ -375,21 +375,18 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // One workspace per thread, kept across calls: a fresh one per call cost a page-faulting
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
+  // With fading memory K the network's fading input is [h_obs; h_past] ((1 + K) m rows).
   const int K = layout_.fading_memory;
+  thread_local Matrix stacked;
   if (K > 0) {
     WCS_CHECK(obs.h_past.rows() == Eigen::Index{K} * m_ && obs.h_past.cols() == h_obs.cols(),
               "learned policy: the observation carries " << obs.h_past.rows() << " rows of earlier fading, expected "
                                                          << K * m_ << " (observation.fading_memory " << K << ")");
-    thread_local Matrix stacked;
     stacked.resize(Eigen::Index{1 + K} * m_, h_obs.cols());
     stacked.topRows(m_) = h_obs;
     stacked.bottomRows(Eigen::Index{K} * m_) = obs.h_past;
-    const Matrix& mu = Logits(x_obs, stacked, &ws);
-    if (sched_) sched_->MeanPower(mu, p);
-    else head_.MeanPower(mu, p);
-    return;
   }
-  const Matrix& mu = Logits(x_obs, h_obs, &ws);
+  const Matrix& mu = K > 0 ? Logits(x_obs, stacked, &ws) : Logits(x_obs, h_obs, &ws);
   if (action_mode_ == ActionMode::kMean) {
     if (sched_) sched_->MeanPower(mu, p);
     else if (dirichlet_) {

@@ -156,7 +156,7 @@ void Trainer::PpoUpdate(int it, const std::vector<unsigned char>& diverged, int 
   const Eigen::Map<const Matrix> mu_old(act_.back().data(), k, cols);
   const int M = static_cast<int>(std::min<Eigen::Index>(o_.ac.ppo_minibatches, S));
   const std::uint64_t seed = random::Mix64(train_seed_ ^ 0x70706fULL);  // "ppo"
-  const int nx = sys_.state_dim(), m = sys_.m();
+  const int nx = sys_.state_dim();
   const double total = static_cast<double>(S);
   Eigen::VectorXd theta = policy_.params();
   std::vector<Eigen::VectorXd> parts;

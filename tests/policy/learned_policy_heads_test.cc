@@ -116,11 +116,11 @@ INSTANTIATE_TEST_SUITE_P(Architectures, DirichletTrainingGradient,
                          ::testing::Values(Case{Architecture::kCentral, false}, Case{Architecture::kCentral, true},
                                            Case{Architecture::kPerPlant, false}, Case{Architecture::kDeepSet, false},
                                            Case{Architecture::kDeepSet, true}),
-                         [](const ::testing::TestParamInfo<Case>& info) {
-                           std::string name = ToString(info.param.architecture);
+                         [](const ::testing::TestParamInfo<Case>& param_info) {
+                           std::string name = ToString(param_info.param.architecture);
                            for (char& ch : name)
                              if (ch == '-') ch = '_';
-                           return name + (info.param.unused ? "_unused" : "");
+                           return name + (param_info.param.unused ? "_unused" : "");
                          });
 
 LearnedPolicy MakePolicy(PolicyHead head, bool unused, std::uint64_t seed, double spread) {

@@ -1,5 +1,6 @@
 // The learner's options combined: actor-critic and PPO with the deep-set architecture,
-// actor-critic with the scheduling head (channel.channels < m) and with fading memory. Each
+// actor-critic with the scheduling head (channel.channels < m) and with fading memory, and the
+// Dirichlet head with the deep-set architecture and fading memory. Each
 // combination gives bitwise identical parameters for one and two threads, and learns: the trained
 // policy beats the near-equal split it starts from by five standard errors of the paired test
 // costs (common random numbers).
@@ -26,6 +27,7 @@ struct Combination {
   policy::Architecture architecture;
   int channels;       // channel.channels (0: every plant may transmit)
   int fading_memory;  // observation.fading_memory
+  policy::PolicyHead head = policy::PolicyHead::kGaussianSoftmax;
 };
 
 ScenarioSpec Scenario(const Combination& c) {
@@ -64,6 +66,7 @@ TrainOptions Options(const Combination& c, int threads) {
 policy::LearnedPolicyConfig Net(const Combination& c) {
   policy::LearnedPolicyConfig n;
   n.architecture = c.architecture;
+  n.head = c.head;
   n.hidden = c.architecture == policy::Architecture::kDeepSet ? std::vector<int>{16, 16} : std::vector<int>{32, 32};
   return n;
 }
@@ -122,7 +125,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Combination{"ActorCriticDeepSet", Algorithm::kActorCritic, policy::Architecture::kDeepSet, 0, 0},
                       Combination{"ActorCriticScheduling", Algorithm::kActorCritic, policy::Architecture::kCentral, 2, 0},
                       Combination{"ActorCriticFadingMemory", Algorithm::kActorCritic, policy::Architecture::kCentral, 0, 2},
-                      Combination{"PpoPerPlantFadingMemory", Algorithm::kPpo, policy::Architecture::kPerPlant, 0, 1}),
+                      Combination{"PpoPerPlantFadingMemory", Algorithm::kPpo, policy::Architecture::kPerPlant, 0, 1},
+                      Combination{"ActorCriticDirichletDeepSetFadingMemory", Algorithm::kActorCritic,
+                                  policy::Architecture::kDeepSet, 0, 1, policy::PolicyHead::kDirichlet}),
     [](const ::testing::TestParamInfo<Combination>& i) { return i.param.name; });
 
 }  // namespace
