@@ -7,33 +7,10 @@
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
 #include "wcs/policy/learned_policy.h"
+#include "policy_fixtures.h"
 
 namespace wcs::policy {
 namespace {
-
-SystemLayout Layout(int m, int dim, double p_max) {
-  SystemLayout l;
-  for (int i = 0; i < m; ++i) {
-    PlantSlot s;
-    s.name = "p" + std::to_string(i);
-    s.offset = i * dim;
-    s.dim = dim;
-    s.x_op = Vector::Zero(dim);
-    s.Q = Matrix::Identity(dim, dim);
-    l.plants.push_back(s);
-  }
-  l.state_dim = m * dim;
-  l.p_max = p_max;
-  return l;
-}
-
-Matrix RandomMatrix(int rows, int cols, std::uint64_t seed, double scale) {
-  random::RandomStream rs(seed, random::Purpose::kTest, rows, cols);
-  Matrix M(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) M(i, j) = scale * rs.Normal();
-  return M;
-}
 
 LearnedPolicyConfig DeepSetConfig(InputFeatures features, bool unused) {
   LearnedPolicyConfig cfg;
@@ -57,30 +34,18 @@ class DeepSetGradient : public ::testing::TestWithParam<Case> {};
 TEST_P(DeepSetGradient, BackwardMatchesFiniteDifferences) {
   const Case c = GetParam();
   const int m = 4, N = 7;
-  LearnedPolicy pol(Layout(m, c.dim, 3.0), DeepSetConfig(c.features, c.unused));
+  LearnedPolicy pol(PlantLayout(m, c.dim, 3.0), DeepSetConfig(c.features, c.unused));
   pol.Initialize(11);
-  const Vector theta = pol.params() + 0.3 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 5, 1.0);
+  const Vector theta = pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 5, 1.0);
   pol.set_params(theta);
-  const Matrix X = RandomMatrix(m * c.dim, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m * c.dim, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
-  const Matrix W = RandomMatrix(pol.k(), N, 3, 1.0);
+  const Matrix W = TestNormals(pol.k(), N, 3, 1.0);
   LearnedPolicyWorkspace ws;
   pol.Logits(X, H, &ws);
   Vector grad = Vector::Zero(pol.num_params());
   pol.BackwardLogits(W, &ws, grad);
-  const double h = 1e-6;
-  double worst = 0.0;
-  for (Eigen::Index j = 0; j < pol.num_params(); ++j) {
-    Vector tp = theta, tm = theta;
-    tp[j] += h;
-    tm[j] -= h;
-    pol.set_params(tp);
-    const double lp = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    pol.set_params(tm);
-    const double lm = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    const double fd = (lp - lm) / (2 * h);
-    worst = std::max(worst, std::abs(fd - grad[j]) / std::max(1.0, std::abs(fd)));
-  }
+  const double worst = WorstLogitsGradientError(pol, theta, X, H, W, grad);
   // Central differences of a piecewise-linear network: error O(h^2) away from ReLU kinks.
   EXPECT_LT(worst, 1e-6);
 }
@@ -92,8 +57,8 @@ INSTANTIATE_TEST_SUITE_P(Variants, DeepSetGradient,
                                            Case{InputFeatures::kScaleInvariant, 2, false}));
 
 TEST(DeepSet, ParameterCountDoesNotDependOnTheNumberOfPlants) {
-  const LearnedPolicy a(Layout(3, 1, 0.9), DeepSetConfig(InputFeatures::kScaleInvariant, true));
-  const LearnedPolicy b(Layout(300, 1, 90.0), DeepSetConfig(InputFeatures::kScaleInvariant, true));
+  const LearnedPolicy a(PlantLayout(3, 1, 0.9), DeepSetConfig(InputFeatures::kScaleInvariant, true));
+  const LearnedPolicy b(PlantLayout(300, 1, 90.0), DeepSetConfig(InputFeatures::kScaleInvariant, true));
   EXPECT_EQ(a.num_params(), b.num_params());
   EXPECT_EQ(a.feature_dim(), b.feature_dim());
   // phi: 3 -> 6 -> 5 -> 5, rho: 3 + 5 -> 6 -> 5 -> 1, omega: 5 -> 1.
@@ -104,10 +69,10 @@ TEST(DeepSet, ParameterCountDoesNotDependOnTheNumberOfPlants) {
 // Permuting the plants permutes the per-plant logits and leaves the unused-power logit alone.
 TEST(DeepSet, PermutingThePlantsPermutesTheLogits) {
   const int m = 5, N = 3;
-  LearnedPolicy pol(Layout(m, 1, 1.5), DeepSetConfig(InputFeatures::kScaleInvariant, true));
+  LearnedPolicy pol(PlantLayout(m, 1, 1.5), DeepSetConfig(InputFeatures::kScaleInvariant, true));
   pol.Initialize(3);
-  pol.set_params(pol.params() + 0.3 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 8, 1.0));
-  const Matrix X = RandomMatrix(m, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  pol.set_params(pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 8, 1.0));
+  const Matrix X = TestNormals(m, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
   const int perm[m] = {3, 0, 4, 1, 2};
   Matrix Xp(m, N), Hp(m, N);
@@ -131,12 +96,12 @@ TEST(DeepSet, PermutingThePlantsPermutesTheLogits) {
 TEST(DeepSet, DuplicatingEveryPlantKeepsEachPlantsPower) {
   const int m = 4, N = 5;
   const LearnedPolicyConfig cfg = DeepSetConfig(InputFeatures::kScaleInvariant, true);
-  LearnedPolicy small(Layout(m, 1, 1.2), cfg), big(Layout(2 * m, 1, 2.4), cfg);
+  LearnedPolicy small(PlantLayout(m, 1, 1.2), cfg), big(PlantLayout(2 * m, 1, 2.4), cfg);
   small.Initialize(9);
-  const Vector theta = small.params() + 0.3 * RandomMatrix(static_cast<int>(small.num_params()), 1, 4, 1.0);
+  const Vector theta = small.params() + 0.3 * TestNormals(static_cast<int>(small.num_params()), 1, 4, 1.0);
   small.set_params(theta);
   big.set_params(theta);
-  const Matrix X = RandomMatrix(m, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   small.FitNormalisation(X, H);
   big.set_normalisation(small.normalisation_offset(), small.normalisation_scale());
   Matrix X2(2 * m, N), H2(2 * m, N);
@@ -157,9 +122,9 @@ TEST(DeepSet, DuplicatingEveryPlantKeepsEachPlantsPower) {
 
 TEST(DeepSet, LogitsOfABatchEqualThoseOfItsColumnsOneByOne) {
   const int m = 6, N = 9;
-  LearnedPolicy pol(Layout(m, 1, 1.8), DeepSetConfig(InputFeatures::kScaleInvariant, false));
+  LearnedPolicy pol(PlantLayout(m, 1, 1.8), DeepSetConfig(InputFeatures::kScaleInvariant, false));
   pol.Initialize(2);
-  const Matrix X = RandomMatrix(m, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
   LearnedPolicyWorkspace ws, one;
   const Matrix mu = pol.Logits(X, H, &ws);
@@ -170,7 +135,7 @@ TEST(DeepSet, LogitsOfABatchEqualThoseOfItsColumnsOneByOne) {
 }
 
 TEST(DeepSet, RejectsPlantsOfDifferentStateDimensions) {
-  SystemLayout l = Layout(2, 1, 1.0);
+  SystemLayout l = PlantLayout(2, 1, 1.0);
   PlantSlot s = l.plants[0];
   s.offset = 2;
   s.dim = 2;

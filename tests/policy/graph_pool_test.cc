@@ -12,37 +12,19 @@
 #include "wcs/common/random.h"
 #include "wcs/policy/deep_set.h"
 #include "wcs/policy/learned_policy.h"
+#include "policy_fixtures.h"
 
 namespace wcs::policy {
 namespace {
 
-Matrix RandomMatrix(int rows, int cols, std::uint64_t seed, double scale) {
-  random::RandomStream rs(seed, random::Purpose::kTest, rows, cols);
-  Matrix M(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) M(i, j) = scale * rs.Normal();
-  return M;
-}
-
 SystemLayout Layout(int m, const Matrix& G) {
-  SystemLayout l;
-  for (int i = 0; i < m; ++i) {
-    PlantSlot s;
-    s.name = "p" + std::to_string(i);
-    s.offset = i;
-    s.dim = 1;
-    s.x_op = Vector::Zero(1);
-    s.Q = Matrix::Identity(1, 1);
-    l.plants.push_back(s);
-  }
-  l.state_dim = m;
-  l.p_max = 2.0;
+  SystemLayout l = PlantLayout(m, 1, 2.0);
   l.interference = G;
   return l;
 }
 
 Matrix Gains(int m, std::uint64_t seed) {
-  Matrix G = RandomMatrix(m, m, seed, 1.0).cwiseAbs();
+  Matrix G = TestNormals(m, m, seed, 1.0).cwiseAbs();
   G.diagonal().setZero();
   return G;
 }
@@ -62,28 +44,16 @@ TEST_P(GraphPoolGradient, BackwardMatchesFiniteDifferences) {
   const int m = 4, N = 6;
   LearnedPolicy pol(Layout(m, Gains(m, 9)), GraphConfig(GetParam()));
   pol.Initialize(11);
-  const Vector theta = pol.params() + 0.3 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 5, 1.0);
+  const Vector theta = pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 5, 1.0);
   pol.set_params(theta);
-  const Matrix X = RandomMatrix(m, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
-  const Matrix W = RandomMatrix(pol.k(), N, 3, 1.0);
+  const Matrix W = TestNormals(pol.k(), N, 3, 1.0);
   LearnedPolicyWorkspace ws;
   pol.Logits(X, H, &ws);
   Vector grad = Vector::Zero(pol.num_params());
   pol.BackwardLogits(W, &ws, grad);
-  const double h = 1e-6;
-  double worst = 0.0;
-  for (Eigen::Index j = 0; j < pol.num_params(); ++j) {
-    Vector tp = theta, tm = theta;
-    tp[j] += h;
-    tm[j] -= h;
-    pol.set_params(tp);
-    const double lp = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    pol.set_params(tm);
-    const double lm = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    const double fd = (lp - lm) / (2 * h);
-    worst = std::max(worst, std::abs(fd - grad[j]) / std::max(1.0, std::abs(fd)));
-  }
+  const double worst = WorstLogitsGradientError(pol, theta, X, H, W, grad);
   EXPECT_LT(worst, 1e-6);
 }
 
@@ -109,9 +79,9 @@ TEST(GraphPool, PermutingThePlantsWithTheirGainsPermutesTheLogits) {
     for (int j = 0; j < m; ++j) Gp(i, j) = G(perm[i], perm[j]);
   LearnedPolicy a(Layout(m, G), GraphConfig(true)), b(Layout(m, Gp), GraphConfig(true));
   a.Initialize(3);
-  a.set_params(a.params() + 0.3 * RandomMatrix(static_cast<int>(a.num_params()), 1, 8, 1.0));
+  a.set_params(a.params() + 0.3 * TestNormals(static_cast<int>(a.num_params()), 1, 8, 1.0));
   b.set_params(a.params());
-  const Matrix X = RandomMatrix(m, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   a.FitNormalisation(X, H);
   b.set_normalisation(a.normalisation_offset(), a.normalisation_scale());
   Matrix Xp(m, N), Hp(m, N);
@@ -143,8 +113,8 @@ TEST(GraphPool, EachPlantsPoolIsTheGainWeightedSumOfItsInterferersEmbeddings) {
        1, 1, 0;
   LearnedPolicy pol(Layout(m, G), GraphConfig(false));
   pol.Initialize(2);
-  pol.set_params(pol.params() + 0.5 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 3, 1.0));
-  const Matrix X = RandomMatrix(m, 8, 1, 2.0), H = RandomMatrix(m, 8, 2, 1.0).cwiseAbs();
+  pol.set_params(pol.params() + 0.5 * TestNormals(static_cast<int>(pol.num_params()), 1, 3, 1.0));
+  const Matrix X = TestNormals(m, 8, 1, 2.0), H = TestNormals(m, 8, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
   LearnedPolicyWorkspace ws;
   pol.Logits(X.leftCols(N), H.leftCols(N), &ws);

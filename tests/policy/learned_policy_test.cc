@@ -6,33 +6,10 @@
 
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
+#include "policy_fixtures.h"
 
 namespace wcs::policy {
 namespace {
-
-SystemLayout Layout(int m, int dim) {
-  SystemLayout l;
-  for (int i = 0; i < m; ++i) {
-    PlantSlot s;
-    s.name = "p" + std::to_string(i);
-    s.offset = i * dim;
-    s.dim = dim;
-    s.x_op = Vector::Zero(dim);
-    s.Q = Matrix::Identity(dim, dim);
-    l.plants.push_back(s);
-  }
-  l.state_dim = m * dim;
-  l.p_max = 3.0;
-  return l;
-}
-
-Matrix RandomMatrix(int rows, int cols, std::uint64_t seed, double scale) {
-  random::RandomStream rs(seed, random::Purpose::kTest, rows, cols);
-  Matrix M(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) M(i, j) = scale * rs.Normal();
-  return M;
-}
 
 struct Case {
   Architecture architecture;
@@ -54,14 +31,14 @@ TEST_P(LearnedPolicyGradient, BackwardMatchesFiniteDifferences) {
   cfg.hidden = {6, 5};
   cfg.embedding_dim = 3;
   cfg.unused_power_logit = c.unused;
-  LearnedPolicy pol(Layout(m, c.dim), cfg);
+  LearnedPolicy pol(PlantLayout(m, c.dim), cfg);
   pol.Initialize(11);
   // Larger last layer than the default 0.01 so every parameter matters at this tolerance.
-  Vector theta = pol.params() + 0.3 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 5, 1.0);
+  Vector theta = pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 5, 1.0);
   pol.set_params(theta);
-  const Matrix X = RandomMatrix(m * c.dim, N, 1, 2.0), H = RandomMatrix(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m * c.dim, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
-  const Matrix W = RandomMatrix(pol.k(), N, 3, 1.0);
+  const Matrix W = TestNormals(pol.k(), N, 3, 1.0);
   LearnedPolicyWorkspace ws;
   pol.Logits(X, H, &ws);
   Vector grad = Vector::Zero(pol.num_params());
@@ -86,19 +63,7 @@ TEST_P(LearnedPolicyGradient, BackwardMatchesFiniteDifferences) {
     pol.BackwardLogits(W, &grad_ws, from_store, &views);
     EXPECT_EQ(from_store, grad);
   }
-  const double h = 1e-6;
-  double worst = 0.0;
-  for (Eigen::Index j = 0; j < pol.num_params(); ++j) {
-    Vector tp = theta, tm = theta;
-    tp[j] += h;
-    tm[j] -= h;
-    pol.set_params(tp);
-    const double lp = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    pol.set_params(tm);
-    const double lm = (W.array() * pol.Logits(X, H, &ws).array()).sum();
-    const double fd = (lp - lm) / (2 * h);
-    worst = std::max(worst, std::abs(fd - grad[j]) / std::max(1.0, std::abs(fd)));
-  }
+  const double worst = WorstLogitsGradientError(pol, theta, X, H, W, grad);
   // Central differences of a piecewise-linear network: error O(h^2) away from ReLU kinks.
   EXPECT_LT(worst, 1e-6);
 }
@@ -117,17 +82,17 @@ TEST(LearnedPolicy, LogProbGradientThroughTheNetworkMatchesFiniteDifferences) {
   LearnedPolicyConfig cfg;
   cfg.hidden = {6, 5};
   cfg.unused_power_logit = true;
-  LearnedPolicy pol(Layout(m, 1), cfg);
+  LearnedPolicy pol(PlantLayout(m, 1), cfg);
   pol.Initialize(4);
-  Vector theta = pol.params() + 0.3 * RandomMatrix(static_cast<int>(pol.num_params()), 1, 6, 1.0);
+  Vector theta = pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 6, 1.0);
   pol.set_params(theta);
-  const Matrix X = RandomMatrix(m, N, 9, 2.0), H = RandomMatrix(m, N, 10, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m, N, 9, 2.0), H = TestNormals(m, N, 10, 1.0).cwiseAbs();
   pol.FitNormalisation(X, H);
   const GaussianSoftmaxHead& head = pol.head();
   const int k = head.k();
   const Matrix log_std = Matrix::Constant(k, 1, std::log(0.4));
-  const Vector w = RandomMatrix(N, 1, 11, 1.0);
-  const Matrix z = RandomMatrix(k, N, 12, 1.0);
+  const Vector w = TestNormals(N, 1, 11, 1.0);
+  const Matrix z = TestNormals(k, N, 12, 1.0);
   LearnedPolicyWorkspace ws;
   Matrix a(k, N), dmu(k, N), dls(k, 1);
   head.Sample(pol.Logits(X, H, &ws), log_std, z, a);
@@ -153,7 +118,7 @@ TEST(LearnedPolicy, LogProbGradientThroughTheNetworkMatchesFiniteDifferences) {
 TEST(LearnedPolicy, ScaleInvariantFeaturesIgnoreTheOverallScaleExceptThroughLogScale) {
   LearnedPolicyConfig cfg;
   cfg.hidden = {8};
-  LearnedPolicy pol(Layout(3, 1), cfg);
+  LearnedPolicy pol(PlantLayout(3, 1), cfg);
   pol.Initialize(3);
   Matrix X(3, 2);
   X.col(0) << 1.0, -2.0, 0.5;
@@ -171,9 +136,9 @@ TEST(LearnedPolicy, MeanActionAllocationRespectsTheBudget) {
   for (bool unused : {false, true}) {
     LearnedPolicyConfig cfg;
     cfg.unused_power_logit = unused;
-    LearnedPolicy pol(Layout(5, 1), cfg);
+    LearnedPolicy pol(PlantLayout(5, 1), cfg);
     pol.Initialize(9);
-    const Matrix X = RandomMatrix(5, 20, 7, 3.0), H = RandomMatrix(5, 20, 8, 1.0);
+    const Matrix X = TestNormals(5, 20, 7, 3.0), H = TestNormals(5, 20, 8, 1.0);
     Matrix P(5, 20);
     pol.Allocate(X, H, P);
     EXPECT_GE(P.minCoeff(), 0.0);
@@ -187,7 +152,7 @@ TEST(LearnedPolicy, MeanActionAllocationRespectsTheBudget) {
 }
 
 TEST(LearnedPolicy, PerPlantNeedsOneStateDimension) {
-  SystemLayout l = Layout(2, 1);
+  SystemLayout l = PlantLayout(2, 1);
   l.plants[1].dim = 2;
   l.plants[1].x_op = Vector::Zero(2);
   l.plants[1].Q = Matrix::Identity(2, 2);

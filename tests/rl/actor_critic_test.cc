@@ -15,6 +15,7 @@
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 #include "wcs/rl/simulate.h"
+#include "small_training.h"
 
 namespace wcs::rl {
 namespace {
@@ -205,28 +206,8 @@ TEST(PpoSurrogate, AtTheOldPolicyIsThePolicyGradientOfTheWeightedLogLikelihood) 
   }
 }
 
-ScenarioSpec SmallScenario() {
-  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
-  s.plants.clear();
-  const double alphas[] = {0.2, 0.5, 1.5, 2.5};
-  for (int i = 0; i < 4; ++i) s.plants.push_back(PaperPlant("p" + std::to_string(i + 1), alphas[i]));
-  s.p_max = 1.5;
-  s.train_episodes = 100;
-  s.train_horizon = 20;
-  s.test_horizon = 20;
-  return s;
-}
-
 TrainOptions SmallOptions(Algorithm algorithm, int threads) {
-  TrainOptions o;
-  o.iterations = 60;
-  o.seed = 5;
-  o.threads = threads;
-  o.learning_rate = 3e-3;
-  o.final_learning_rate = 3e-4;
-  o.std_initial = 0.5;
-  o.std_final = 0.2;
-  o.pretrain_iterations = 0;
+  TrainOptions o = ShortTraining(threads);
   o.ac.algorithm = algorithm;
   o.ac.critic_hidden = {32, 32};
   return o;
@@ -239,7 +220,7 @@ policy::LearnedPolicyConfig SmallNet() {
 }
 
 TEST(ActorCritic, AndPpoGiveBitwiseIdenticalParametersForOneAndTwoThreads) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   for (Algorithm alg : {Algorithm::kActorCritic, Algorithm::kPpo}) {
     policy::LearnedPolicy a(sys.layout(), SmallNet()), b(sys.layout(), SmallNet());
     a.Initialize(1);
@@ -261,7 +242,7 @@ TEST(ActorCritic, AndPpoGiveBitwiseIdenticalParametersForOneAndTwoThreads) {
 TEST(Ppo, WithOneEpochOfOneMinibatchTakesTheActorCriticStep) {
   // One epoch over one minibatch: every ratio is 1 at the only step, so PPO's update is the
   // policy-gradient (actor-critic) update on the same advantages, up to the order of the sums.
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy a(sys.layout(), SmallNet()), b(sys.layout(), SmallNet());
   a.Initialize(1);
   b.Initialize(1);
@@ -277,28 +258,14 @@ TEST(Ppo, WithOneEpochOfOneMinibatchTakesTheActorCriticStep) {
 }
 
 TEST(ActorCriticAndPpo, LearnToBeatTheNearEqualSplitTheyStartFrom) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   for (Algorithm alg : {Algorithm::kActorCritic, Algorithm::kPpo}) {
     policy::LearnedPolicy pol(sys.layout(), SmallNet());
     pol.Initialize(2);
     TrainOptions o = SmallOptions(alg, 2);
     o.iterations = 40;
-    Trainer trainer(sys, pol, o);
-    trainer.Prepare();
-    SimulationOptions so;
-    so.episodes = 2000;
-    so.horizon = 20;
-    so.seed = 77;
-    so.threads = 2;
-    const SimulationResult before = Simulate(sys, pol, so);
-    for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
-    const SimulationResult after = Simulate(sys, pol, so);
-    const Vector d = before.cost - after.cost;
-    const double mean = d.mean();
-    const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-    std::printf("[ measure  ] %s: mean test cost before %.1f, after %.1f (paired SE %.1f)\n", ToString(alg),
-                before.cost.mean(), after.cost.mean(), se);
-    EXPECT_GT(mean, 5.0 * se) << ToString(alg);
+    const PairedGain g = TrainAndMeasureGain(sys, pol, o, ToString(alg));
+    EXPECT_GT(g.mean, 5.0 * g.se) << ToString(alg);
   }
 }
 
@@ -311,7 +278,7 @@ namespace wcs::rl {
 namespace {
 
 TEST(Ppo, IsRefusedWithFewerChannelsThanPlants) {
-  ScenarioSpec spec = SmallScenario();
+  ScenarioSpec spec = FourPlantScenario();
   spec.channels = 2;
   const System sys(spec);
   policy::LearnedPolicy p(sys.layout(), SmallNet());
@@ -321,7 +288,7 @@ TEST(Ppo, IsRefusedWithFewerChannelsThanPlants) {
 }
 
 TEST(Ppo, UpdatesTheDualVariableOfAnAveragePowerConstraint) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicyConfig net = SmallNet();
   net.unused_power_logit = true;
   policy::LearnedPolicy p(sys.layout(), net);

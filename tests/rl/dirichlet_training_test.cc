@@ -11,33 +11,10 @@
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 #include "wcs/rl/simulate.h"
+#include "small_training.h"
 
 namespace wcs::rl {
 namespace {
-
-ScenarioSpec SmallScenario() {
-  // Four scalar plants of very different instability sharing a small budget (as reinforce_test).
-  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
-  s.plants.clear();
-  const double alphas[] = {0.2, 0.5, 1.5, 2.5};
-  for (int i = 0; i < 4; ++i) s.plants.push_back(PaperPlant("p" + std::to_string(i + 1), alphas[i]));
-  s.p_max = 1.5;
-  s.train_episodes = 100;
-  s.train_horizon = 20;
-  s.test_horizon = 20;
-  return s;
-}
-
-TrainOptions SmallOptions(int threads) {
-  TrainOptions o;
-  o.iterations = 60;
-  o.seed = 5;
-  o.threads = threads;
-  o.learning_rate = 3e-3;
-  o.final_learning_rate = 3e-4;
-  o.pretrain_iterations = 0;
-  return o;
-}
 
 policy::LearnedPolicyConfig DirichletNet(policy::Architecture a = policy::Architecture::kCentral) {
   policy::LearnedPolicyConfig c;
@@ -65,16 +42,16 @@ void ExpectSameRun(const System& sys, const policy::LearnedPolicyConfig& cfg, Tr
 }
 
 TEST(DirichletTrainer, GivesBitwiseIdenticalParametersForOneAndTwoThreads) {
-  const System sys(SmallScenario());
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  const System sys(FourPlantScenario());
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
   oa.iterations = ob.iterations = 4;
   oa.pretrain_iterations = ob.pretrain_iterations = 10;  // the Dirichlet-mean pre-training too
   ExpectSameRun(sys, DirichletNet(), oa, ob);
 }
 
 TEST(DirichletTrainer, RunsWithThePerPlantAndDeepSetArchitecturesAndActorCritic) {
-  const System sys(SmallScenario());
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  const System sys(FourPlantScenario());
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
   oa.iterations = ob.iterations = 3;
   ExpectSameRun(sys, DirichletNet(policy::Architecture::kPerPlant), oa, ob);
   policy::LearnedPolicyConfig ds = DirichletNet(policy::Architecture::kDeepSet);
@@ -86,34 +63,19 @@ TEST(DirichletTrainer, RunsWithThePerPlantAndDeepSetArchitecturesAndActorCritic)
 }
 
 TEST(DirichletTrainer, RefusesPpo) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy pol(sys.layout(), DirichletNet());
-  TrainOptions o = SmallOptions(1);
+  TrainOptions o = ShortTraining(1);
   o.ac.algorithm = Algorithm::kPpo;
   EXPECT_THROW(Trainer(sys, pol, o), InputError);
 }
 
 TEST(DirichletTrainer, LearnsToBeatThePolicyItStartsFrom) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy pol(sys.layout(), DirichletNet());
   pol.Initialize(2);
-  Trainer trainer(sys, pol, SmallOptions(2));
-  trainer.Prepare();
-  SimulationOptions so;
-  so.episodes = 2000;
-  so.horizon = 20;
-  so.seed = 77;
-  so.threads = 2;
-  const SimulationResult before = Simulate(sys, pol, so);  // initial network: alpha nearly equal
-  for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
-  const SimulationResult after = Simulate(sys, pol, so);
-  // Paired differences on common random numbers: the 95% interval must exclude 0 (we demand 3 SE).
-  const Vector d = before.cost - after.cost;
-  const double mean = d.mean();
-  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-  std::printf("[ measure  ] dirichlet: mean test cost before %.2f, after %.2f (paired SE %.2f)\n", before.cost.mean(),
-              after.cost.mean(), se);
-  EXPECT_GT(mean, 3.0 * se);
+  const PairedGain g = TrainAndMeasureGain(sys, pol, ShortTraining(2), "dirichlet");
+  EXPECT_GT(g.mean, 3.0 * g.se);
 }
 
 }  // namespace

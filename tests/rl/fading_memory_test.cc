@@ -18,6 +18,7 @@
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 #include "wcs/rl/simulate.h"
+#include "small_training.h"
 
 namespace wcs::rl {
 namespace {
@@ -139,14 +140,7 @@ TEST(FadingMemory, CentralAndPerPlantNetworksTakeEveryEarlierObservation) {
 }
 
 TrainOptions SmallOptions(int threads) {
-  TrainOptions o;
-  o.iterations = 60;
-  o.seed = 5;
-  o.threads = threads;
-  o.learning_rate = 3e-3;
-  o.final_learning_rate = 3e-4;
-  o.std_initial = 0.5;
-  o.std_final = 0.2;
+  TrainOptions o = ShortTraining(threads);
   o.pretrain_iterations = 10;
   return o;
 }
@@ -179,22 +173,8 @@ TEST(FadingMemory, APolicyWithMemoryLearnsToBeatTheNearEqualSplitItStartsFrom) {
   pol.Initialize(2);
   TrainOptions o = SmallOptions(2);
   o.pretrain_iterations = 0;
-  Trainer trainer(sys, pol, o);
-  trainer.Prepare();
-  SimulationOptions so;
-  so.episodes = 2000;
-  so.horizon = 20;
-  so.seed = 77;
-  so.threads = 2;
-  const SimulationResult before = Simulate(sys, pol, so);
-  for (int k = 0; k < o.iterations; ++k) trainer.Iterate(k);
-  const SimulationResult after = Simulate(sys, pol, so);
-  const Vector d = before.cost - after.cost;
-  const double mean = d.mean();
-  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-  std::printf("[ measure  ] fading memory 1: mean test cost before %.1f, after %.1f (paired SE %.1f)\n",
-              before.cost.mean(), after.cost.mean(), se);
-  EXPECT_GT(mean, 5.0 * se);
+  const PairedGain g = TrainAndMeasureGain(sys, pol, o, "fading memory 1");
+  EXPECT_GT(g.mean, 5.0 * g.se);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 #include "wcs/rl/simulate.h"
+#include "small_training.h"
 
 namespace wcs::rl {
 namespace {
@@ -31,14 +32,7 @@ struct Combination {
 };
 
 ScenarioSpec Scenario(const Combination& c) {
-  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
-  s.plants.clear();
-  const double alphas[] = {0.2, 0.5, 1.5, 2.5};
-  for (int i = 0; i < 4; ++i) s.plants.push_back(PaperPlant("p" + std::to_string(i + 1), alphas[i]));
-  s.p_max = 1.5;
-  s.train_episodes = 100;
-  s.train_horizon = 20;
-  s.test_horizon = 20;
+  ScenarioSpec s = FourPlantScenario();
   s.channels = c.channels;
   s.fading_memory = c.fading_memory;
   if (c.fading_memory > 0) {
@@ -49,15 +43,8 @@ ScenarioSpec Scenario(const Combination& c) {
 }
 
 TrainOptions Options(const Combination& c, int threads) {
-  TrainOptions o;
+  TrainOptions o = ShortTraining(threads);
   o.iterations = 40;
-  o.seed = 5;
-  o.threads = threads;
-  o.learning_rate = 3e-3;
-  o.final_learning_rate = 3e-4;
-  o.std_initial = 0.5;
-  o.std_final = 0.2;
-  o.pretrain_iterations = 0;
   o.ac.algorithm = c.algorithm;
   o.ac.critic_hidden = {32, 32};
   return o;
@@ -101,22 +88,8 @@ TEST_P(LearnerCombination, LearnsToBeatTheNearEqualSplitItStartsFrom) {
   const System sys(Scenario(c));
   policy::LearnedPolicy pol(sys.layout(), Net(c));
   pol.Initialize(2);
-  Trainer trainer(sys, pol, Options(c, 2));
-  trainer.Prepare();
-  SimulationOptions so;
-  so.episodes = 2000;
-  so.horizon = 20;
-  so.seed = 77;
-  so.threads = 2;
-  const SimulationResult before = Simulate(sys, pol, so);
-  for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
-  const SimulationResult after = Simulate(sys, pol, so);
-  const Vector d = before.cost - after.cost;
-  const double mean = d.mean();
-  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-  std::printf("[ measure  ] %s: mean test cost before %.1f, after %.1f (paired SE %.1f)\n", c.name.c_str(),
-              before.cost.mean(), after.cost.mean(), se);
-  EXPECT_GT(mean, 5.0 * se);
+  const PairedGain g = TrainAndMeasureGain(sys, pol, Options(c, 2), c.name);
+  EXPECT_GT(g.mean, 5.0 * g.se);
 }
 
 INSTANTIATE_TEST_SUITE_P(

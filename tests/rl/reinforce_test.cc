@@ -13,6 +13,7 @@
 #include "wcs/rl/adam.h"
 #include "wcs/rl/presets.h"
 #include "wcs/rl/simulate.h"
+#include "small_training.h"
 
 namespace wcs::rl {
 namespace {
@@ -41,33 +42,6 @@ TEST(Adam, MinimisesAQuadratic) {
   EXPECT_NEAR(theta[1], -0.5, 1e-3);
 }
 
-ScenarioSpec SmallScenario() {
-  // Four scalar plants of very different instability sharing a small budget: where the power goes
-  // matters, so a policy that learns anything beats the near-equal split it starts from.
-  ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
-  s.plants.clear();
-  const double alphas[] = {0.2, 0.5, 1.5, 2.5};
-  for (int i = 0; i < 4; ++i) s.plants.push_back(PaperPlant("p" + std::to_string(i + 1), alphas[i]));
-  s.p_max = 1.5;
-  s.train_episodes = 100;
-  s.train_horizon = 20;
-  s.test_horizon = 20;
-  return s;
-}
-
-TrainOptions SmallOptions(int threads) {
-  TrainOptions o;
-  o.iterations = 60;
-  o.seed = 5;
-  o.threads = threads;
-  o.learning_rate = 3e-3;
-  o.final_learning_rate = 3e-4;
-  o.std_initial = 0.5;
-  o.std_final = 0.2;
-  o.pretrain_iterations = 0;
-  return o;
-}
-
 policy::LearnedPolicyConfig SmallNet() {
   policy::LearnedPolicyConfig c;
   c.hidden = {32, 32};
@@ -75,11 +49,11 @@ policy::LearnedPolicyConfig SmallNet() {
 }
 
 TEST(Trainer, GivesBitwiseIdenticalParametersForOneAndTwoThreads) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy a(sys.layout(), SmallNet()), b(sys.layout(), SmallNet());
   a.Initialize(1);
   b.Initialize(1);
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
   oa.iterations = ob.iterations = 5;
   oa.pretrain_iterations = ob.pretrain_iterations = 10;
   const auto ha = Trainer(sys, a, oa).Run();
@@ -93,26 +67,11 @@ TEST(Trainer, GivesBitwiseIdenticalParametersForOneAndTwoThreads) {
 }
 
 TEST(Trainer, LearnsToBeatTheNearEqualSplitItStartsFrom) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy pol(sys.layout(), SmallNet());
   pol.Initialize(2);
-  Trainer trainer(sys, pol, SmallOptions(2));
-  trainer.Prepare();
-  SimulationOptions so;
-  so.episodes = 2000;
-  so.horizon = 20;
-  so.seed = 77;
-  so.threads = 2;
-  const SimulationResult before = Simulate(sys, pol, so);  // initial network: close to equal split
-  for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
-  const SimulationResult after = Simulate(sys, pol, so);
-  // Paired differences on common random numbers; demand an improvement of 5 standard errors.
-  const Vector d = before.cost - after.cost;
-  const double mean = d.mean();
-  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-  std::printf("[ measure  ] mean test cost before %.1f, after %.1f (paired SE %.1f)\n", before.cost.mean(),
-              after.cost.mean(), se);
-  EXPECT_GT(mean, 5.0 * se);
+  const PairedGain g = TrainAndMeasureGain(sys, pol, ShortTraining(2), "reinforce");
+  EXPECT_GT(g.mean, 5.0 * g.se);
 }
 
 policy::LearnedPolicyConfig DeepSetNet() {
@@ -126,11 +85,11 @@ policy::LearnedPolicyConfig DeepSetNet() {
 // The deep-set path (no stored activations: the gradient phase runs the forward pass again) is as
 // deterministic as the others.
 TEST(Trainer, GivesBitwiseIdenticalDeepSetParametersForOneAndTwoThreads) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy a(sys.layout(), DeepSetNet()), b(sys.layout(), DeepSetNet());
   a.Initialize(1);
   b.Initialize(1);
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
   oa.iterations = ob.iterations = 4;
   oa.pretrain_iterations = ob.pretrain_iterations = 10;
   const auto ha = Trainer(sys, a, oa).Run();
@@ -145,25 +104,11 @@ TEST(Trainer, GivesBitwiseIdenticalDeepSetParametersForOneAndTwoThreads) {
 }
 
 TEST(Trainer, TrainsADeepSetPolicyToBeatTheNearEqualSplitItStartsFrom) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   policy::LearnedPolicy pol(sys.layout(), DeepSetNet());
   pol.Initialize(2);
-  Trainer trainer(sys, pol, SmallOptions(2));
-  trainer.Prepare();
-  SimulationOptions so;
-  so.episodes = 2000;
-  so.horizon = 20;
-  so.seed = 77;
-  so.threads = 2;
-  const SimulationResult before = Simulate(sys, pol, so);
-  for (int k = 0; k < trainer.options().iterations; ++k) trainer.Iterate(k);
-  const SimulationResult after = Simulate(sys, pol, so);
-  const Vector d = before.cost - after.cost;
-  const double mean = d.mean();
-  const double se = std::sqrt((d.array() - mean).square().sum() / (d.size() - 1) / d.size());
-  std::printf("[ measure  ] deep set: mean test cost before %.1f, after %.1f (paired SE %.1f)\n", before.cost.mean(),
-              after.cost.mean(), se);
-  EXPECT_GT(mean, 5.0 * se);
+  const PairedGain g = TrainAndMeasureGain(sys, pol, ShortTraining(2), "deep set");
+  EXPECT_GT(g.mean, 5.0 * g.se);
 }
 
 // Projected dual ascent by hand: lambda + eta (P - P_avg), clipped at 0; a non-finite measurement
@@ -180,12 +125,12 @@ TEST(Trainer, DualUpdateIsProjectedDualAscent) {
 // is p_max and the dual variable follows lambda_{k+1} = max(0, lambda_k + eta (p_max - P_avg)) by
 // hand; with P_avg >= p_max it stays 0 (the constraint is inactive) and training is unchanged.
 TEST(Trainer, DualVariableFollowsTheHandComputationAndStaysZeroWhenInactive) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   const double p_max = sys.spec().p_max;
   {
     policy::LearnedPolicy pol(sys.layout(), SmallNet());
     pol.Initialize(1);
-    TrainOptions o = SmallOptions(2);
+    TrainOptions o = ShortTraining(2);
     o.iterations = 3;
     o.average_power = 0.4 * p_max;
     o.dual_step = 0.25;
@@ -201,7 +146,7 @@ TEST(Trainer, DualVariableFollowsTheHandComputationAndStaysZeroWhenInactive) {
   policy::LearnedPolicy a(sys.layout(), DeepSetNet()), b(sys.layout(), DeepSetNet());
   a.Initialize(1);
   b.Initialize(1);
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(1);
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(1);
   oa.iterations = ob.iterations = 4;
   ob.average_power = p_max;
   ob.dual_step = 1.0;
@@ -219,16 +164,16 @@ TEST(Trainer, DualVariableFollowsTheHandComputationAndStaysZeroWhenInactive) {
 // policy's mean power per step on test episodes is within P_avg up to its 95% interval, while the
 // unconstrained one spends more than P_avg (the constraint is active).
 TEST(Trainer, PrimalDualTrainingSatisfiesASmallAveragePowerConstraint) {
-  const System sys(SmallScenario());
+  const System sys(FourPlantScenario());
   const double p_avg = 0.4 * sys.spec().p_max;
   policy::LearnedPolicy pol(sys.layout(), DeepSetNet()), free(sys.layout(), DeepSetNet());
   pol.Initialize(2);
   free.Initialize(2);
-  TrainOptions o = SmallOptions(2);
+  TrainOptions o = ShortTraining(2);
   o.average_power = p_avg;
   o.dual_step = 0.5;
   const auto h = Trainer(sys, pol, o).Run();
-  Trainer(sys, free, SmallOptions(2)).Run();
+  Trainer(sys, free, ShortTraining(2)).Run();
   SimulationOptions so;
   so.episodes = 2000;
   so.horizon = 20;
@@ -256,14 +201,14 @@ namespace {
 // channel rule (the environment would throw), the parameters are the same for one and two
 // threads, and the trained mean action powers exactly 2 plants.
 TEST(Trainer, TrainsTheSchedulingHeadWithFewerChannelsThanPlants) {
-  ScenarioSpec spec = SmallScenario();
+  ScenarioSpec spec = FourPlantScenario();
   spec.channels = 2;
   const System sys(spec);
   policy::LearnedPolicy a(sys.layout(), SmallNet()), b(sys.layout(), SmallNet());
   ASSERT_NE(a.scheduling_head(), nullptr);
   a.Initialize(1);
   b.Initialize(1);
-  TrainOptions oa = SmallOptions(1), ob = SmallOptions(2);
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
   oa.iterations = ob.iterations = 4;
   oa.pretrain_iterations = ob.pretrain_iterations = 10;
   const auto ha = Trainer(sys, a, oa).Run();
@@ -277,7 +222,7 @@ TEST(Trainer, TrainsTheSchedulingHeadWithFewerChannelsThanPlants) {
     EXPECT_NEAR(p.col(e).sum(), spec.p_max, 1e-12);
   }
   // Without channels the Gaussian-softmax head as before.
-  EXPECT_EQ(policy::LearnedPolicy(System(SmallScenario()).layout(), SmallNet()).scheduling_head(), nullptr);
+  EXPECT_EQ(policy::LearnedPolicy(System(FourPlantScenario()).layout(), SmallNet()).scheduling_head(), nullptr);
 }
 
 }  // namespace
