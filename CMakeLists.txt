@@ -143,9 +143,12 @@ if(WCS_FUZZ)
     message(FATAL_ERROR "WCS_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
   # Every library is instrumented for coverage and checked by ASan + UBSan; only the fuzz
-  # executable links libFuzzer's main.
-  target_compile_options(wcs_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                                               -fno-sanitize-recover=undefined)
+  # executable links libFuzzer's main. Targets with the property WCS_NO_FUZZ_COVERAGE (the test
+  # executables, which no fuzzer runs) are checked by ASan + UBSan without the coverage
+  # instrumentation, which costs about an eighth of their compile time.
+  target_compile_options(wcs_options INTERFACE
+    $<IF:$<BOOL:$<TARGET_PROPERTY:WCS_NO_FUZZ_COVERAGE>>,-fsanitize=address$<COMMA>undefined,-fsanitize=fuzzer-no-link$<COMMA>address$<COMMA>undefined>
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(wcs_options INTERFACE -fsanitize=address,undefined)
 endif()
 if(WCS_EIGEN_NAN_INIT)

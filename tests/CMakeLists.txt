@@ -4,6 +4,7 @@ include(GoogleTest)
 # Shared helpers for tests; fixtures are found through compile definitions, never relative paths.
 add_library(wcs_test_support STATIC support/test_support.cc support/paper_monte_carlo.cc)
 target_link_libraries(wcs_test_support PUBLIC wcs_options wcs::common GTest::gtest Eigen3::Eigen)
+set_target_properties(wcs_test_support PROPERTIES WCS_NO_FUZZ_COVERAGE ON)
 target_compile_definitions(wcs_test_support PUBLIC
   WCS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   WCS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -14,6 +15,7 @@ function(wcs_add_test source)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source}.cc)
   target_link_libraries(${name} PRIVATE wcs_test_support GTest::gtest_main ${ARGN})
+  set_target_properties(${name} PROPERTIES WCS_NO_FUZZ_COVERAGE ON)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
