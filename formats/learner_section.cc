@@ -59,7 +59,10 @@ class LearnerReader {
       } else if (key == "initial_scale") {
         std::tie(s->train.initial_scale_min, s->train.initial_scale_max) = Pair(v);
       } else if (key == "returns") {
-        s->train.returns = R_.OneOf(v, {"cost", "log-cost"}) == "cost" ? rl::ReturnKind::kCost : rl::ReturnKind::kLogCost;
+        const std::string r = R_.OneOf(v, {"cost", "log-cost", "scaled-cost"});
+        s->train.returns = r == "cost"          ? rl::ReturnKind::kCost
+                           : r == "scaled-cost" ? rl::ReturnKind::kScaledCost
+                                                : rl::ReturnKind::kLogCost;
       } else if (key == "state_scale_baseline") s->train.state_scale_baseline = R_.Bool(v);
       else if (key == "normalise_advantages") s->train.normalise_advantages = R_.Bool(v);
       else if (key == "discount_weighting") s->train.discount_weighting = R_.Bool(v);
@@ -125,7 +128,7 @@ class LearnerReader {
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
         {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.graph", "policy.graph"},
         {"policy.architecture", "policy.architecture"},
-        {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
+        {"learner.returns", "returns"}, {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
       if (message.find(said) == std::string::npos) continue;
       const std::string k = key;

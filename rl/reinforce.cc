@@ -50,7 +50,14 @@ int NumChunks(int N, int chunk = kChunk) { return (N + chunk - 1) / chunk; }
 
 }  // namespace
 
-const char* ToString(ReturnKind r) { return r == ReturnKind::kCost ? "cost" : "log-cost"; }
+const char* ToString(ReturnKind r) {
+  switch (r) {
+    case ReturnKind::kCost: return "cost";
+    case ReturnKind::kLogCost: return "log-cost";
+    case ReturnKind::kScaledCost: return "scaled-cost";
+  }
+  return "?";
+}
 
 void TrainOptions::Validate() const {
   WCS_REQUIRE(iterations >= 0, "train.iterations must be >= 0, got " << iterations);
@@ -69,6 +76,9 @@ void TrainOptions::Validate() const {
               "learner.constraint.dual_step: expected a number > 0 with an average power, got " << dual_step);
   WCS_REQUIRE(pretrain_iterations >= 0, "learner.pretrain_iterations must be >= 0, got " << pretrain_iterations);
   WCS_REQUIRE(pretrain_learning_rate > 0, "learner.pretrain_learning_rate must be > 0");
+  WCS_REQUIRE(returns != ReturnKind::kScaledCost || ac.algorithm == Algorithm::kReinforce,
+              "expected learner.returns = cost or log-cost with learner.algorithm = "
+                  << ToString(ac.algorithm) << " (the critic's targets are sums of per-step signals), got scaled-cost");
   ac.Validate();
 }
 
@@ -462,6 +472,21 @@ IterationStats Trainer::Iterate(int it) {
     }
   }
   const int alive = N - st.diverged;
+  if (o_.returns == ReturnKind::kScaledCost && alive > 0) {
+    // G_t / (||x_obs,t||^2 + median over the live episodes of ||x_obs,t||^2).
+    std::vector<double> sq;
+    sq.reserve(alive);
+    for (int t = 0; t < T; ++t) {
+      sq.clear();
+      for (int e = 0; e < N; ++e)
+        if (!diverged[e]) sq.push_back(std::exp(L(e, t)));
+      const auto mid = sq.begin() + (sq.size() - 1) / 2;
+      std::nth_element(sq.begin(), mid, sq.end());
+      const double median = *mid;
+      for (int e = 0; e < N; ++e)
+        if (!diverged[e]) A(e, t) /= std::exp(L(e, t)) + median + 1e-300;
+    }
+  }
   if (critic_ && alive > 1) CriticAdvantages(it, diverged, kChunk);
   if (alive > 1) {
     for (int t = 0; t < T; ++t) {

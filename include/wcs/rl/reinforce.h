@@ -19,6 +19,11 @@ namespace wcs::rl {
 enum class ReturnKind {
   kCost,     ///< the stage cost r_t (the paper)
   kLogCost,  ///< log r_t: every episode, small or large, counts alike
+  /// The cost-to-go G_t = sum_{j>=t} gamma^{j-t} r_j divided by the state scale at t,
+  /// ||x_obs,t||^2 + the batch median of ||x_obs,t||^2 at step t. Risk-neutral like kCost (the
+  /// test objective is the mean cost), but the scale of the state the decision was taken in,
+  /// which the action does not change, is divided out of its weight. REINFORCE only.
+  kScaledCost,
 };
 
 const char* ToString(ReturnKind r);
