@@ -32,3 +32,9 @@ loss_action: operating-point   # a lost packet applies u* = 0
 discount: 0.95              # gamma of the training cost
 train: {episodes: 300, horizon: 10}
 test: {episodes: 2000, horizon: 40}
+
+# The learner for this instance (wcs train; `--preset paper` ignores it): the tuned defaults with
+# scaled-cost returns, 1.0-6.9% cheaper than with the default log-cost returns for each of 5
+# training seeds (paired intervals); see docs/optimality.md, "Learned policies and the optimum".
+learner:
+  returns: scaled-cost
