@@ -100,12 +100,13 @@ ScenarioSpec PaperScenario(PaperExperiment experiment, int m) {
 }
 
 LearnerSpec PaperTunedLearner(PaperExperiment experiment) {
+  // Both experiments: the per-plant network on 300 episodes per iteration (for paper-noisy the
+  // scenario's own train.episodes).
+  static_cast<void>(experiment);
   LearnerSpec s = TunedLearner();
-  if (experiment == PaperExperiment::kClean) {
-    s.train.episodes = 300;
-    s.policy.architecture = policy::Architecture::kPerPlant;
-    s.policy.hidden = {32, 32};
-  }
+  s.train.episodes = 300;
+  s.policy.architecture = policy::Architecture::kPerPlant;
+  s.policy.hidden = {32, 32};
   return s;
 }
 

@@ -31,3 +31,9 @@ loss_action: operating-point   # a lost packet applies u* (the paper); or hold
 discount: 0.95              # gamma of the training cost
 train: {episodes: 300, horizon: 10}
 test: {episodes: 2000, horizon: 40}
+learner:                    # the tuned learner of this experiment (wcs train / reproduce)
+  episodes: 300
+  policy: {architecture: per-plant, hidden: [32, 32]}
+# `--preset paper` ignores the section. The per-plant shared network, as for paper-clean: 0.88-0.92
+# of myopic-optimal's cost for training seeds 1-5, where the central network is 1.06-1.08; see
+# docs/reproducing-the-paper.md.

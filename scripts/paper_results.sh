@@ -20,7 +20,8 @@ mkdir -p "$out"
 
 # experiment | label | train flags
 configs=(
-  "paper-noisy|central 2 x 64 (default)|"
+  "paper-noisy|per-plant 2 x 32 (default)|"
+  "paper-noisy|central 2 x 64|--architecture central --hidden 64,64"
   "paper-noisy|per-plant 2 x 32, 750 iterations|--architecture per-plant --hidden 32,32 --iterations 750"
   "paper-clean|per-plant 2 x 32 (default)|"
   "paper-clean|central 2 x 64|--architecture central --hidden 64,64"

@@ -181,7 +181,8 @@ TEST(Cli, EvaluateRejectsTruncatedPolicyFilesAndPoliciesOfOtherScenarios) {
 
 TEST(Cli, BadLearnerSectionsNameFileLineAndKey) {
   TempDir tmp;
-  const std::string base = ReadFile(SourcePath("scenarios/paper-noisy.yaml"));
+  std::string base = ReadFile(SourcePath("scenarios/paper-noisy.yaml"));
+  if (const auto at = base.find("\nlearner:"); at != std::string::npos) base.resize(at + 1);
   const std::pair<const char*, const char*> cases[] = {
       {"learner:\n  iterationz: 3\n", "learner.iterationz: unknown key"},
       {"learner:\n  exploration_std: [0.5, -1]\n", "std"},

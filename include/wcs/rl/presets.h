@@ -64,8 +64,8 @@ ScenarioSpec PaperScenario(PaperExperiment experiment);
 ScenarioSpec PaperScenario(PaperExperiment experiment, int m);
 
 /// The learner `wcs train` uses on the experiment's scenario file with the tuned preset:
-/// TunedLearner() with the file's `learner:` section applied. Clean: 300 episodes per iteration
-/// and the per-plant network with hidden layers [32, 32]; noisy: TunedLearner() as it is.
+/// TunedLearner() with the file's `learner:` section applied: for both experiments 300 episodes
+/// per iteration and the per-plant network with hidden layers [32, 32].
 LearnerSpec PaperTunedLearner(PaperExperiment experiment);
 
 }  // namespace wcs::rl
