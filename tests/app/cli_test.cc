@@ -121,10 +121,14 @@ TEST(Cli, SimulateTrajectoriesRefusesABadEntryNamingTheFlagAndWritesNothing) {
 
 // train: byte-identical train.csv and policy.json for 1 and 2 threads; evaluate reads the policy
 // back and compares all four policies on common random numbers.
+// paper-noisy's per-plant network pre-trains 2000 minibatches of 1024 plant samples; 100 are
+// enough for what these tests check (and keep them short under the sanitizers).
+const std::string kShortPretraining = " --set learner.pretrain_iterations=100";
+
 TEST(Cli, TrainIsByteIdenticalForOneAndTwoThreadsAndEvaluateReadsItsPolicy) {
   TempDir tmp;
   for (int threads : {1, 2}) {
-    const CommandResult r = RunWcs("train " + Scenario("paper-noisy") + " --iterations 4 --episodes 120 --horizon 10 --seed 9 --quiet --threads " +
+    const CommandResult r = RunWcs("train " + Scenario("paper-noisy") + kShortPretraining + " --iterations 4 --episodes 120 --horizon 10 --seed 9 --quiet --threads " +
                                    std::to_string(threads) + " --out '" + tmp / ("t" + std::to_string(threads)) + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
@@ -159,7 +163,7 @@ TEST(Cli, TrainIsByteIdenticalForOneAndTwoThreadsAndEvaluateReadsItsPolicy) {
 
 TEST(Cli, EvaluateRejectsTruncatedPolicyFilesAndPoliciesOfOtherScenarios) {
   TempDir tmp;
-  ASSERT_EQ(RunWcs("train " + Scenario("paper-noisy") + " --iterations 1 --episodes 40 --horizon 5 --quiet --out '" + tmp / "t" + "'").exit_code, 0);
+  ASSERT_EQ(RunWcs("train " + Scenario("paper-noisy") + kShortPretraining + " --iterations 1 --episodes 40 --horizon 5 --quiet --out '" + tmp / "t" + "'").exit_code, 0);
   const std::string policy = ReadFile(tmp / "t/policy.json");
   {
     std::FILE* f = std::fopen((tmp / "truncated.json").c_str(), "w");

@@ -37,6 +37,9 @@ std::string WithLearner(const TempDir& tmp, const std::string& name, const std::
 }
 
 const std::string kQuick = " --iterations 3 --episodes 100 --horizon 10 --seed 9 --quiet";
+// paper-noisy's own learner pre-trains its per-plant network for 2000 minibatches; 100 are enough
+// here (and keep these tests short under the sanitizers).
+const std::string kShortPretraining = " --set learner.pretrain_iterations=100";
 
 TEST(PolicyHeadCli, DirichletTrainingIsByteIdenticalForOneAndTwoThreadsAndEvaluatesWithItsHead) {
   TempDir tmp;
@@ -69,7 +72,7 @@ TEST(PolicyHeadCli, DirichletTrainingIsByteIdenticalForOneAndTwoThreadsAndEvalua
 // numbers are not touched), the learned policy's are not.
 TEST(PolicyHeadCli, SampledActionEvaluationIsThreadCountIndependentAndKeepsTheCommonRandomNumbers) {
   TempDir tmp;
-  ASSERT_EQ(RunWcs("train " + Noisy() + kQuick + " --out '" + tmp / "g" + "'").exit_code, 0);
+  ASSERT_EQ(RunWcs("train " + Noisy() + kQuick + kShortPretraining + " --out '" + tmp / "g" + "'").exit_code, 0);
   const json pol = json::parse(ReadFile(tmp / "g/policy.json"));
   EXPECT_EQ(pol["head"], "gaussian-softmax");
   ASSERT_TRUE(pol.contains("exploration_std"));
@@ -149,7 +152,7 @@ TEST(PolicyHeadCli, BadHeadsAndActionsExitTwoWithOneLineNamingFileLineKeyExpecte
   EXPECT_NE(std_alone.err.find("--action-std: expected a number > 0 with --action sample, got 0.3 without it"), std::string::npos)
       << std_alone.err;
   // A policy file with an unknown head names the file and the key.
-  ASSERT_EQ(RunWcs("train " + Noisy() + " --iterations 1 --episodes 40 --horizon 5 --quiet --out '" + tmp / "t" + "'").exit_code, 0);
+  ASSERT_EQ(RunWcs("train " + Noisy() + kShortPretraining + " --iterations 1 --episodes 40 --horizon 5 --quiet --out '" + tmp / "t" + "'").exit_code, 0);
   json pol = json::parse(ReadFile(tmp / "t/policy.json"));
   pol["head"] = "beta";
   std::ofstream(tmp / "beta.json") << pol.dump(1);
