@@ -7,6 +7,7 @@
 #include <iterator>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "wcs/common/random.h"
 #include "wcs/formats/output.h"
@@ -81,11 +82,21 @@ std::string LogAxis(const char* axis, double lo, double hi) { return LogAxisComm
 
 // fig-trajectory-E.csv and its script: one column of panels per policy (state deviation of the
 // first state component, power, fading), rows sharing their y range, plant i in SeriesStyle(i),
-// the key once on the right.
+// the key once on the right. At most kTrajectoryPlants plants, evenly spaced over the scenario's
+// order when it has more (gnuplot reads the data file once per curve: 1000 plants took minutes).
+constexpr int kTrajectoryPlants = 12;
+
 std::string TrajectoryFigure(const std::string& dir, const rl::System& system, const rl::Evaluation& ev,
                              const EpisodeTrajectories& et, const std::string& stem) {
   const std::size_t P = ev.policies.size();
-  const int m = system.m();
+  std::vector<int> shown;  // the plants drawn, in scenario order
+  if (system.m() <= kTrajectoryPlants) {
+    for (int i = 0; i < system.m(); ++i) shown.push_back(i);
+  } else {
+    for (int j = 0; j < kTrajectoryPlants; ++j)
+      shown.push_back(static_cast<int>(std::lround(static_cast<double>(j) * (system.m() - 1) / (kTrajectoryPlants - 1))));
+  }
+  const int m = static_cast<int>(shown.size());
   const int T = static_cast<int>(et.trajectories.front().p.cols());
   const double Ts = system.spec().sample_period;
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -97,28 +108,28 @@ std::string TrajectoryFigure(const std::string& dir, const rl::System& system, c
   std::ostringstream data;
   data << "time";
   for (std::size_t k = 0; k < P; ++k)
-    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[i].name << ".dx";
+    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[shown[i]].name << ".dx";
   for (std::size_t k = 0; k < P; ++k)
-    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[i].name << ".p";
-  for (int i = 0; i < m; ++i) data << "," << system.plants()[i].name << ".h";
+    for (int i = 0; i < m; ++i) data << "," << ev.policies[k].name << "." << system.plants()[shown[i]].name << ".p";
+  for (int i = 0; i < m; ++i) data << "," << system.plants()[shown[i]].name << ".h";
   data << "\n";
   for (int t = 0; t <= T; ++t) {
     data << formats::FormatDouble(t * Ts);
     for (std::size_t k = 0; k < P; ++k)
       for (int i = 0; i < m; ++i) {
-        const rl::PlantModel& pm = system.plants()[i];
+        const rl::PlantModel& pm = system.plants()[shown[i]];
         const double v = et.trajectories[k].x(pm.offset, t) - pm.x_op[0];
         see(0, v);
         data << "," << formats::FormatDouble(v);
       }
     for (std::size_t k = 0; k < P; ++k)
       for (int i = 0; i < m; ++i) {
-        const double v = t < T ? et.trajectories[k].p(i, t) : et.trajectories[k].p(i, T - 1);  // the last step held
+        const double v = t < T ? et.trajectories[k].p(shown[i], t) : et.trajectories[k].p(shown[i], T - 1);  // the last step held
         see(1, v);
         data << "," << formats::FormatDouble(v);
       }
     for (int i = 0; i < m; ++i) {
-      const double v = t < T ? et.trajectories[0].h(i, t) : et.trajectories[0].h(i, T - 1);
+      const double v = t < T ? et.trajectories[0].h(shown[i], t) : et.trajectories[0].h(shown[i], T - 1);
       see(2, v);
       data << "," << formats::FormatDouble(v);
     }
@@ -141,10 +152,13 @@ std::string TrajectoryFigure(const std::string& dir, const rl::System& system, c
   const int width = static_cast<int>(std::max<std::size_t>(1000, 330 * P + 260));
   const double key_left = 1.0 - 200.0 / width;  // 200 px for the key of the plants
   std::string costs;
+  const std::string which = m < system.m() ? ", " + std::to_string(m) + " of the " + std::to_string(system.m()) +
+                                                  " plants (evenly spaced)"
+                                            : std::string();
   os << "set terminal pngcairo size " << width << ",900 noenhanced font 'Sans,10'\nset datafile separator ','\nset grid\n"
      << "set output '" << stem << ".png'\n"
      << "set multiplot title " << Quote("test episode " + std::to_string(et.chosen.episode) + " (" + et.chosen.label +
-                                      "), every policy on the same random draws") << "\n";
+                                      "), every policy on the same random draws" + which) << "\n";
   const char* ylabels[3] = {"state x - x* (first component)", "power p", "fading h"};
   for (int row = 0; row < 3; ++row)
     for (std::size_t k = 0; k < P; ++k) {
@@ -171,7 +185,7 @@ std::string TrajectoryFigure(const std::string& dir, const rl::System& system, c
                                    : 2 + 2 * static_cast<int>(P) * m + i;
         os << (i ? ", \\\n     " : "") << "'" << stem << ".csv' every ::1 using 1:" << col << " with "
            << (row == 0 ? "lines" : "steps") << " lw 1.5 " << SeriesStyle(static_cast<std::size_t>(i)) << " title "
-           << Quote(system.plants()[i].name);
+           << Quote(system.plants()[shown[i]].name);
       }
       os << "\n";
     }

@@ -13,6 +13,7 @@
 #include "tests/support/test_support.h"
 #include "wcs/common/check.h"
 #include "wcs/formats/scenario_file.h"
+#include "wcs/rl/presets.h"
 #include "wcs/studies/figures.h"
 #include "wcs/studies/report.h"
 
@@ -122,6 +123,42 @@ TEST_F(Trajectories, AreWrittenPerPolicyAndEpisodeWithAnIndexAndAFigureDataFile)
   std::stringstream ss;
   ss << html.rdbuf();
   EXPECT_NE(ss.str().find("id=\"trajectories\""), std::string::npos);
+}
+
+// With more plants than a figure can show, the trajectory figure draws 12 of them, evenly spaced
+// (the first and the last among them), and its data file holds only those.
+TEST(TrajectoryFigure, DrawsTwelveEvenlySpacedPlantsOfThirtyOne) {
+  const rl::System system(rl::PaperScenario(rl::PaperExperiment::kNoisy, 31));
+  const std::vector<std::string> names = {"equal", "control-aware"};
+  rl::SimulationOptions o;
+  o.episodes = 20;
+  o.horizon = 6;
+  o.seed = 3;
+  o.threads = 1;
+  const rl::Evaluation ev = rl::EvaluateNamedPolicies(system, nullptr, names, o);
+  const std::vector<EpisodeTrajectories> et = RecordTrajectories(system, nullptr, names, ev, {{4, "4"}});
+  wcs::testing::TempDir tmp;
+  WriteRunReport(tmp.path(), system, ev, RunInfo{"simulate", "x", 0.1}, GnuplotAvailable(), et);
+  std::ifstream csv(tmp / "fig-trajectory-4.csv");
+  std::string header;
+  std::getline(csv, header);
+  // round(j * 30 / 11), j = 0..11: plants 1, 4, 6, 9, 12, 15, 17, 20, 23, 26, 28, 31 of p1..p31.
+  std::string want = "time";
+  const int picked[] = {1, 4, 6, 9, 12, 15, 17, 20, 23, 26, 28, 31};
+  for (const char* field : {".dx", ".p"})
+    for (const std::string& n : names)
+      for (int i : picked) want += "," + n + ".p" + std::to_string(i) + field;
+  for (int i : picked) want += ",p" + std::to_string(i) + ".h";
+  EXPECT_EQ(header, want);
+  if (!GnuplotAvailable()) GTEST_SKIP() << "the figure's script is written only where gnuplot draws it";
+  std::ifstream gp(tmp / "fig-trajectory-4.gp");
+  std::stringstream script;
+  script << gp.rdbuf();
+  EXPECT_NE(script.str().find("12 of the 31 plants (evenly spaced)"), std::string::npos);
+  // 3 rows x 2 policies x 12 curves.
+  std::size_t curves = 0;
+  for (std::size_t at = script.str().find("every ::1"); at != std::string::npos; at = script.str().find("every ::1", at + 1)) ++curves;
+  EXPECT_EQ(curves, 72u);
 }
 
 }  // namespace
