@@ -62,6 +62,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["embedding_dim"] = c.embedding_dim;
   j["unused_power_logit"] = c.unused_power_logit;
   if (c.interference_graph) j["graph"] = "interference";  // absent: none, as in earlier files
+  if (c.plant_growth) j["plant_growth"] = true;  // absent: false, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
@@ -130,6 +131,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       const json& g = get("graph");
       WCS_REQUIRE(g == "none" || g == "interference", path << ": graph: expected none or interference, got " << OneLineJson(g));
       c.interference_graph = g == "interference";
+    }
+    if (j.contains("plant_growth")) {
+      const json& g = get("plant_growth");
+      WCS_REQUIRE(g.is_boolean(), path << ": plant_growth: expected true or false, got " << OneLineJson(g));
+      c.plant_growth = g.get<bool>();
     }
     if (j.contains("precision")) {  // absent in files written before the option existed: float64
       const std::string prec = get("precision").get<std::string>();

@@ -87,8 +87,10 @@ int PlantDim(const SystemLayout& layout) {
 // Features per plant of the per-plant and deep-set architectures: the state entries, the global
 // log-scale (scale-invariant features) and h.
 // With fading memory K, plant i's K earlier fading observations follow its h_i.
+// With policy.plant_growth, the plant's open-loop growth follows the log-scale.
 int PerPlantFeatures(const SystemLayout& layout, const LearnedPolicyConfig& c) {
-  return PlantDim(layout) + 1 + layout.fading_memory + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+  return PlantDim(layout) + 1 + layout.fading_memory + (c.features == InputFeatures::kScaleInvariant ? 1 : 0) +
+         (c.plant_growth ? 1 : 0);
 }
 
 std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
@@ -140,6 +142,9 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   WCS_REQUIRE(!config_.interference_graph || config_.architecture == Architecture::kDeepSet,
               "policy.graph: expected none with the " << ToString(config_.architecture)
                                                       << " architecture (the interference graph is the deep-set's), got interference");
+  WCS_REQUIRE(!config_.plant_growth || config_.architecture != Architecture::kCentral,
+              "policy.plant_growth: expected false with the central architecture (the growth is a per-plant feature of "
+              "the per-plant and deep-set networks), got true");
   if (layout.scheduled()) {
     WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
                                                  << layout.channels << " < m (the scheduling head spends all of p_max), got true");
@@ -265,6 +270,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
           col[j] = (invariant && d == 1) ? std::abs(v) : v;
         }
         if (invariant) col[d] = log_s;
+        if (config_.plant_growth) col[d + (invariant ? 1 : 0)] = p.growth;
         for (int j = 0; j <= K; ++j) col[f - 1 - K + j] = h_obs(j * m_ + i, e);
       }
     }

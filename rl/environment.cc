@@ -1,5 +1,6 @@
 #include "wcs/rl/environment.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -35,6 +36,14 @@ channel::Channel ValidatedChannel(const ScenarioSpec& spec) {
     return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance);
   return channel::Channel(std::move(rates), spec.observation_state_variance, spec.observation_fading_variance,
                           spec.channel, spec.p_max);
+}
+
+// log of the spectral radius of A (PlantSlot::growth); a nilpotent A gets log(1e-300).
+double OpenLoopGrowth(const Matrix& A) {
+  double r = 0.0;
+  if (A.rows() == 1) r = std::abs(A(0, 0));
+  else if (A.rows() > 1) r = Eigen::EigenSolver<Matrix>(A, false).eigenvalues().cwiseAbs().maxCoeff();
+  return std::log(std::max(r, 1e-300));
 }
 
 }  // namespace
@@ -96,7 +105,7 @@ System::System(ScenarioSpec spec) : spec_(std::move(spec)), channel_(ValidatedCh
     pm.fading_rate = ps.fading_rate;
     state_dim_ += pm.n;
     input_dim_ += pm.q;
-    layout_.plants.push_back({pm.name, pm.offset, pm.n, pm.x_op, pm.cost_Q});
+    layout_.plants.push_back({pm.name, pm.offset, pm.n, pm.x_op, pm.cost_Q, OpenLoopGrowth(pm.discretisation.A)});
     plants_.push_back(std::move(pm));
   }
   layout_.state_dim = state_dim_;

@@ -96,6 +96,11 @@ struct LearnedPolicyConfig {
   /// interference graph, W = G / (mean row sum of G) (DeepSetNetwork, graph_pool); needs a
   /// scenario whose plants interfere (`policy.graph: interference`).
   bool interference_graph = false;
+  /// Per-plant and deep-set architectures: each plant's features end with its open-loop growth
+  /// (PlantSlot::growth, log of the spectral radius of its discretised A), a constant that tells
+  /// the shared network which plant it sees, as the per-plant embedding does, but defined for
+  /// plants it was not trained on (`policy.plant_growth`).
+  bool plant_growth = false;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 

@@ -21,6 +21,10 @@ struct PlantSlot {
   int dim = 0;     ///< n_i
   Vector x_op;     ///< equilibrium x*_i
   Matrix Q;        ///< cost weight Q_i (n_i x n_i), used by the control-aware heuristic's norm
+  /// log of the spectral radius of the plant's discretised open-loop A_i (alpha Ts for a scalar
+  /// plant dx/dt = alpha x + beta u): how fast the plant grows per sample period without
+  /// control. A feature of the learned policy with `policy.plant_growth` (0 where unknown).
+  double growth = 0.0;
 };
 
 /// The shape of the system as the access point sees it: m plants with stacked states.
