@@ -67,6 +67,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
   j["plants"] = p.m();
+  if (p.trained_plants() != p.m()) j["trained_plants"] = p.trained_plants();  // absent: plants
   j["state_dim"] = p.state_dim();
   if (p.fading_memory() > 0) j["fading_memory"] = p.fading_memory();  // absent: 0, as in earlier files
   j["p_max"] = p.p_max();
@@ -178,6 +179,8 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     } catch (const InputError& e) {
       throw InputError(path + ": " + e.what());
     }
+    // A deep-set policy bounds its state features by the size it was trained at (trained_plants()).
+    pol->set_trained_plants(static_cast<int>(j.contains("trained_plants") ? integer("trained_plants", 1, 1000000000) : plants));
     WCS_REQUIRE(get("layer_sizes").get<std::vector<int>>() == pol->network().layer_sizes(),
                 path << ": layer_sizes: do not match the architecture and the scenario");
     const auto params = get("params").get<std::vector<double>>();

@@ -1,5 +1,6 @@
 #include "wcs/policy/learned_policy.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -130,6 +131,7 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
       config_((config.Validate(), std::move(config))),
       head_(HeadOptions(layout, config_)),
       m_(layout.m()),
+      trained_plants_(layout.m()),
       state_dim_(layout.state_dim),
       plant_dim_(PlantDim(layout)),
       p_max_(layout.p_max),
@@ -189,6 +191,12 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   scale_ = Vector::Ones(feat);
   const Eigen::Index emb = config_.architecture == Architecture::kPerPlant ? Eigen::Index{m_} * config_.embedding_dim : 0;
   theta_ = Vector::Zero(mlp_.num_params() + emb);
+}
+
+void LearnedPolicy::set_trained_plants(int m) {
+  WCS_REQUIRE(m >= 1, "trained plants: expected an integer >= 1, got " << m);
+  trained_plants_ = m;
+  state_feature_bound_ = (config_.architecture == Architecture::kDeepSet && m < m_) ? std::sqrt(static_cast<double>(m)) : 0.0;
 }
 
 void LearnedPolicy::set_params(const Eigen::Ref<const Vector>& theta) {
@@ -259,6 +267,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
     features->resize(f, N * m_);
     // Deep set: the RMS state ||x|| / sqrt(m), which does not grow with m.
     const double per = config_.architecture == Architecture::kDeepSet ? 1.0 / std::sqrt(static_cast<double>(m_)) : 1.0;
+    const double bound = invariant ? state_feature_bound_ : 0.0;  // see trained_plants()
     for (Eigen::Index e = 0; e < N; ++e) {
       const double s = invariant ? std::max(x_obs.col(e).norm() * per, 1e-12) : 1.0;
       const double log_s = std::log(s);
@@ -266,7 +275,8 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         auto col = features->col(e * m_ + i);
         const PlantSlot& p = layout_.plants[i];
         for (int j = 0; j < d; ++j) {
-          const double v = x_obs(p.offset + j, e) / s;
+          double v = x_obs(p.offset + j, e) / s;
+          if (bound > 0) v = std::clamp(v, -bound, bound);
           col[j] = (invariant && d == 1) ? std::abs(v) : v;
         }
         if (invariant) col[d] = log_s;

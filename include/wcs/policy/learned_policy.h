@@ -161,6 +161,14 @@ class LearnedPolicy : public AllocationPolicy {
   /// Per-plant state dimension (per-plant and deep-set architectures; -1 when the plants differ).
   int plant_dim() const { return plant_dim_; }
   int m() const { return m_; }
+  /// The number of plants the policy was trained with (m() unless set). A deep-set policy's
+  /// scale-invariant state features x_ij / s, with s the RMS state, lie in [-sqrt(m), sqrt(m)]
+  /// for m plants; run on more plants than it was trained with, they are clipped to
+  /// sqrt(trained_plants()), the range the network saw, so that one plant far from the others
+  /// does not put its input outside everything the network was trained on. With as many plants
+  /// or fewer the clip never acts: training and evaluation at the training size are unchanged.
+  int trained_plants() const { return trained_plants_; }
+  void set_trained_plants(int m);
   int state_dim() const { return state_dim_; }
   /// K earlier fading observations among the inputs (SystemLayout::fading_memory).
   int fading_memory() const { return layout_.fading_memory; }
@@ -217,6 +225,8 @@ class LearnedPolicy : public AllocationPolicy {
   ActionMode action_mode_ = ActionMode::kMean;
   double action_std_ = 0.0;
   int m_ = 0;
+  int trained_plants_ = 0;
+  double state_feature_bound_ = 0.0;  // sqrt(trained_plants_) when it is below m_ (deep-set), else 0: no clip
   int state_dim_ = 0;
   int plant_dim_ = 0;  // per-plant architecture: the common state dimension
   double p_max_ = 0.0;

@@ -1,9 +1,14 @@
-// learner.policy.plant_growth (docs/training.md, "Deep-set policies and transfer across m"): each
-// plant's features end with its open-loop growth, log of the spectral radius of its discretised
-// A. The growth is checked against closed forms (alpha Ts for a scalar plant; for the pendulum
-// linearised upright, Ts times the larger root of s^2 + c s - g / l); the policy's feature column
-// holds it; a deep-set policy with it runs, and keeps its parameters, on a scenario with ten times
-// the plants; the central architecture refuses it; and a policy file keeps it.
+// What lets a deep-set policy trained at one number of plants run at another
+// (docs/training.md, "Deep-set policies and transfer across m"):
+// - learner.policy.plant_growth: each plant's features end with its open-loop growth, log of the
+//   spectral radius of its discretised A. The growth is checked against closed forms (alpha Ts
+//   for a scalar plant; for the pendulum linearised upright, Ts times the larger root of
+//   s^2 + c s - g / l); the policy's feature column holds it; a deep-set policy with it learns,
+//   and runs with its parameters on a scenario with ten times the plants; the central
+//   architecture refuses it; a policy file keeps it.
+// - the state features' clip at sqrt(trained plants): |x_i| / s <= sqrt(m) for the RMS state s,
+//   so at the training size the clip never acts, and on more plants an outlier's feature stays
+//   in the range the network was trained on.
 
 #include <cmath>
 #include <cstdio>
@@ -153,6 +158,76 @@ TEST(PlantGrowth, DeepSetPolicyFileKeepsItAndRunsOnTenTimesThePlants) {
   EXPECT_NEAR(P.col(0).sum(), big.layout().p_max, 1e-9 * big.layout().p_max);
   // Equal states and fading: only the growth tells the first plant from the last.
   EXPECT_NE(P(0, 0), P(39, 0));
+  std::remove(path.c_str());
+}
+
+// One plant far from the others: at m plants its feature |x_i| / s tends to sqrt(m). A deep-set
+// policy trained with 4 plants and run with 40 clips it to sqrt(4) = 2; at 4 plants nothing is
+// clipped (the bound holds by itself), so its features there are those of an unbounded policy.
+TEST(DeepSetTransfer, StateFeaturesOfMorePlantsAreClippedToTheTrainingSizesRange) {
+  policy::LearnedPolicyConfig c;
+  c.architecture = policy::Architecture::kDeepSet;
+  c.hidden = {8};
+  for (int m : {4, 40}) {
+    const System sys(PaperScenario(PaperExperiment::kNoisy, m));
+    policy::LearnedPolicy plain(sys.layout(), c), bounded(sys.layout(), c);
+    plain.Initialize(1);
+    bounded.Initialize(1);
+    bounded.set_trained_plants(4);
+    EXPECT_EQ(bounded.trained_plants(), 4);
+    Matrix X = Matrix::Constant(m, 2, 1e-3), H = Matrix::Ones(m, 2);
+    X(0, 0) = 1e3;   // plant 0 of episode 0 dominates: |x_0| / s -> sqrt(m)
+    X(1, 1) = -0.5;  // episode 1: a moderate spread, below the bound at either size
+    policy::LearnedPolicyWorkspace wp, wb;
+    plain.Logits(X, H, &wp);
+    bounded.Logits(X, H, &wb);
+    const double rms = X.col(0).norm() / std::sqrt(static_cast<double>(m));
+    EXPECT_NEAR(wp.features(0, 0), 1e3 / rms, 1e-12 * std::sqrt(static_cast<double>(m)));
+    if (m == 4) {
+      EXPECT_EQ(wb.features, wp.features);
+      EXPECT_EQ(wb.logits, wp.logits);
+    } else {
+      EXPECT_GT(wp.features(0, 0), 6.0);         // near sqrt(40) = 6.32 unbounded
+      EXPECT_EQ(wb.features(0, 0), 2.0);         // clipped to sqrt(4)
+      EXPECT_EQ(wb.features.row(1), wp.features.row(1));  // log s untouched
+      for (Eigen::Index col = 1; col < wb.features.cols(); ++col)
+        if (wp.features(0, col) <= 2.0) EXPECT_EQ(wb.features(0, col), wp.features(0, col)) << col;
+    }
+  }
+}
+
+// The policy file records the training size when the policy runs at another (written by a
+// policy loaded on more plants), and a policy loaded on more plants than it was trained with
+// gets it from the file's plant count.
+TEST(DeepSetTransfer, PolicyFileKeepsTheTrainingSize) {
+  const ScenarioSpec small = PaperScenario(PaperExperiment::kNoisy, 4);
+  const System sys(small), big(PaperScenario(PaperExperiment::kNoisy, 40));
+  policy::LearnedPolicyConfig c;
+  c.architecture = policy::Architecture::kDeepSet;
+  c.hidden = {8};
+  policy::LearnedPolicy pol(sys.layout(), c);
+  pol.Initialize(3);
+  formats::PolicyFileInfo info;
+  info.scenario_name = small.name;
+  info.scenario_hash = formats::ScenarioHash(small);
+  const std::string text = formats::PolicyJson(pol, info);
+  EXPECT_EQ(text.find("trained_plants"), std::string::npos);  // as in earlier files
+  const std::string path = ::testing::TempDir() + "/deep_set_trained_plants.json";
+  auto write = [&](const std::string& t) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(t.c_str(), f);
+    std::fclose(f);
+  };
+  write(text);
+  EXPECT_EQ(formats::LoadPolicy(path, sys, false)->trained_plants(), 4);
+  const auto at40 = formats::LoadPolicy(path, big, true);
+  EXPECT_EQ(at40->m(), 40);
+  EXPECT_EQ(at40->trained_plants(), 4);
+  const std::string again = formats::PolicyJson(*at40, info);
+  EXPECT_NE(again.find("\"trained_plants\": 4"), std::string::npos);
+  write(again);
+  EXPECT_EQ(formats::LoadPolicy(path, big, true)->trained_plants(), 4);
   std::remove(path.c_str());
 }
 
