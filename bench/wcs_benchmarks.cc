@@ -15,9 +15,11 @@
 #include "bench/workloads.h"
 #include "wcs/common/allocator.h"
 #include "wcs/common/random.h"
+#include "wcs/common/simd.h"
 #include "wcs/policy/myopic_optimal.h"
 #include "wcs/rl/presets.h"
 #include "wcs/rl/vector_env.h"
+#include "rl/scalar_step.h"
 
 namespace {
 
@@ -183,6 +185,45 @@ void BM_WaterFillColumns(benchmark::State& state) {
   state.counters["instants/s"] = benchmark::Counter(kInstances, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_WaterFillColumns)->Arg(10)->Arg(30)->Arg(100);
+
+// The all-scalar step's loops alone (rl/scalar_step.h, Environment::StepScalarDiscrete without
+// the draws and the divergence check): 1024 episodes of m paper plants on the kernel of the
+// target WCS_SIMD_TARGET chooses (scalar: the library's baseline copy); counter: plant_steps/s.
+void BM_ScalarStepKernel(benchmark::State& state) {
+  namespace ss = wcs::rl::scalar_step;
+  const int m = static_cast<int>(state.range(0));
+  constexpr int kEpisodes = 1024;
+  wcs::random::RandomStream rs(5, wcs::random::Purpose::kTest, 0, 0);
+  auto vec = [&](std::size_t n, double lo, double hi) {
+    std::vector<double> v(n);
+    for (double& x : v) x = lo + (hi - lo) * rs.Uniform();
+    return v;
+  };
+  const std::size_t mn = std::size_t{kEpisodes} * m;
+  const std::vector<double> kneg = vec(m, -3.0, -1.0), x0(m, 0.0), u0(m, 0.0), a = vec(m, 1.05, 1.22),
+                            b = vec(m, 0.1, 0.11), w(m, 1.0), q(m, 1.0);
+  std::vector<double> x = vec(mn, -2.0, 2.0), xc = x, h = vec(mn, 0.0, 3.0), p = vec(mn, 0.0, 0.6),
+                      draw = vec(mn, 0.0, 2.0), noise = vec(mn, -1.0, 1.0), succ(mn), applied(mn), last(mn),
+                      cmd(mn), next(mn), cost(kEpisodes);
+  const std::vector<unsigned char> diverged(kEpisodes, 0);
+  const ss::Plants plants{m, false, kneg.data(), x0.data(), u0.data(), a.data(), b.data(), w.data(), q.data()};
+  const ss::Batch batch{kEpisodes,   x.data(),      xc.data(),      h.data(),      p.data(),
+                        m,           draw.data(),   noise.data(),   succ.data(),   applied.data(),
+                        last.data(), cmd.data(),    next.data(),    diverged.data(), cost.data()};
+  const wcs::simd::Target target = wcs::simd::Active();
+  for (auto _ : state) {
+    switch (target) {
+      case wcs::simd::Target::kAvx512: ss::avx512::Step(plants, batch); break;
+      case wcs::simd::Target::kAvx2: ss::avx2::Step(plants, batch); break;
+      default: ss::Episodes(plants, batch); break;
+    }
+    for (double& v : x) v *= 0.5;  // keep the states bounded from one iteration to the next
+    benchmark::DoNotOptimize(cost.data());
+  }
+  state.SetLabel(wcs::simd::Name(target));
+  Rates(state, kEpisodes, m);
+}
+BENCHMARK(BM_ScalarStepKernel)->Arg(10)->Arg(100);
 
 // Random draws as the simulator takes them (random::Normals / Exponentials): one step of `streams`
 // episode streams, `len` draws each; counter: draws/s.

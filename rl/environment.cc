@@ -10,7 +10,9 @@
 #include "wcs/channel/channel.h"
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
+#include "wcs/common/simd.h"
 #include "wcs/plants/lqr.h"
+#include "rl/scalar_step.h"
 
 namespace wcs::rl {
 
@@ -494,82 +496,27 @@ void Environment::KalmanPredict() {
   }
 }
 
-// a * b + c as the general path's `a * b + c` compiles: one fused multiply-add where the target
-// has FMA (GCC contracts the first product of a sum), two roundings where it has not.
-inline double Fma(double a, double b, double c) {
-#ifdef __FMA__
-  return std::fma(a, b, c);
-#else
-  return a * b + c;
-#endif
-}
-
-// One episode's inputs and next states (before noise) for m scalar plants. A function of its own
-// so that the restrict-qualified parameters let the compiler vectorise the loop over plants.
-void ScalarPlantsInputs(int m, bool hold, const double* __restrict kneg, const double* __restrict x0,
-                        const double* __restrict u0, const double* __restrict a, const double* __restrict b,
-                        const double* __restrict xc, const double* __restrict x, const double* __restrict h,
-                        const double* __restrict p, const double* __restrict draw, double* __restrict cmd,
-                        double* __restrict succ, double* __restrict applied, double* __restrict last,
-                        double* __restrict next) {
-  for (int i = 0; i < m; ++i) {
-    const double c = Fma(kneg[i], xc[i] - x0[i], u0[i]);  // u = u* - K (x_c - x*)
-    // The channel's success law, inlined (branch-free) so that the loop over plants vectorises.
-    const bool ok = channel::PacketArrives(h[i], p[i], draw[i]);
-    const double l = last[i];
-    const double u = ok ? c : (hold ? l : u0[i]);
-    cmd[i] = c;
-    succ[i] = ok ? 1.0 : 0.0;
-    applied[i] = u;
-    last[i] = ok ? c : l;
-    next[i] = Fma(a[i], x[i] - x0[i], b[i] * (u - u0[i])) + x0[i];
-  }
-}
-
-// Every plant scalar (n = q = 1) and discrete-time dynamics (linear or linearised): the whole
-// step is one pass per episode over its m plants, with selects instead of branches (packet
-// outcomes are coin flips) and a loop over plants the compiler vectorises. Bit for bit the
-// general path's arithmetic: the same expressions, each episode's cost summed in plant order.
+// Every plant scalar (n = q = 1) and discrete-time dynamics (linear or linearised): the loops of
+// rl/scalar_step.h, compiled for the target in use. Bit for bit the general path's arithmetic
+// (the same expressions, each episode's cost summed in plant order) on every target.
 void Environment::StepScalarDiscrete(const Eigen::Ref<const Matrix>& p) {
   const int m = sys_.m();
   const ScenarioSpec& spec = sys_.spec();
   const bool hold = spec.loss_action == LossAction::kHold;
-  const double* kneg = scalar_.kneg.data();
-  const double* x0 = scalar_.x0.data();
-  const double* u0 = scalar_.u0.data();
-  const double* a = scalar_.a.data();
-  const double* b = scalar_.b.data();
-  const double* w = scalar_.w.data();
-  const double* q = scalar_.q.data();
   const Matrix& packet_draw = PacketAndNoiseDraws();
   const Matrix& process_noise = leader_ != nullptr ? leader_->process_noise_ : process_noise_;
-  const Matrix& xc_all = spec.controller_uses_observation ? x_obs_ : x_;
-  for (int e = 0; e < n_; ++e) {
-    const Eigen::Index col = Eigen::Index{e} * m;
-    double* x = x_.data() + col;
-    const double* xc = xc_all.data() + col;
-    const double* h = h_.data() + col;
-    const double* pe = p.data() + Eigen::Index{e} * p.outerStride();
-    const double* draw = packet_draw.data() + col;
-    const double* noise = process_noise.data() + col;
-    double* succ = success_.data() + col;
-    double* applied = u_applied_.data() + col;
-    double* last = u_last_.data() + col;
-    double* cmd = u_cmd_.data() + col;
-    double* next = next_.data() + col;
-    const bool live = diverged_[e] == 0;
-    ScalarPlantsInputs(m, hold, kneg, x0, u0, a, b, xc, x, h, pe, draw, cmd, succ, applied, last, next);
-    if (live) {
-      double cost = 0.0;
-      for (int i = 0; i < m; ++i) {
-        x[i] = Fma(w[i], noise[i], next[i]);
-        const double d = x[i] - x0[i];
-        cost = Fma(d, q[i] * d, cost);
-      }
-      cost_[e] = cost;
-    } else {
-      for (int i = 0; i < m; ++i) x[i] += w[i] * 0.0;  // as the general path: no noise, no dynamics
-    }
+  const Matrix& xc = spec.controller_uses_observation ? x_obs_ : x_;
+  const scalar_step::Plants plants{m, hold, scalar_.kneg.data(), scalar_.x0.data(), scalar_.u0.data(),
+                                   scalar_.a.data(), scalar_.b.data(), scalar_.w.data(), scalar_.q.data()};
+  const scalar_step::Batch batch{n_, x_.data(), xc.data(), h_.data(), p.data(), p.outerStride(),
+                                 packet_draw.data(), process_noise.data(), success_.data(), u_applied_.data(),
+                                 u_last_.data(), u_cmd_.data(), next_.data(), diverged_.data(), cost_.data()};
+  switch (simd::Active()) {
+#if WCS_SIMD_KERNELS
+    case simd::Target::kAvx512: scalar_step::avx512::Step(plants, batch); break;
+    case simd::Target::kAvx2: scalar_step::avx2::Step(plants, batch); break;
+#endif
+    default: scalar_step::Episodes(plants, batch); break;  // the library's baseline
   }
   for (int e = 0; e < n_; ++e) {
     if (diverged_[e]) {

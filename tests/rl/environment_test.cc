@@ -7,13 +7,16 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <ostream>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "tests/rl/paper_scenario.h"
+#include "tests/support/simd_targets.h"
 #include "wcs/common/check.h"
+#include "wcs/common/random.h"
 #include "wcs/rl/presets.h"
 #include "wcs/rl/scenario.h"
 
@@ -300,6 +303,71 @@ TEST(EnvironmentDynamics, NonlinearModeOnLinearPlantsMatchesLinearModeToIntegrat
   EXPECT_GT(losses, 0);
   std::printf("[ measure  ] nonlinear vs linear mode on linear plants: max relative difference %.3e\n", diff);
 }
+
+// The all-scalar fast path (Environment::StepScalarDiscrete, the loops of rl/scalar_step.h
+// compiled for each target) against the general path of Environment::Step, which takes Eigen
+// blocks and Channel::Outcomes: the same scenario with input limits no input can reach takes the
+// general path. On the same draws the two must agree to the bit, on every target, with 13 plants
+// (a remainder in every vector width), one of them runaway so that some episodes diverge and others do not, for
+// both loss actions and both controller inputs.
+class ScalarFastPathOnEveryTarget : public wcs::testing::OnEveryTarget {};
+
+TEST_P(ScalarFastPathOnEveryTarget, IsTheGeneralPathToTheBit) {
+  constexpr int kPlants = 13, kBatch = 37, kSteps = 40;
+  for (const LossAction loss : {LossAction::kOperatingPoint, LossAction::kHold}) {
+    for (const bool uses_observation : {false, true}) {
+      ScenarioSpec fast = PaperScenario(PaperExperiment::kNoisy, kPlants);
+      fast.plants[5] = PaperPlant("runaway", 80.0);
+      fast.loss_action = loss;
+      fast.controller_uses_observation = uses_observation;
+      ScenarioSpec general = fast;
+      for (PlantSpec& ps : general.plants) {
+        ps.input_limits.resize(1, 2);
+        ps.input_limits << -1e300, 1e300;
+      }
+      const System sf(fast), sg(general);
+      Environment ef(sf, kBatch), eg(sg, kBatch);
+      ASSERT_FALSE(ef.has_input_limits());
+      ASSERT_TRUE(eg.has_input_limits());
+      ef.Reset(7, 100, kBatch);
+      eg.Reset(7, 100, kBatch);
+      random::RandomStream powers(11, random::Purpose::kTest, 0, 0);
+      Matrix p(kPlants, kBatch);
+      long long arrived = 0, lost = 0;
+      const std::string where = std::string(ToString(loss)) + (uses_observation ? ", observed state" : ", true state");
+      for (int t = 0; t < kSteps; ++t) {
+        ef.Observe();
+        eg.Observe();
+        for (int e = 0; e < kBatch; ++e)
+          for (int i = 0; i < kPlants; ++i) p(i, e) = (i + e + t) % 7 == 0 ? 0.0 : 0.6 * powers.Uniform();
+        // The runaway plant (A = e^8 per step): every packet of the first 18 episodes arrives,
+        // none of the others' (which diverge past 1e100 near step 29).
+        for (int e = 0; e < kBatch; ++e) p(5, e) = e < 18 ? kHugePower : 0.0;
+        ef.Step(p);
+        eg.Step(p);
+        const std::string at = where + ", step " + std::to_string(t);
+        ASSERT_EQ(ef.x(), eg.x()) << at;
+        ASSERT_EQ(ef.success(), eg.success()) << at;
+        ASSERT_EQ(ef.u_applied(), eg.u_applied()) << at;
+        for (int e = 0; e < kBatch; ++e) {
+          ASSERT_EQ(ef.diverged(e), eg.diverged(e)) << at << ", episode " << e;
+          const double cf = ef.stage_cost()[e], cg = eg.stage_cost()[e];
+          ASSERT_TRUE(cf == cg) << at << ", episode " << e << ": " << cf << " vs " << cg;
+        }
+        arrived += static_cast<long long>(ef.success().sum());
+        lost += static_cast<long long>(kPlants) * kBatch - static_cast<long long>(ef.success().sum());
+      }
+      int diverged = 0;
+      for (int e = 0; e < kBatch; ++e) diverged += ef.diverged(e);
+      EXPECT_GT(diverged, 0) << where;
+      EXPECT_LT(diverged, kBatch) << where;
+      EXPECT_GT(arrived, 0) << where;
+      EXPECT_GT(lost, 0) << where;
+    }
+  }
+}
+
+WCS_INSTANTIATE_ON_EVERY_TARGET(ScalarFastPathOnEveryTarget);
 
 TEST(System, RejectsNonlinearPlantInLinearMode) {
   ScenarioSpec s = PaperScenario(PaperExperiment::kNoisy);
