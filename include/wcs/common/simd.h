@@ -2,8 +2,9 @@
 // Run-time choice of the instruction set of the hot kernels (docs/performance.md, "Instruction
 // sets"). The libraries are compiled for a baseline (x86-64-v3 by default: AVX2 + FMA); the
 // kernels that have vector code of their own (policy/gemm, the random draws, the water-filling,
-// the all-scalar environment step, the batched integrator's sines) are compiled once more per target and chosen here, at run time, for the
-// CPU: the widest target the CPU runs, or a lower one named by the environment variable
+// the all-scalar environment step, the batched integrator's sines) are compiled once more per
+// target and chosen here, at run time, for the CPU: the widest target the CPU runs, or a lower
+// one named by the environment variable
 // WCS_SIMD_TARGET (scalar, avx2 or avx512), read once, on the first call.
 
 #include <string>
