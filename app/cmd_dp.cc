@@ -3,6 +3,7 @@
 // with exact observations, with its numerical error bound (docs/optimality.md).
 
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <cstdio>
 #include <iostream>
@@ -92,6 +93,69 @@ std::string StudyJson(const rl::DpErrorStudy& st, const rl::DpOptions& o, bool b
   return s.str();
 }
 
+// One plant over Gauss-Markov fading (rl::GaussMarkovCost): the optimal allocation is the whole
+// budget at every step (with one plant, more power never loses a packet that less power delivers,
+// and a delivered packet never raises the cost-to-go: 0 violations in the grid program for dp1),
+// so J* is the cost of that allocation, computed on a grid of the fading.
+int RunDpGaussMarkov(const rl::System& system, const std::vector<policy::DpPlant>& plants, double rho, int T,
+                     const rl::GaussMarkovOptions& g, bool bounded, const std::optional<std::string>& out_dir, bool force,
+                     bool as_json) {
+  std::optional<formats::OutputDirectory> out;
+  if (out_dir) {
+    formats::CheckOutputDirectory(*out_dir, kDpFiles, force);
+    out.emplace(*out_dir, /*staged=*/true);
+  }
+  const double P = system.spec().p_max;
+  WCS_REQUIRE(std::abs(plants[0].a_closed) <= std::abs(plants[0].a_open),
+              system.spec().name << ": plants[0]: expected a loop that closing does not make worse, |A - BK| <= |A| "
+                                    "(then the whole budget is optimal), got A = " << plants[0].a_open << ", A - BK = "
+                                 << plants[0].a_closed);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
+  rl::GaussMarkovStudy st;
+  if (bounded) st = rl::GaussMarkovCostWithErrorBound(plants[0], rho, P, T, g);
+  else st.value = rl::GaussMarkovCost(plants[0], rho, P, T, g);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  const double iid = rl::ConstantAllocationCost(plants, {P}, T);
+  std::ostringstream s;
+  s << "{\"scenario\": " << Quoted(system.spec().name) << ", \"scenario_hash\": " << Quoted(formats::ScenarioHash(system.spec()))
+    << ", \"horizon\": " << T << ", \"plants\": 1, \"fading\": \"gauss-markov\", \"correlation\": " << formats::FormatDouble(rho)
+    << ", \"optimal_policy\": \"equal\", \"value\": " << formats::FormatDouble(st.value)
+    << ", \"error_bound\": " << (bounded ? formats::FormatDouble(st.bound) : "null") << ", \"options\": {\"nodes\": " << g.nodes
+    << ", \"u_max\": " << formats::FormatDouble(g.u_max) << ", \"quadrature\": " << g.quadrature << "}, \"refinements\": [";
+  for (std::size_t k = 0; k < st.refinements.size(); ++k) {
+    const rl::DpRefinement& r = st.refinements[k];
+    s << (k ? ", " : "") << "{\"what\": " << Quoted(r.what) << ", \"value\": " << formats::FormatDouble(r.value)
+      << ", \"delta\": " << formats::FormatDouble(r.delta) << ", \"seconds\": " << formats::FormatDouble(r.seconds) << "}";
+  }
+  s << "], \"iid_value\": " << formats::FormatDouble(iid) << ", \"seconds\": " << formats::FormatDouble(seconds)
+    << ", \"cpu_seconds\": " << formats::FormatDouble(cpu_seconds) << "}";
+  const std::string json = s.str();
+  if (out) {
+    formats::WriteFileAtomic(out->path() + "/dp.json", json + "\n");
+    out->Commit();
+  }
+  if (as_json) {
+    std::cout << json << "\n";
+    return 0;
+  }
+  std::printf("scenario %s: 1 plant, Gauss-Markov fading (rho = %g), horizon %d, power budget %g\n", system.spec().name.c_str(),
+              rho, T, P);
+  std::printf("optimal allocation: the whole budget at every step (one plant; --policy equal)\n");
+  std::printf("optimal expected test cost J* = %.6f", st.value);
+  if (bounded) std::printf(" +- %.3g (error bound)\n", st.bound);
+  else std::printf(" (no error bound: --no-error-bound)\n");
+  std::printf("grid of lambda h: %d nodes on [0, %g], %d x %d Gauss-Hermite nodes for the innovation\n", g.nodes, g.u_max,
+              g.quadrature, g.quadrature);
+  for (const rl::DpRefinement& r : st.refinements)
+    std::printf("  %-62s J = %.6f  (%+.3g, %.2f s)\n", r.what.c_str(), r.value, r.delta, r.seconds);
+  std::printf("i.i.d. fading with the same marginal (closed form): J = %.6f\n", iid);
+  std::printf("wall time %.2f s, CPU time %.2f s\n", seconds, cpu_seconds);
+  if (out) std::printf("result written to %s/dp.json (no table: the optimal policy is equal)\n", out_dir->c_str());
+  return 0;
+}
+
 }  // namespace
 
 int RunDp(const Args& args) {
@@ -131,8 +195,22 @@ int RunDp(const Args& args) {
   formats::LoadedScenario scenario = formats::LoadScenario(scenario_path, overrides);
   formats::ParseLearner(scenario, rl::TunedLearner(), /*apply=*/false);
   const rl::System system = formats::BuildSystem(scenario);
-  rl::DpPlants(system, scenario_path);  // unsupported scenarios are refused before any work
+  const std::vector<policy::DpPlant> plants = rl::DpPlants(system, scenario_path);  // refused before any work
   const int T = vm.count("horizon") ? static_cast<int>(horizon) : system.spec().test_horizon;
+  bool gauss_markov = false;
+  const double rho = rl::DpFadingCorrelation(system, &gauss_markov);
+  if (gauss_markov) {
+    for (const char* flag : {"box", "fading-points", "action-points"})
+      WCS_REQUIRE(vm[flag].defaulted(), "--" << flag << ": not used with Gauss-Markov fading (one plant: the optimal "
+                                                       "allocation is the whole budget, and the cost is computed on a "
+                                                       "grid of the fading; --nodes and --noise-points size it)");
+    rl::GaussMarkovOptions g;
+    if (!vm["nodes"].defaulted()) g.nodes = o.nodes;
+    if (!vm["noise-points"].defaulted()) g.quadrature = o.noise_points;
+    return RunDpGaussMarkov(system, plants, rho, T, g, vm.count("no-error-bound") == 0,
+                            vm.count("out") ? std::optional<std::string>(out_dir) : std::nullopt, vm.count("force") > 0,
+                            vm.count("json") > 0);
+  }
   if (vm.count("out")) formats::CheckOutputDirectory(out_dir, kDpFiles, vm.count("force") > 0);
   std::optional<formats::OutputDirectory> out;
   if (vm.count("out")) out.emplace(out_dir, /*staged=*/true);

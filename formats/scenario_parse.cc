@@ -88,13 +88,15 @@ class ScenarioParser {
     if (auto s = L_.Get(top, "observation")) {
       static const std::vector<std::string> keys = {"state_variance", "fading_variance",
                                                     "controller_uses_observation", "estimator",
-                                                    "fading_memory"};
+                                                    "fading_memory", "fading_delay"};
       const MapView m = L_.ReadMap(*s, &keys);
       if (auto v = L_.Get(m, "state_variance")) spec.observation_state_variance = L_.Number(Rec("observation.state_variance", *v));
       if (auto v = L_.Get(m, "fading_variance")) spec.observation_fading_variance = L_.Number(Rec("observation.fading_variance", *v));
       if (auto v = L_.Get(m, "controller_uses_observation")) spec.controller_uses_observation = L_.Bool(*v);
       if (auto v = L_.Get(m, "fading_memory"))
         spec.fading_memory = static_cast<int>(L_.Integer(Rec("observation.fading_memory", *v), 0, rl::kMaxFadingMemory));
+      if (auto v = L_.Get(m, "fading_delay"))
+        spec.fading_delay = static_cast<int>(L_.Integer(Rec("observation.fading_delay", *v), 0, rl::kMaxFadingDelay));
       if (auto v = L_.Get(m, "estimator"))
         spec.estimator = L_.OneOf(Rec("observation.estimator", *v), {"none", "kalman"}) == "kalman" ? rl::Estimator::kKalman
                                                                                                      : rl::Estimator::kNone;

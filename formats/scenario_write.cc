@@ -142,6 +142,7 @@ std::string ResolvedScenarioYaml(const rl::ScenarioSpec& spec) {
   out << YAML::Key << "controller_uses_observation" << YAML::Value
       << (spec.controller_uses_observation ? "true" : "false");
   if (spec.fading_memory != 0) out << YAML::Key << "fading_memory" << YAML::Value << std::to_string(spec.fading_memory);
+  if (spec.fading_delay != 0) out << YAML::Key << "fading_delay" << YAML::Value << std::to_string(spec.fading_delay);
   if (spec.estimator != rl::Estimator::kNone)
     out << YAML::Key << "estimator" << YAML::Value << rl::ToString(spec.estimator);
   out << YAML::EndMap;

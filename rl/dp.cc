@@ -116,6 +116,8 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   WCS_REQUIRE(spec.observation_state_variance == 0.0,
               where << ": observation.state_variance: expected 0 (wcs dp needs exact observations), got "
                     << Num(spec.observation_state_variance));
+  WCS_REQUIRE(spec.fading_delay == 0,
+              where << ": observation.fading_delay: expected 0 (wcs dp needs the current fading), got " << spec.fading_delay);
   WCS_REQUIRE(spec.observation_fading_variance == 0.0,
               where << ": observation.fading_variance: expected 0 (wcs dp needs exact observations), got "
                     << Num(spec.observation_fading_variance));
@@ -135,9 +137,19 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
               where << ": channel.channels: expected every plant to transmit (absent or " << system.m()
                     << ", wcs dp has no scheduling), got " << spec.channels);
   const channel::ChannelModel& ch = spec.channel;
-  WCS_REQUIRE(ch.IsPaperChannel(),
-              where << ": channel: expected the paper's channel (wcs dp handles i.i.d. exponential fading with the "
-                       "exponential success law only), got fading "
+  // Gauss-Markov fading alone (no shadowing, path loss, other success law or interference) is
+  // handled for one plant, by GaussMarkovCost (the fading is then part of the state).
+  channel::ChannelModel iid = ch;
+  iid.fading = channel::FadingModel::kIidExponential;
+  iid.correlation.clear();
+  const bool gauss_markov = ch.fading == channel::FadingModel::kGaussMarkov && iid.IsPaperChannel();
+  WCS_REQUIRE(!gauss_markov || system.m() == 1,
+              where << ": channel.fading.model: expected iid-exponential with two plants (wcs dp handles "
+                       "Gauss-Markov fading for one plant only: the fading of each plant adds a dimension to the "
+                       "state), got gauss-markov");
+  WCS_REQUIRE(ch.IsPaperChannel() || gauss_markov,
+              where << ": channel: expected the paper's channel (wcs dp handles i.i.d. exponential fading, or "
+                       "Gauss-Markov fading for one plant, with the exponential success law only), got fading "
                     << channel::ToString(ch.fading) << (ch.shadowing_db > 0 ? " with shadowing" : "")
                     << (ch.distance.empty() ? "" : " with path loss") << ", success " << channel::ToString(ch.success)
                     << (ch.interference.size() != 0 ? " with interference" : ""));
@@ -161,6 +173,112 @@ std::vector<policy::DpPlant> DpPlants(const System& system, const std::string& w
   return out;
 }
 
+double DpFadingCorrelation(const System& system, bool* gauss_markov) {
+  const channel::ChannelModel& ch = system.spec().channel;
+  *gauss_markov = ch.fading == channel::FadingModel::kGaussMarkov;
+  return *gauss_markov && !ch.correlation.empty() ? ch.correlation[0] : 0.0;
+}
+
+namespace {
+
+// The 4-point Lagrange stencil of u on the uniform grid 0, du, ..., (n-1) du (n >= 4): the first
+// node and the weights; beyond the last node, the last node's value.
+void Stencil(double u, double du, int n, int* first, double w[4]) {
+  if (u >= (n - 1) * du) {
+    *first = n - 4;
+    w[0] = w[1] = w[2] = 0.0;
+    w[3] = 1.0;
+    return;
+  }
+  const int k = std::clamp(static_cast<int>(u / du), 1, n - 3);  // the interval [k, k + 1]
+  *first = k - 1;
+  const double t = u / du - (k - 1);  // in node units from the stencil's first node
+  for (int a = 0; a < 4; ++a) {
+    double v = 1.0;
+    for (int b = 0; b < 4; ++b)
+      if (b != a) v *= (t - b) / (a - b);
+    w[a] = v;
+  }
+}
+
+}  // namespace
+
+double GaussMarkovCost(const policy::DpPlant& plant, double rho, double p, int horizon, const GaussMarkovOptions& o) {
+  WCS_REQUIRE(std::isfinite(rho) && rho >= 0 && rho < 1, "correlation: expected rho in [0, 1), got " << rho);
+  WCS_REQUIRE(std::isfinite(p) && p >= 0, "power: expected p >= 0, got " << p);
+  WCS_REQUIRE(horizon >= 1 && horizon <= 100000, "horizon: expected 1 to 100000 steps, got " << horizon);
+  WCS_REQUIRE(o.nodes >= 4 && o.nodes <= 20000, "nodes: expected 4 to 20000, got " << o.nodes);
+  WCS_REQUIRE(std::isfinite(o.u_max) && o.u_max > 0 && o.u_max <= 1000, "u_max: expected (0, 1000], got " << o.u_max);
+  WCS_REQUIRE(o.quadrature >= 1 && o.quadrature <= 200, "quadrature: expected 1 to 200 nodes, got " << o.quadrature);
+  const int n = o.nodes;
+  const double du = o.u_max / (n - 1), s = std::sqrt(1.0 - rho * rho), r2 = std::sqrt(0.5);
+  std::vector<double> z, wz;
+  GaussHermiteNormal(o.quadrature, &z, &wz);
+  const int nq = o.quadrature;
+  // The transition as a matrix on the grid: row j is E[F(u') | u_j] = sum_k M(j, k) F(u_k).
+  // Row n is the stationary law's expectation E[F(u_0)] (u_0 ~ Exp(1): the same rule at rho = 0).
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 1, n);
+  for (int j = 0; j <= n; ++j) {
+    const double c = j < n ? rho * std::sqrt(j * du) : 0.0, sd = j < n ? s : 1.0;
+    for (int a = 0; a < nq; ++a)
+      for (int b = 0; b < nq; ++b) {
+        const double re = c + sd * r2 * z[a], im = sd * r2 * z[b];
+        int first;
+        double w[4];
+        Stencil(re * re + im * im, du, n, &first, w);
+        for (int k = 0; k < 4; ++k) M(j, first + k) += wz[a] * wz[b] * w[k];
+      }
+  }
+  const double ac2 = plant.a_closed * plant.a_closed, ao2 = plant.a_open * plant.a_open;
+  Eigen::VectorXd m(n), alpha = Eigen::VectorXd::Zero(n), beta = Eigen::VectorXd::Zero(n);
+  for (int j = 0; j < n; ++j) {
+    const double q = -std::expm1(-(j * du / plant.fading_rate) * p);
+    m[j] = q * ac2 + (1 - q) * ao2;
+  }
+  const auto T = M.topRows(n);
+  for (int t = horizon - 1; t >= 0; --t) {
+    const Eigen::VectorXd abar = T * alpha, bbar = T * beta;
+    for (int j = 0; j < n; ++j) {
+      const double g = plant.cost_q + abar[j];
+      alpha[j] = g * m[j];
+      beta[j] = g * plant.noise_var + bbar[j];
+    }
+  }
+  return plant.initial_var * M.row(n).dot(alpha) + M.row(n).dot(beta);
+}
+
+GaussMarkovStudy GaussMarkovCostWithErrorBound(const policy::DpPlant& plant, double rho, double p, int horizon,
+                                               const GaussMarkovOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  GaussMarkovStudy st;
+  st.value = GaussMarkovCost(plant, rho, p, horizon, o);
+  std::vector<std::pair<std::string, GaussMarkovOptions>> runs;
+  GaussMarkovOptions r = o;
+  r.nodes = 2 * o.nodes - 1;
+  runs.push_back({"grid step halved (" + std::to_string(r.nodes) + " nodes)", r});
+  r = o;
+  r.u_max = 1.5 * o.u_max;
+  r.nodes = 1 + static_cast<int>(std::lround(1.5 * (o.nodes - 1)));
+  runs.push_back({"grid end x1.5 at the same step (u_max " + Num(r.u_max) + ", " + std::to_string(r.nodes) + " nodes)", r});
+  r = o;
+  r.quadrature = 2 * o.quadrature;
+  runs.push_back({"Gauss-Hermite nodes doubled (" + std::to_string(r.quadrature) + " per component)", r});
+  double sum = 0.0;
+  for (const auto& [what, ro] : runs) {
+    const auto r0 = std::chrono::steady_clock::now();
+    DpRefinement ref;
+    ref.what = what;
+    ref.value = GaussMarkovCost(plant, rho, p, horizon, ro);
+    ref.delta = ref.value - st.value;
+    ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    sum += std::abs(ref.delta);
+    st.refinements.push_back(ref);
+  }
+  st.bound = 2.0 * sum;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
 DpSolution SolveDp(const System& system, int horizon, const DpOptions& o, const std::string& where) {
   WCS_REQUIRE(horizon >= 1 && horizon <= 100000, "horizon: expected 1 to 100000 steps, got " << horizon);
   WCS_REQUIRE(o.nodes >= 4 && o.nodes <= 2000, "nodes: expected 4 to 2000 per plant, got " << o.nodes);
@@ -178,6 +296,10 @@ DpSolution SolveDp(const System& system, int horizon, const DpOptions& o, const 
   tb.p_max = system.spec().p_max;
   tb.action_points = o.action_points;
   tb.plants = DpPlants(system, where);
+  bool gauss_markov = false;
+  DpFadingCorrelation(system, &gauss_markov);
+  WCS_REQUIRE(!gauss_markov, where << ": channel.fading.model: expected iid-exponential (the grid dynamic program; "
+                                      "Gauss-Markov fading of one plant is GaussMarkovCost's), got gauss-markov");
   const int m = tb.m();
   for (const policy::DpPlant& p : tb.plants) {
     policy::DpAxis ax;

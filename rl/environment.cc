@@ -128,6 +128,8 @@ Environment::Environment(const System& system, int capacity)
   h_obs_.setZero(m, capacity);
   memory_ = sys_.spec().fading_memory;
   h_mem_.setZero(memory_ > 0 ? (1 + memory_) * m : m, memory_ > 0 ? capacity : 0);
+  fading_delay_ = sys_.spec().fading_delay;
+  h_hist_.setZero(fading_delay_ > 0 ? (1 + fading_delay_) * m : 0, fading_delay_ > 0 ? capacity : 0);
   success_.setZero(m, capacity);
   u_cmd_.setZero(nu, capacity);
   u_applied_.setZero(nu, capacity);
@@ -233,9 +235,14 @@ void Environment::Observe() {
   const channel::Channel& ch = sys_.channel();
   const int m = sys_.m();
   // Fading memory: the blocks move one step back (block j holds step t - j) before this step's
-  // observation lands in block 0; at step 0 every block is step 0's.
-  if (memory_ > 0 && t_ > 0 && observed_ != t_)
+  // observation lands in block 0; at step 0 every block is step 0's. The same for the true
+  // fading under a fading delay.
+  const bool new_step = t_ > 0 && observed_ != t_;
+  if (memory_ > 0 && new_step)
     for (int j = memory_; j >= 1; --j) h_mem_.middleRows(j * m, m).leftCols(n_) = h_mem_.middleRows((j - 1) * m, m).leftCols(n_);
+  if (fading_delay_ > 0 && new_step)
+    for (int j = fading_delay_; j >= 1; --j)
+      h_hist_.middleRows(j * m, m).leftCols(n_) = h_hist_.middleRows((j - 1) * m, m).leftCols(n_);
   observed_ = t_;
   // The channel draws all episodes' numbers of a purpose at once (the numbers one scalar call
   // per entry gives). Fading and its observation do not depend on the state: a follower copies
@@ -246,7 +253,16 @@ void Environment::Observe() {
     h_obs_.leftCols(n_) = leader_->h_obs_.leftCols(n_);
   } else {
     ch.DrawFading(keys_, t_, n_, h_);
-    ch.ObserveFading(keys_, t_, h_.leftCols(n_), h_obs_.leftCols(n_));
+    if (fading_delay_ > 0) {
+      // The observation is of the fading D steps back (of step 0 while t < D), with this step's
+      // observation noise; the packets below see h_, the current fading.
+      h_hist_.topRows(m).leftCols(n_) = h_.leftCols(n_);
+      if (t_ == 0)
+        for (int j = 1; j <= fading_delay_; ++j) h_hist_.middleRows(j * m, m).leftCols(n_) = h_.leftCols(n_);
+      ch.ObserveFading(keys_, t_, h_hist_.middleRows(fading_delay_ * m, m).leftCols(n_), h_obs_.leftCols(n_));
+    } else {
+      ch.ObserveFading(keys_, t_, h_.leftCols(n_), h_obs_.leftCols(n_));
+    }
     ch.DrawStateNoise(keys_, t_, n_, obs_noise_x_);
   }
   const Matrix& noise = leader_ != nullptr ? leader_->obs_noise_x_ : obs_noise_x_;

@@ -143,6 +143,9 @@ void ScenarioSpec::Validate() const {
                  "expected a number >= 0, got " << Num(observation_fading_variance));
   WCS_REQUIRE_AT("observation.fading_memory", fading_memory >= 0 && fading_memory <= kMaxFadingMemory,
                  "expected an integer in [0, " << kMaxFadingMemory << "] (earlier fading observations), got " << fading_memory);
+  WCS_REQUIRE_AT("observation.fading_delay", fading_delay >= 0 && fading_delay <= kMaxFadingDelay,
+                 "expected an integer in [0, " << kMaxFadingDelay << "] (the age of the observed fading in sample periods), got "
+                                               << fading_delay);
   if (estimator == Estimator::kKalman) {
     WCS_REQUIRE_AT("observation.estimator", controller_uses_observation,
                    "expected none because observation.controller_uses_observation is false (the controller sees "

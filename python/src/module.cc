@@ -739,6 +739,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("fading_observation_variance",
                              [](const Scenario& s) { return s.system->spec().observation_fading_variance; })
       .def_property_readonly("fading_memory", [](const Scenario& s) { return s.system->spec().fading_memory; })
+      .def_property_readonly("fading_delay", [](const Scenario& s) { return s.system->spec().fading_delay; })
       .def_property_readonly("channel", &ChannelDict)
       .def_property_readonly("hash", [](const Scenario& s) { return wcs::formats::ScenarioHash(s.system->spec()); })
       .def("resolved_yaml", [](const Scenario& s) { return wcs::formats::ResolvedScenarioYaml(s.system->spec()); })

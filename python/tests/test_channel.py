@@ -62,6 +62,30 @@ def test_gauss_markov_fading_has_lag_one_autocorrelation_rho_squared():
     assert abs(r - rho**2) <= 4 * se, (r, se)
 
 
+def test_fading_delay_shows_the_vector_env_the_fading_of_the_step_before():
+    # observation.fading_delay = 1 with exact observations: VectorEnv's observed "h" at step t is
+    # the true fading infos["h"] of step t - 1 (step 0's at step 0); the true fading is the same
+    # sequence as without the delay (the delay draws nothing).
+    over = {"observation.fading_variance": 0.0}
+    late = wcs.load_scenario(SCENARIOS / "outdated-fading.yaml", overrides=over)
+    now = wcs.load_scenario(SCENARIOS / "outdated-fading.yaml", overrides={**over, "observation.fading_delay": 0})
+    assert late.fading_delay == 1 and now.fading_delay == 0
+    n = 16
+    envs = [wcs.VectorEnv(sc, num_envs=n, seed=5) for sc in (late, now)]
+    (obs_l, inf_l), (obs_n, inf_n) = envs[0].reset(), envs[1].reset()
+    truth = [inf_l["h"].copy()]
+    np.testing.assert_array_equal(obs_l["h"], truth[0])
+    p = np.full((n, late.m), late.power_budget / late.m)
+    for t in range(1, 10):
+        obs_l, _, _, _, inf_l = envs[0].step(p)
+        obs_n, _, _, _, inf_n = envs[1].step(p)
+        np.testing.assert_array_equal(inf_l["h"], inf_n["h"])
+        np.testing.assert_array_equal(obs_n["h"], inf_n["h"])
+        np.testing.assert_array_equal(obs_l["h"], truth[-1])
+        truth.append(inf_l["h"].copy())
+    assert not np.array_equal(truth[-1], truth[-2])
+
+
 def test_fading_memory_reaches_the_vector_env_and_every_kind_of_policy():
     # observation.fading_memory: VectorEnv's "h_past" is the history of its own "h" (step 0's
     # repeated before it), and a trained policy stepped through VectorEnv with it gives exactly

@@ -104,14 +104,18 @@ TEST(ChannelEnvironment, MyopicOptimalIsRefusedForOtherSuccessLawsOnly) {
   EXPECT_NO_THROW(MakePolicy("myopic-optimal", gm));
 }
 
-TEST(ChannelEnvironment, DpRefusesEveryChannelButThePapers) {
+// The paper's channel, and Gauss-Markov fading alone for one plant (rl::GaussMarkovCost); with
+// shadowing on top, or another success law, wcs dp refuses.
+TEST(ChannelEnvironment, DpRefusesEveryChannelButThePapersAndOnePlantGaussMarkov) {
   ScenarioSpec s = PaperScenario(PaperExperiment::kClean, 1);
   EXPECT_NO_THROW(DpPlants(System(s), "x.yaml"));
   s.channel.fading = channel::FadingModel::kGaussMarkov;
   s.channel.correlation = {0.5};
+  EXPECT_NO_THROW(DpPlants(System(s), "x.yaml"));
+  s.channel.shadowing_db = 2.0;
   try {
     DpPlants(System(s), "x.yaml");
-    FAIL() << "wcs dp accepted Gauss-Markov fading";
+    FAIL() << "wcs dp accepted Gauss-Markov fading with shadowing";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("x.yaml: channel: expected the paper's channel"), std::string::npos) << e.what();
   }

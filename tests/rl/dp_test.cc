@@ -5,6 +5,7 @@
 #include "wcs/rl/dp.h"
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <string>
@@ -181,9 +182,68 @@ TEST(Dp, RefusesWhatItDoesNotModelNamingTheKey) {
             std::string::npos);
   EXPECT_NE(message(LoadSystem("dp2.yaml", {"observation.fading_variance=0.1"})).find("observation.fading_variance"),
             std::string::npos);
+  EXPECT_NE(message(LoadSystem("dp2.yaml", {"observation.fading_delay=1"})).find("S.yaml: observation.fading_delay: expected 0"),
+            std::string::npos);
   EXPECT_NE(message(LoadSystem("dp2.yaml", {"loss_action=hold"})).find("loss_action: expected operating-point"),
             std::string::npos);
   EXPECT_EQ(message(LoadSystem("dp2.yaml")), "no error");
+}
+
+// Gauss-Markov fading of one plant (GaussMarkovCost): at rho = 0 the closed form of i.i.d.
+// fading; its error bound is small; and at rho = 0.9 a Monte Carlo of the simulator (the whole
+// budget to the one plant, `equal`) agrees within 4 standard errors plus the bound, while the
+// i.i.d. closed form is many standard errors away (so the check sees the correlation).
+TEST(DpGaussMarkov, EqualsTheClosedFormAtRhoZeroAndTheSimulatorAtRhoPointNine) {
+  const std::vector<std::string> gm = {"channel.fading.model=gauss-markov", "channel.fading.correlation=0.9",
+                                       "plants[0].generate.alpha=1.0", "power_budget=1.5"};
+  const rl::System sys = LoadSystem("dp1.yaml", gm);
+  const std::vector<policy::DpPlant> plants = rl::DpPlants(sys, "dp1.yaml");
+  ASSERT_EQ(plants.size(), 1u);
+  bool is_gm = false;
+  EXPECT_EQ(rl::DpFadingCorrelation(sys, &is_gm), 0.9);
+  EXPECT_TRUE(is_gm);
+  const double P = sys.spec().p_max;
+  constexpr int kT = 40;
+  const rl::GaussMarkovOptions o;
+  const double iid = rl::ConstantAllocationCost(plants, {P}, kT);
+  // At rho = 0 the error bound must cover the actual error, and be small.
+  const rl::GaussMarkovStudy at0 = rl::GaussMarkovCostWithErrorBound(plants[0], 0.0, P, kT, o);
+  EXPECT_NEAR(at0.value, iid, at0.bound);
+  EXPECT_LT(at0.bound, 1e-4 * iid);
+  const rl::GaussMarkovStudy st = rl::GaussMarkovCostWithErrorBound(plants[0], 0.9, P, kT, o);
+  ASSERT_EQ(st.refinements.size(), 3u);
+  EXPECT_LT(st.bound, 1e-4 * st.value);
+
+  rl::SimulationOptions so;
+  so.episodes = 200000;
+  so.horizon = kT;
+  so.seed = 5;
+  so.threads = 2;
+  const auto equal = rl::MakePolicy("equal", sys);
+  const rl::SimulationResult r = rl::Simulate(sys, *equal, so);
+  const rl::CostSummary s = rl::Summarise(r.cost, r.diverged);
+  EXPECT_NEAR(s.mean, st.value, 4 * s.std_error + st.bound);
+  EXPECT_GT(std::abs(s.mean - iid), 8 * s.std_error);
+  std::printf("[ measure  ] rho 0: J = %.6f +- %.2g, closed form %.6f; rho 0.9: J = %.4f +- %.2g (%.2f s with the "
+              "bound), Monte Carlo %.4f (SE %.4f)\n",
+              at0.value, at0.bound, iid, st.value, st.bound, st.seconds, s.mean, s.std_error);
+}
+
+TEST(DpGaussMarkov, IsForOnePlantAndNotForTheGridProgram) {
+  const rl::System two = LoadSystem("dp2.yaml", {"channel.fading.model=gauss-markov", "channel.fading.correlation=0.5"});
+  try {
+    rl::DpPlants(two, "dp2.yaml");
+    ADD_FAILURE() << "two plants with Gauss-Markov fading were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("dp2.yaml: channel.fading.model: expected iid-exponential with two plants"),
+              std::string::npos)
+        << e.what();
+  }
+  const rl::System one = LoadSystem("dp1.yaml", {"channel.fading.model=gauss-markov", "channel.fading.correlation=0.5"});
+  EXPECT_NO_THROW(rl::DpPlants(one, "dp1.yaml"));
+  EXPECT_THROW(rl::SolveDp(one, 10, rl::DpOptions{}, "dp1.yaml"), InputError);
+  const rl::System shadowed = LoadSystem("dp1.yaml", {"channel.fading.model=gauss-markov", "channel.fading.correlation=0.5", "channel.fading.shadowing_db=3"});
+  EXPECT_THROW(rl::DpPlants(shadowed, "dp1.yaml"), InputError);
 }
 
 TEST(Dp, QuadratureRulesIntegrateWhatTheyShould) {

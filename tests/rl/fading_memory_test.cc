@@ -5,7 +5,9 @@
 // observations are permuted with them (so plant i's features hold plant i's history); training
 // with memory is bitwise identical for one and two threads and learns.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <stdexcept>
@@ -13,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "wcs/common/check.h"
 #include "wcs/policy/learned_policy.h"
 #include "wcs/rl/environment.h"
 #include "wcs/rl/presets.h"
@@ -64,6 +67,116 @@ TEST(FadingMemory, EnvironmentKeepsTheLastKObservationsAndRepeatsStepZeroBeforeI
   }
   EXPECT_EQ(b.observation().h_past.size(), 0);
   EXPECT_EQ(b.policy_fading().rows(), 4);
+}
+
+// observation.fading_delay D (docs/channel-models.md, "Outdated fading observations"): the
+// observation at step t is the true fading of step t - D (step 0's while t < D) plus step t's
+// observation noise. Checked against the true fading and the noise of a run without the delay,
+// which must otherwise be the same run (the delay draws nothing, and the packets see the
+// current fading).
+TEST(FadingDelay, ObservesTheFadingOfDStepsBackWithThisStepsNoise) {
+  constexpr int D = 2, kN = 6, kSteps = 10;
+  for (const double variance : {0.0, 0.4}) {
+    ScenarioSpec delayed = MemoryScenario(0);
+    delayed.observation_fading_variance = variance;
+    ScenarioSpec current = delayed;
+    delayed.fading_delay = D;
+    const System sd(delayed), sc(current);
+    Environment a(sd, kN), b(sc, kN);
+    a.Reset(3, 40, kN);
+    b.Reset(3, 40, kN);
+    const Matrix p = Matrix::Constant(4, kN, 0.5);
+    std::vector<Matrix> fading;  // the true fading, step by step
+    for (int t = 0; t < kSteps; ++t) {
+      a.Observe();
+      b.Observe();
+      fading.push_back(Matrix(b.h()));
+      ASSERT_EQ(Matrix(a.h()), fading.back()) << "the delay changed the fading at step " << t;
+      const Matrix& seen = fading[std::max(t - D, 0)];
+      const Matrix noise = Matrix(b.h_obs()) - fading.back();  // step t's noise, times its scale
+      if (variance == 0.0) {
+        EXPECT_EQ(Matrix(a.h_obs()), seen) << "step " << t;
+      } else {
+        EXPECT_GT(noise.cwiseAbs().maxCoeff(), 0.01) << "step " << t;
+        EXPECT_LT((Matrix(a.h_obs()) - seen - noise).cwiseAbs().maxCoeff(), 1e-12) << "step " << t;
+      }
+      a.Step(p);
+      b.Step(p);
+      EXPECT_EQ(Matrix(a.x()), Matrix(b.x())) << "step " << t;
+      EXPECT_EQ(Matrix(a.success()), Matrix(b.success())) << "step " << t;
+    }
+  }
+}
+
+// The observed fading of Gauss-Markov fading with correlation rho, D steps late and exact
+// otherwise, has correlation rho^(2 D) with the current fading (the lag-D correlation of
+// h = |g|^2 / lambda). One step of 20,000 independent episodes; the standard error is the
+// jackknife's over 20 blocks of episodes (the fading is not Gaussian, so the normal-theory
+// (1 - r^2) / sqrt(n) would not do).
+double Correlation(const Eigen::ArrayXd& a, const Eigen::ArrayXd& b) {
+  const Eigen::ArrayXd da = a - a.mean(), db = b - b.mean();
+  return (da * db).sum() / std::sqrt(da.square().sum() * db.square().sum());
+}
+
+TEST(FadingDelay, TheObservedFadingHasTheLagDCorrelationWithTheCurrentOne) {
+  constexpr int kEpisodes = 20000, kStep = 12, kBlocks = 20, kBlock = kEpisodes / kBlocks;
+  for (const int D : {1, 3}) {
+    ScenarioSpec s = MemoryScenario(0, 0.9);
+    s.observation_fading_variance = 0.0;
+    s.fading_delay = D;
+    const System sys(s);
+    Environment env(sys, kEpisodes);
+    env.Reset(8, 0, kEpisodes);
+    const Matrix p = Matrix::Constant(4, kEpisodes, 0.5);
+    for (int t = 0; t < kStep; ++t) {
+      env.Observe();
+      env.Step(p);
+    }
+    env.Observe();
+    const Eigen::ArrayXd h = Matrix(env.h()).row(0).transpose().array();
+    const Eigen::ArrayXd o = Matrix(env.h_obs()).row(0).transpose().array();
+    const double r = Correlation(h, o);
+    std::vector<double> loo(kBlocks);  // leave one block out
+    for (int k = 0; k < kBlocks; ++k) {
+      Eigen::ArrayXd hk(kEpisodes - kBlock), ok(kEpisodes - kBlock);
+      hk << h.head(k * kBlock), h.tail(kEpisodes - (k + 1) * kBlock);
+      ok << o.head(k * kBlock), o.tail(kEpisodes - (k + 1) * kBlock);
+      loo[k] = Correlation(hk, ok);
+    }
+    const double mean = std::accumulate(loo.begin(), loo.end(), 0.0) / kBlocks;
+    double ss = 0;
+    for (double v : loo) ss += (v - mean) * (v - mean);
+    const double se = std::sqrt((kBlocks - 1.0) / kBlocks * ss);
+    const double expected = std::pow(0.9, 2 * D);
+    EXPECT_NEAR(r, expected, 4 * se) << "D = " << D;
+    EXPECT_LT(se, 0.01) << "D = " << D;
+    std::printf("[ measure  ] fading delay %d: corr(h_obs, h) %.4f, rho^(2D) %.4f, jackknife SE %.4f\n", D, r, expected, se);
+  }
+}
+
+TEST(FadingDelay, IsRefusedOutsideZeroToEightAndComposesWithMemory) {
+  ScenarioSpec s = MemoryScenario(2);
+  s.fading_delay = 9;
+  EXPECT_THROW(System{s}, InputError);
+  s.fading_delay = -1;
+  EXPECT_THROW(System{s}, InputError);
+  // With memory K = 2 and delay 1: h_past block j is the observation of step t - 1 - j, itself
+  // of the fading one step older.
+  s.fading_delay = 1;
+  s.observation_fading_variance = 0.0;
+  const System sys(s);
+  Environment env(sys, 3);
+  env.Reset(2, 0, 3);
+  std::vector<Matrix> fading;
+  const Matrix p = Matrix::Constant(4, 3, 0.5);
+  for (int t = 0; t < 8; ++t) {
+    env.Observe();
+    fading.push_back(Matrix(env.h()));
+    EXPECT_EQ(Matrix(env.h_obs()), fading[std::max(t - 1, 0)]) << "step " << t;
+    for (int j = 0; j < 2; ++j)
+      EXPECT_EQ(Matrix(env.h_past().middleRows(j * 4, 4)), fading[std::max(t - 2 - j, 0)]) << "step " << t << ", block " << j;
+    env.Step(p);
+  }
 }
 
 TEST(FadingMemory, ANewEpisodeStartsItsMemoryAfresh) {

@@ -80,6 +80,42 @@ DpErrorStudy SolveDpWithErrorBound(const System& system, int horizon, const DpOp
 /// J = sum_i Q_i sum_{t=1}^T sigma2_{i,t}.
 double ConstantAllocationCost(const std::vector<policy::DpPlant>& plants, const std::vector<double>& p, int horizon);
 
+/// The fading correlation rho of plant 0 when the system's fading is Gauss-Markov (DpPlants
+/// accepts it for one plant only), else 0 with `*gauss_markov` false.
+double DpFadingCorrelation(const System& system, bool* gauss_markov);
+
+/// The sizes of GaussMarkovCost's method.
+struct GaussMarkovOptions {
+  int nodes = 961;       ///< nodes of the grid of u = lambda h on [0, u_max] (4-point interpolation)
+  double u_max = 40.0;   ///< end of the grid; P(u > 40) = e^-40 under the marginal Exp(1)
+  int quadrature = 32;   ///< Gauss-Hermite nodes per real component of the innovation
+};
+
+/// The expected test cost J = E sum_{t=1}^T Q d_t^2 of one scalar plant sent the constant power
+/// p at every step, over Gauss-Markov fading with correlation rho in [0, 1) and marginal
+/// Exp(lambda), h_0 ~ Exp(lambda), d_0 ~ N(0, S0). The cost-to-go is quadratic in the state,
+/// V_t(d, u) = alpha_t(u) d^2 + beta_t(u) with u = lambda h, and given u the next u' is
+/// independent of the packet and the noise, so, with m(u) = q(u) (A - BK)^2 + (1 - q(u)) A^2,
+/// q(u) = 1 - exp(-u p / lambda), and abar(u) = E[alpha_{t+1}(u') | u]:
+///   alpha_t(u) = (Q + abar(u)) m(u),   beta_t(u) = (Q + abar(u)) W + E[beta_{t+1}(u') | u],
+/// alpha_T = beta_T = 0, J = S0 E[alpha_0(u_0)] + E[beta_0(u_0)]. u' = |rho g + s e|^2 with
+/// |g|^2 = u, s = sqrt(1 - rho^2), e ~ CN(0, 1): the expectation is a tensor Gauss-Hermite rule
+/// over e's two components, alpha and beta between the grid nodes 4-point Lagrange
+/// interpolation (constant beyond u_max). rho = 0 gives ConstantAllocationCost's closed form.
+double GaussMarkovCost(const policy::DpPlant& plant, double rho, double p, int horizon, const GaussMarkovOptions& o);
+
+/// GaussMarkovCost with its numerical error bound: the same refinement study as
+/// SolveDpWithErrorBound (grid step halved, grid end x1.5 at the same step, quadrature nodes
+/// doubled, each alone; bound 2 sum |delta|).
+struct GaussMarkovStudy {
+  double value = 0.0;
+  double bound = 0.0;
+  std::vector<DpRefinement> refinements;  ///< options left at their defaults (not used here)
+  double seconds = 0.0;
+};
+GaussMarkovStudy GaussMarkovCostWithErrorBound(const policy::DpPlant& plant, double rho, double p, int horizon,
+                                               const GaussMarkovOptions& o);
+
 /// Nodes and weights (summing to 1) of the n-point Gauss-Hermite rule for N(0, 1).
 void GaussHermiteNormal(int n, std::vector<double>* nodes, std::vector<double>* weights);
 

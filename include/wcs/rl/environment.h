@@ -201,6 +201,10 @@ class Environment {
   // (m x capacity without memory, unused).
   int memory_ = 0;
   Matrix h_mem_;
+  // observation.fading_delay: D, and the true fading [h(t); h(t-1); ...; h(t-D)], (1 + D) m x
+  // capacity (0 x 0 without a delay).
+  int fading_delay_ = 0;
+  Matrix h_hist_;
   void KalmanUpdate();
   void KalmanPredict();
   void Saturate();

@@ -61,6 +61,8 @@ struct PlantSpec {
 
 /// Upper bound of ScenarioSpec::fading_memory.
 inline constexpr int kMaxFadingMemory = 8;
+/// Upper bound of ScenarioSpec::fading_delay.
+inline constexpr int kMaxFadingDelay = 8;
 
 /// A whole scenario. Defaults are the paper's where it has one.
 struct ScenarioSpec {
@@ -76,6 +78,12 @@ struct ScenarioSpec {
   /// keeps besides the current one (h_obs at t-1, ..., t-K; policy::Observation::h_past). 0 (the
   /// paper) keeps none. Learned policies take them as inputs (docs/channel-models.md).
   int fading_memory = 0;
+  /// `observation.fading_delay`: D, the age in sample periods of the fading the access point
+  /// observes (outdated channel state information): h_obs at step t is h of step t - D plus the
+  /// observation noise (of step 0 while t < D). 0 (the paper) observes the current fading. The
+  /// packets see the current fading whatever D (docs/channel-models.md, "Outdated fading
+  /// observations").
+  int fading_delay = 0;
   LossAction loss_action = LossAction::kOperatingPoint;
   /// The controller's estimator when controller_uses_observation (kKalman needs it, and
   /// observation_state_variance > 0).

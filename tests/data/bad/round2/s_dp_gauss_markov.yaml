@@ -1,4 +1,4 @@
-# wcs dp solves the paper's channel only: Gauss-Markov fading is refused (exit 2).
-base: ../../../../scenarios/dp1.yaml
+# wcs dp handles Gauss-Markov fading for one plant only: with two plants it is refused (exit 2).
+base: ../../../../scenarios/dp2.yaml
 channel:
   fading: {model: gauss-markov, correlation: 0.5}
