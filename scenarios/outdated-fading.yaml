@@ -39,3 +39,6 @@ channel:
   fading:
     model: gauss-markov     # iid-exponential (the paper) | gauss-markov
     correlation: 0.9        # rho in [0, 1): a number, or a list with one per plant
+learner:                    # the tuned learner of the paper's experiment 2 (as paper-noisy.yaml)
+  episodes: 300
+  policy: {architecture: per-plant, hidden: [32, 32]}

@@ -10,8 +10,9 @@
 # and evaluates both on the same rho = 0.9 test episodes (common random numbers), with
 # myopic-optimal and control-aware beside them. Then the model-based rules alone on rho = 0 and
 # on rho = 0.9 with the current fading (observation.fading_delay = 0). Prints Markdown tables of
-# paired ratios with 95% intervals (scripts/paired_ratio.py). One training takes about 25-45 s on
-# one core of a 2-core machine; the whole run with 5 seeds about 6 minutes.
+# paired ratios with 95% intervals (scripts/paired_ratio.py). One training (the scenario's per-plant
+# network) takes about 85 s on one core of a 2-core machine; the whole run with 5 seeds about
+# 20 minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/outdated_fading.sh OUTDIR [SEEDS] [TEST_EPISODES]}
