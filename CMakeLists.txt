@@ -9,6 +9,10 @@ option(WCS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(WCS_EIGEN_NAN_INIT "Initialise Eigen matrices with NaN to catch reads of unset values" OFF)
 option(WCS_WERROR "Treat warnings as errors" OFF)
 option(WCS_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Precompiled headers: parsing Eigen (about 2.5 s) and GoogleTest (1.5 s) was half of most
+# translation units' compile time. Each library precompiles Eigen once; the tests share one
+# precompiled Eigen + GoogleTest (tests/CMakeLists.txt).
+option(WCS_PCH "Precompile Eigen (libraries) and Eigen + GoogleTest (tests)" ON)
 find_package(benchmark QUIET)
 option(WCS_BUILD_BENCH "Build the Google Benchmark suite bench/wcs_benchmarks (needs libbenchmark-dev)" ${benchmark_FOUND})
 option(WCS_FUZZ "Build the libFuzzer target fuzz/scenario_loader_fuzz (clang; implies ASan + UBSan)" OFF)
@@ -183,6 +187,9 @@ function(wcs_library name)
                                                 $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(wcs_${name} PUBLIC ${ARG_PUBLIC} PRIVATE $<BUILD_INTERFACE:wcs_options> ${ARG_PRIVATE})
+  if(WCS_PCH)
+    target_precompile_headers(wcs_${name} PRIVATE <Eigen/Dense> <string> <vector>)
+  endif()
   install(TARGETS wcs_${name} EXPORT wcsTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()
 

@@ -1,7 +1,8 @@
 # Errors and checks, the counter-based random streams, hashing: what every library may use.
 wcs_library(common SOURCES random.cc hash.cc memory.cc simd.cc PUBLIC wcs_abi Eigen3::Eigen)
 # The scalar and vector draws must round identically: no compiler-chosen fused multiply-adds.
-set_source_files_properties(random.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# (Its own flags: it cannot take the library's precompiled header.)
+set_source_files_properties(random.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off" SKIP_PRECOMPILE_HEADERS ON)
 if(WCS_SIMD_KERNELS)
   wcs_simd_kernels(common random_kernels.cc OPTIONS -ffp-contract=off)
 endif()

@@ -9,12 +9,25 @@ target_compile_definitions(wcs_test_support PUBLIC
   WCS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   WCS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   WCS_BINARY="$<TARGET_FILE:wcs>")
+if(WCS_PCH)
+  # The test executables reuse this library's precompiled header, so both are compiled the same
+  # way: without CMake's -fPIC (libraries) and -fPIE (executables), i.e. the compiler's default
+  # (a header precompiled with one is refused by a compile with the other).
+  target_precompile_headers(wcs_test_support PRIVATE <gtest/gtest.h> <Eigen/Dense> <string> <vector>)
+  set_target_properties(wcs_test_support PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+endif()
 
 # wcs_add_test(path/without_extension LIBS...): one test executable per source file.
 function(wcs_add_test source)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source}.cc)
   target_link_libraries(${name} PRIVATE wcs_test_support GTest::gtest_main ${ARGN})
+  # A test compiled with other language options (OpenMP) cannot take the shared header: GCC
+  # refuses it, clang 14 crashes on it.
+  if(WCS_PCH AND NOT "OpenMP::OpenMP_CXX" IN_LIST ARGN)
+    target_precompile_headers(${name} REUSE_FROM wcs_test_support)
+    set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+  endif()
   set_target_properties(${name} PROPERTIES WCS_NO_FUZZ_COVERAGE ON)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()

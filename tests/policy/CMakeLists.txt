@@ -14,6 +14,8 @@ wcs_add_test(no_allocation_test wcs::common)
 target_sources(no_allocation_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/mlp.cc ${PROJECT_SOURCE_DIR}/policy/gemm.cc
                                           ${PROJECT_SOURCE_DIR}/policy/gaussian_softmax.cc ${WCS_SIMD_OBJECTS_gemm_kernels})
 target_compile_definitions(no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+# Eigen must be compiled with EIGEN_RUNTIME_NO_MALLOC here, not taken precompiled without it.
+set_target_properties(no_allocation_test PROPERTIES DISABLE_PRECOMPILE_HEADERS ON)
 target_compile_options(no_allocation_test PRIVATE -UNDEBUG)
 wcs_add_test(scheduling_head_test wcs::policy)
 wcs_add_test(scheduling_baselines_test wcs::policy)
