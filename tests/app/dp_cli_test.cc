@@ -2,6 +2,7 @@
 // --policy dp:FILE in simulate and evaluate (and as --reference), and what the table or the
 // dynamic program cannot serve is exit 2 with one line naming the file or key.
 
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -52,6 +53,27 @@ TEST(DpCli, TheTableOfWcsDpRunsAsAPolicyInSimulateAndEvaluate) {
   EXPECT_NE(missing.err.find("none.txt: cannot open the dp table"), std::string::npos) << missing.err;
   EXPECT_EQ(RunWcs("simulate " + Scenario("dp2") + " --policy dp:").exit_code, 2);
   EXPECT_EQ(RunWcs("simulate " + Scenario("dp2") + " --policy dp").exit_code, 2);
+}
+
+// One plant over Gauss-Markov fading: the value with its bound and the i.i.d. closed form beside
+// it, dp.json only (the optimal policy is equal), and the flags of the grid program refused.
+TEST(DpCli, OnePlantOverGaussMarkovFadingGivesTheValueAndNoTable) {
+  TempDir dir;
+  const std::string gm = " --set channel.fading.model=gauss-markov --set channel.fading.correlation=0.9";
+  const CommandResult dp = RunWcs("dp " + Scenario("dp1") + gm + " --horizon 10 --out '" + dir.path() + "/g' --json");
+  ASSERT_EQ(dp.exit_code, 0) << dp.err;
+  const json j = json::parse(dp.out);
+  EXPECT_EQ(j["fading"], "gauss-markov");
+  EXPECT_EQ(j["correlation"], 0.9);
+  EXPECT_EQ(j["optimal_policy"], "equal");
+  EXPECT_EQ(j["refinements"].size(), 3u);
+  EXPECT_GT(j["value"].get<double>(), j["iid_value"].get<double>());  // runs of bad fading cost more
+  EXPECT_LT(j["error_bound"].get<double>(), 1e-4 * j["value"].get<double>());
+  EXPECT_EQ(json::parse(ReadFile(dir.path() + "/g/dp.json"))["value"], j["value"]);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() + "/g/dp-table.txt"));
+  const CommandResult box = RunWcs("dp " + Scenario("dp1") + gm + " --box 10");
+  EXPECT_EQ(box.exit_code, 2);
+  EXPECT_NE(box.err.find("--box: not used with Gauss-Markov fading"), std::string::npos) << box.err;
 }
 
 TEST(DpCli, UnsupportedScenariosAreExitTwoNamingTheKey) {
