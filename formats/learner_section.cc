@@ -127,7 +127,7 @@ class LearnerReader {
         {"learner.ppo_minibatches", "ppo_minibatches"}, {"learner.ppo_clip", "ppo_clip"},
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
         {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.graph", "policy.graph"},
-        {"policy.plant_growth", "policy.plant_growth"},
+        {"policy.plant_growth", "policy.plant_growth"}, {"policy.time_input", "policy.time_input"},
         {"policy.architecture", "policy.architecture"},
         {"learner.returns", "returns"}, {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
@@ -207,7 +207,7 @@ class LearnerReader {
   void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
     static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
                                                   "unused_power_logit", "precision", "head", "graph",
-                                                  "plant_growth"};
+                                                  "plant_growth", "time_input"};
     const YamlReader::MapView m = R_.ReadMap(v, &keys);
     for (const Entry& e : m.entries) {
       const Src x = R_.ValueOf(m, e);
@@ -230,6 +230,8 @@ class LearnerReader {
         policy::ParsePolicyHead(R_.OneOf(x, {"gaussian-softmax", "dirichlet"}), &c->head);
       } else if (e.key == "plant_growth") {
         c->plant_growth = R_.Bool(x);
+      } else if (e.key == "time_input") {
+        c->time_input = R_.Bool(x);
       } else if (e.key == "graph") {
         c->interference_graph = R_.OneOf(x, {"none", "interference"}) == "interference";
       } else {
@@ -306,6 +308,7 @@ std::string LearnerYaml(const LearnerSpec& s) {
   if (s.policy.head != policy::PolicyHead::kGaussianSoftmax) os << "    head: " << policy::ToString(s.policy.head) << "\n";
   if (s.policy.interference_graph) os << "    graph: interference\n";  // only when set: sections as before
   if (s.policy.plant_growth) os << "    plant_growth: true\n";  // only when set: sections as before
+  if (s.policy.time_input) os << "    time_input: true\n";      // only when set: sections as before
   if (t.average_power > 0)  // only when set: the section of a run without it is as before
     os << "  constraint:\n"
        << "    average_power: " << FormatDouble(t.average_power) << "\n"

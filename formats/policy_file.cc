@@ -63,6 +63,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   j["unused_power_logit"] = c.unused_power_logit;
   if (c.interference_graph) j["graph"] = "interference";  // absent: none, as in earlier files
   if (c.plant_growth) j["plant_growth"] = true;  // absent: false, as in earlier files
+  if (c.time_input) j["time_horizon"] = c.time_horizon;  // absent: no time input, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
@@ -137,6 +138,10 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       const json& g = get("plant_growth");
       WCS_REQUIRE(g.is_boolean(), path << ": plant_growth: expected true or false, got " << OneLineJson(g));
       c.plant_growth = g.get<bool>();
+    }
+    if (j.contains("time_horizon")) {
+      c.time_input = true;
+      c.time_horizon = static_cast<int>(integer("time_horizon", 1, 1000000));
     }
     if (j.contains("precision")) {  // absent in files written before the option existed: float64
       const std::string prec = get("precision").get<std::string>();

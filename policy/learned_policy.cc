@@ -65,6 +65,9 @@ void LearnedPolicyConfig::Validate() const {
   WCS_REQUIRE(embedding_dim >= 0 && embedding_dim <= 64, "policy.embedding_dim must be in [0, 64], got " << embedding_dim);
   WCS_REQUIRE(!(architecture == Architecture::kPerPlant && unused_power_logit),
               "policy.unused_power_logit is only available with the central and deep-set architectures");
+  // The horizon is set by the trainer after the learner section is read (0 until then).
+  WCS_REQUIRE(time_horizon >= 0 && (time_input || time_horizon == 0),
+              "policy.time_input: expected a time horizon >= 0, and 0 without the time input, got " << time_horizon);
 }
 
 namespace {
@@ -89,15 +92,17 @@ int PlantDim(const SystemLayout& layout) {
 // log-scale (scale-invariant features) and h.
 // With fading memory K, plant i's K earlier fading observations follow its h_i.
 // With policy.plant_growth, the plant's open-loop growth follows the log-scale.
+// With policy.time_input, the time to go is the last feature.
 int PerPlantFeatures(const SystemLayout& layout, const LearnedPolicyConfig& c) {
   return PlantDim(layout) + 1 + layout.fading_memory + (c.features == InputFeatures::kScaleInvariant ? 1 : 0) +
-         (c.plant_growth ? 1 : 0);
+         (c.plant_growth ? 1 : 0) + (c.time_input ? 1 : 0);
 }
 
 std::vector<int> NetworkSizes(const SystemLayout& layout, const LearnedPolicyConfig& c, int k) {
   const int m = layout.m();
   if (c.architecture == Architecture::kCentral) {
-    const int f = layout.state_dim + m * (1 + layout.fading_memory) + (c.features == InputFeatures::kScaleInvariant ? 1 : 0);
+    const int f = layout.state_dim + m * (1 + layout.fading_memory) + (c.features == InputFeatures::kScaleInvariant ? 1 : 0) +
+                  (c.time_input ? 1 : 0);
     return Mlp::LayerSizes(f, k, c.hidden);
   }
   const int f = PerPlantFeatures(layout, c);
@@ -144,6 +149,8 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   WCS_REQUIRE(!config_.interference_graph || config_.architecture == Architecture::kDeepSet,
               "policy.graph: expected none with the " << ToString(config_.architecture)
                                                       << " architecture (the interference graph is the deep-set's), got interference");
+  WCS_REQUIRE(!config_.time_input || config_.time_horizon >= 1,
+              "policy.time_input: expected the training horizon (>= 1) as the policy's time horizon, got " << config_.time_horizon);
   WCS_REQUIRE(!config_.plant_growth || config_.architecture != Architecture::kCentral,
               "policy.plant_growth: expected false with the central architecture (the growth is a per-plant feature of "
               "the per-plant and deep-set networks), got true");
@@ -240,7 +247,8 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
                              Matrix* features) const {
   const Eigen::Index N = x_obs.cols();
   const int K = layout_.fading_memory;
-  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == m_ * (1 + K) && h_obs.cols() == N, "observation shapes");
+  const int tt = config_.time_input ? 1 : 0;
+  WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == fading_rows() && h_obs.cols() == N, "observation shapes");
   const bool invariant = config_.features == InputFeatures::kScaleInvariant;
   const int f = feature_dim();
   if (config_.architecture == Architecture::kCentral) {
@@ -255,10 +263,10 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
             col[p.offset + j] = p.dim == 1 ? std::abs(v) : v;
           }
         col[state_dim_] = std::log(s);
-        col.tail(m_ * (1 + K)) = h_obs.col(e);
+        col.tail(m_ * (1 + K) + tt) = h_obs.col(e);
       } else {
         col.head(state_dim_) = x_obs.col(e);
-        col.tail(m_ * (1 + K)) = h_obs.col(e);
+        col.tail(m_ * (1 + K) + tt) = h_obs.col(e);
       }
     }
   } else {
@@ -281,7 +289,8 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         }
         if (invariant) col[d] = log_s;
         if (config_.plant_growth) col[d + (invariant ? 1 : 0)] = p.growth;
-        for (int j = 0; j <= K; ++j) col[f - 1 - K + j] = h_obs(j * m_ + i, e);
+        for (int j = 0; j <= K; ++j) col[f - 1 - tt - K + j] = h_obs(j * m_ + i, e);
+        if (tt) col[f - 1] = h_obs(m_ * (1 + K), e);
       }
     }
   }
@@ -392,17 +401,20 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
   // allocation of every layer's activations at every step of an evaluation.
   thread_local LearnedPolicyWorkspace ws;
   // With fading memory K the network's fading input is [h_obs; h_past] ((1 + K) m rows).
+  // With the time input, a last row of TimeToGo(obs.step).
   const int K = layout_.fading_memory;
   thread_local Matrix stacked;
-  if (K > 0) {
-    WCS_CHECK(obs.h_past.rows() == Eigen::Index{K} * m_ && obs.h_past.cols() == h_obs.cols(),
+  const bool stack = K > 0 || config_.time_input;
+  if (stack) {
+    WCS_CHECK(obs.h_past.rows() == Eigen::Index{K} * m_ && (K == 0 || obs.h_past.cols() == h_obs.cols()),
               "learned policy: the observation carries " << obs.h_past.rows() << " rows of earlier fading, expected "
                                                          << K * m_ << " (observation.fading_memory " << K << ")");
-    stacked.resize(Eigen::Index{1 + K} * m_, h_obs.cols());
+    stacked.resize(fading_rows(), h_obs.cols());
     stacked.topRows(m_) = h_obs;
-    stacked.bottomRows(Eigen::Index{K} * m_) = obs.h_past;
+    if (K > 0) stacked.middleRows(m_, Eigen::Index{K} * m_) = obs.h_past;
+    if (config_.time_input) stacked.row(stacked.rows() - 1).setConstant(TimeToGo(obs.step));
   }
-  const Matrix& mu = K > 0 ? Logits(x_obs, stacked, &ws) : Logits(x_obs, h_obs, &ws);
+  const Matrix& mu = stack ? Logits(x_obs, stacked, &ws) : Logits(x_obs, h_obs, &ws);
   if (action_mode_ == ActionMode::kMean) {
     if (sched_) sched_->MeanPower(mu, p);
     else if (dirichlet_) {

@@ -99,6 +99,10 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
   WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim() &&
                 policy.fading_memory() == sys_.layout().fading_memory,
             "policy does not fit the system");
+  // The time input is the fraction of this horizon still to go (studies::RunTrainJob sets it).
+  WCS_REQUIRE(!policy.config().time_input || policy.config().time_horizon == T_,
+              "policy.time_input: expected the policy's time horizon to be the training horizon " << T_ << ", got "
+                                                                                                  << policy.config().time_horizon);
   // PPO's ratio is that of the Gaussian head; the scheduling head's choice of plants is not in it.
   WCS_REQUIRE(!(o_.ac.algorithm == Algorithm::kPpo && sys_.layout().scheduled()),
               "learner.algorithm: expected reinforce or actor-critic with channel.channels = "
@@ -155,8 +159,10 @@ PretrainStats Trainer::Prepare() {
   const int m = sys_.m(), nx = sys_.state_dim(), k = policy_.k();
   const std::uint64_t seed = random::Mix64(train_seed_ ^ 0x7072657472616eULL);  // "pretran"
   const int N = N_, T = T_;
-  // H holds the policy's fading input [h_obs; h_past] ((1 + K) m rows with fading memory K).
-  const int mh = m * (1 + sys_.layout().fading_memory);
+  // H holds the policy's fading input [h_obs; h_past] ((1 + K) m rows with fading memory K),
+  // then the time to go with the time input.
+  const int mh = policy_.fading_rows();
+  const Eigen::Index mk = Eigen::Index{m} * (1 + sys_.layout().fading_memory);
   Matrix X(nx, Eigen::Index{N} * T), H(mh, Eigen::Index{N} * T), P(m, Eigen::Index{N} * T);
   // With fewer channels than plants the heuristic is its scheduling form (largest-x-first).
   const policy::ControlAwarePolicy control_aware(sys_.layout());
@@ -173,7 +179,8 @@ PretrainStats Trainer::Prepare() {
       heuristic.Allocate(env.observation(), p);
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
       X.middleCols(col, n) = env.x_obs();
-      H.middleCols(col, n) = env.policy_fading();
+      H.block(0, col, mk, n) = env.policy_fading();
+      if (mh > mk) H.block(mk, col, 1, n).setConstant(policy_.TimeToGo(t));
       P.middleCols(col, n) = p;
       env.Step(p);
     }
@@ -334,7 +341,7 @@ IterationStats Trainer::Iterate(int it) {
       // Deep set: the logits and the observations; the gradient phase runs the forward pass again.
       act_.assign(1, Matrix(k, cols));
       X_.resize(sys_.state_dim(), cols);
-      H_.resize(m * (1 + sys_.layout().fading_memory), cols);
+      H_.resize(policy_.fading_rows(), cols);
     } else {
       act_.resize(sizes.size());
       act_f_.resize(single ? sizes.size() : 0);
@@ -346,7 +353,7 @@ IterationStats Trainer::Iterate(int it) {
     if (critic_) F_.resize(critic_->feature_dim(), cols);
     if (o_.ac.algorithm == Algorithm::kPpo) {
       X_.resize(sys_.state_dim(), cols);
-      H_.resize(m * (1 + sys_.layout().fading_memory), cols);
+      H_.resize(policy_.fading_rows(), cols);
     }
   }
   const bool deep_set = policy_.deep_set() != nullptr;
@@ -362,9 +369,18 @@ IterationStats Trainer::Iterate(int it) {
     policy::Mlp::ActivationSink sink;
     std::vector<random::EpisodeKey> policy_keys(n);
     for (int e = 0; e < n; ++e) policy_keys[e] = random::EpisodeKey(train_seed_, Purpose::kPolicy, first_global + first + e);
+    // With the time input the policy's fading input gains a row: the time to go.
+    const bool timed = policy_.config().time_input;
+    const Eigen::Index mk = Eigen::Index{m} * (1 + sys_.layout().fading_memory);
+    Matrix timed_h(timed ? mk + 1 : 0, n);
     for (int t = 0; t < T; ++t) {
       env.Observe();
       const Eigen::Index col = Eigen::Index{first} * T + Eigen::Index{t} * n;
+      if (timed) {
+        timed_h.topRows(mk) = env.policy_fading();
+        timed_h.row(mk).setConstant(policy_.TimeToGo(t));
+      }
+      const Eigen::Ref<const Matrix> h_in = timed ? Eigen::Ref<const Matrix>(timed_h) : env.policy_fading();
       auto z = Z.middleCols(col, n);  // Dirichlet head: log y of the draws, filled below
       if (!dir) random::Normals(policy_keys.data(), t, n, k, z.data(), z.outerStride());
       // The network writes this step's activations straight into their columns of the store.
@@ -375,12 +391,12 @@ IterationStats Trainer::Iterate(int it) {
         else sink.d.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
       }
       for (Eigen::MatrixXf& layer : act_f_) sink.f.emplace_back(layer.data() + col * per * layer.rows(), layer.rows(), n * per);
-      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), env.policy_fading(), &ws) : policy_.Logits(env.x_obs(), env.policy_fading(), &ws, &sink);
+      const Matrix& mu = deep_set ? policy_.Logits(env.x_obs(), h_in, &ws) : policy_.Logits(env.x_obs(), h_in, &ws, &sink);
       if (critic_) critic_->Features(env.x_obs(), env.h_obs(), t, F_.middleCols(col, n));
       if (deep_set) act_[0].middleCols(col, n) = mu;
       if (X_.size() > 0) {
         X_.middleCols(col, n) = env.x_obs();
-        H_.middleCols(col, n) = env.policy_fading();
+        H_.middleCols(col, n) = h_in;
       }
       if (!dir) {
         a = mu + sigma * z;

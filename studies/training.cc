@@ -52,22 +52,38 @@ void CheckResumable(const TrainJob& job, const formats::TrainCheckpoint& c, cons
               formats::CheckpointPath(dir) << ": next_iteration: expected 0.." << job.learner.train.iterations << ", got " << c.next_iteration);
 }
 
-void CheckTrainJob(const TrainJob& job) {
-  const rl::System system = formats::BuildSystem(job.scenario);
-  policy::LearnedPolicy policy(system.layout(), job.learner.policy);
+namespace {
+
+// The learner's options with the horizon resolved (the test horizon where the learner section
+// asks for it), and the policy configuration with the time input's horizon set to it.
+rl::TrainOptions ResolvedOptions(const TrainJob& job, const rl::System& system) {
   rl::TrainOptions o = job.learner.train;
   if (o.horizon <= 0 && job.learner.horizon_is_test) o.horizon = system.spec().test_horizon;
-  const rl::Trainer trainer(system, policy, o);  // checks the memory of an iteration's batch
+  return o;
+}
+
+policy::LearnedPolicyConfig ResolvedPolicy(const TrainJob& job, const rl::System& system) {
+  policy::LearnedPolicyConfig c = job.learner.policy;
+  const rl::TrainOptions o = ResolvedOptions(job, system);
+  c.time_horizon = c.time_input ? (o.horizon > 0 ? o.horizon : system.spec().train_horizon) : 0;
+  return c;
+}
+
+}  // namespace
+
+void CheckTrainJob(const TrainJob& job) {
+  const rl::System system = formats::BuildSystem(job.scenario);
+  policy::LearnedPolicy policy(system.layout(), ResolvedPolicy(job, system));
+  const rl::Trainer trainer(system, policy, ResolvedOptions(job, system));  // checks the memory of an iteration's batch
 }
 
 TrainResult RunTrainJob(const TrainJob& job, const std::function<void(const rl::IterationStats&)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   TrainResult r;
   r.system = std::make_unique<rl::System>(formats::BuildSystem(job.scenario));
-  r.policy = std::make_unique<policy::LearnedPolicy>(r.system->layout(), job.learner.policy);
+  r.policy = std::make_unique<policy::LearnedPolicy>(r.system->layout(), ResolvedPolicy(job, *r.system));
   r.policy->Initialize(job.learner.train.seed);
-  rl::TrainOptions o = job.learner.train;
-  if (o.horizon <= 0 && job.learner.horizon_is_test) o.horizon = r.system->spec().test_horizon;
+  const rl::TrainOptions o = ResolvedOptions(job, *r.system);
   rl::Trainer trainer(*r.system, *r.policy, o);
   int first = 0;
   if (job.resume) {

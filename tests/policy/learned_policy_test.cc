@@ -16,6 +16,7 @@ struct Case {
   InputFeatures features;
   int dim;
   bool unused;
+  bool time = false;  ///< policy.time_input (horizon 12): H gains a row of the time to go
 };
 
 class LearnedPolicyGradient : public ::testing::TestWithParam<Case> {};
@@ -31,12 +32,17 @@ TEST_P(LearnedPolicyGradient, BackwardMatchesFiniteDifferences) {
   cfg.hidden = {6, 5};
   cfg.embedding_dim = 3;
   cfg.unused_power_logit = c.unused;
+  cfg.time_input = c.time;
+  cfg.time_horizon = c.time ? 12 : 0;
   LearnedPolicy pol(PlantLayout(m, c.dim), cfg);
   pol.Initialize(11);
   // Larger last layer than the default 0.01 so every parameter matters at this tolerance.
   Vector theta = pol.params() + 0.3 * TestNormals(static_cast<int>(pol.num_params()), 1, 5, 1.0);
   pol.set_params(theta);
-  const Matrix X = TestNormals(m * c.dim, N, 1, 2.0), H = TestNormals(m, N, 2, 1.0).cwiseAbs();
+  const Matrix X = TestNormals(m * c.dim, N, 1, 2.0);
+  Matrix H = TestNormals(m + (c.time ? 1 : 0), N, 2, 1.0).cwiseAbs();
+  if (c.time)
+    for (int e = 0; e < N; ++e) H(m, e) = (12.0 - e) / 12.0;  // steps 0..N-1
   pol.FitNormalisation(X, H);
   const Matrix W = TestNormals(pol.k(), N, 3, 1.0);
   LearnedPolicyWorkspace ws;
@@ -73,7 +79,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{Architecture::kCentral, InputFeatures::kScaleInvariant, 1, false},
                       Case{Architecture::kCentral, InputFeatures::kRaw, 2, true},
                       Case{Architecture::kPerPlant, InputFeatures::kScaleInvariant, 1, false},
-                      Case{Architecture::kPerPlant, InputFeatures::kRaw, 2, false}));
+                      Case{Architecture::kPerPlant, InputFeatures::kRaw, 2, false},
+                      Case{Architecture::kCentral, InputFeatures::kScaleInvariant, 1, false, true},
+                      Case{Architecture::kPerPlant, InputFeatures::kScaleInvariant, 1, false, true}));
 
 // The REINFORCE chain: S = sum_n w_n log pi(a_n | mu_n(theta), sigma) with the Gaussian head's
 // gradient backpropagated through the policy, against central differences in theta (a fixed).
@@ -149,6 +157,63 @@ TEST(LearnedPolicy, MeanActionAllocationRespectsTheBudget) {
         EXPECT_NEAR(P.col(e).sum(), 3.0, 1e-12);
     }
   }
+}
+
+// policy.time_input: Allocate at step t is the mean action of the logits of [h_obs; (H - t) / H],
+// the feature computed here by hand; the time is the last raw feature (of every plant for the
+// per-plant and deep-set networks), it changes the allocation, and without the input the step
+// does not.
+TEST(LearnedPolicy, TimeInputIsTheFractionOfTheHorizonStillToGo) {
+  const int m = 3, N = 6, horizon = 40;
+  const Matrix X = TestNormals(m, N, 21, 2.0), H = TestNormals(m, N, 22, 1.0).cwiseAbs();
+  for (Architecture a : {Architecture::kCentral, Architecture::kPerPlant, Architecture::kDeepSet}) {
+    SCOPED_TRACE(ToString(a));
+    LearnedPolicyConfig cfg;
+    cfg.architecture = a;
+    cfg.hidden = {8};
+    LearnedPolicyConfig timed = cfg;
+    timed.time_input = true;
+    timed.time_horizon = horizon;
+    LearnedPolicy plain(PlantLayout(m, 1), cfg), pol(PlantLayout(m, 1), timed);
+    plain.Initialize(4);
+    pol.Initialize(4);
+    pol.set_params(pol.params() + 0.5 * TestNormals(static_cast<int>(pol.num_params()), 1, 23, 1.0));
+    EXPECT_EQ(pol.fading_rows(), m + 1);
+    EXPECT_EQ(pol.feature_dim(), plain.feature_dim() + 1);
+    Matrix first(m, N);
+    for (int t : {0, 17, 39}) {
+      Matrix P(m, N), Q(m, N), ref(m, N);
+      pol.Allocate(Observation(X, H, t), P);
+      Matrix stacked(m + 1, N);
+      stacked.topRows(m) = H;
+      stacked.row(m).setConstant(static_cast<double>(horizon - t) / horizon);
+      LearnedPolicyWorkspace ws;
+      const Matrix mu = pol.Logits(X, stacked, &ws);
+      const Eigen::Index last = ws.features.rows() - 1;
+      for (Eigen::Index c = 0; c < ws.features.cols(); ++c)
+        EXPECT_EQ(ws.features(last, c), static_cast<double>(horizon - t) / horizon);
+      pol.head().MeanPower(mu, ref);
+      EXPECT_EQ(P, ref);
+      plain.Allocate(Observation(X, H, t), Q);
+      Matrix q0(m, N);
+      plain.Allocate(Observation(X, H, 0), q0);
+      EXPECT_EQ(Q, q0);
+      if (t == 0) first = P;
+      else EXPECT_GT((P - first).cwiseAbs().maxCoeff(), 1e-6);
+    }
+  }
+}
+
+TEST(LearnedPolicy, TimeInputNeedsTheTrainingHorizonAndNothingElseSetsIt) {
+  LearnedPolicyConfig cfg;
+  cfg.time_input = true;  // horizon 0: not set by a trainer
+  EXPECT_NO_THROW(cfg.Validate());  // a learner section read before the horizon is known
+  EXPECT_THROW(LearnedPolicy(PlantLayout(2, 1), cfg), InputError);
+  cfg.time_horizon = -1;
+  EXPECT_THROW(cfg.Validate(), InputError);
+  cfg.time_input = false;
+  cfg.time_horizon = 5;
+  EXPECT_THROW(cfg.Validate(), InputError);
 }
 
 TEST(LearnedPolicy, PerPlantNeedsOneStateDimension) {

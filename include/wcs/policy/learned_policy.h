@@ -101,6 +101,14 @@ struct LearnedPolicyConfig {
   /// the shared network which plant it sees, as the per-plant embedding does, but defined for
   /// plants it was not trained on (`policy.plant_growth`).
   bool plant_growth = false;
+  /// Time input (`policy.time_input`): the network also sees the fraction of the horizon still to
+  /// go, (time_horizon - t) / time_horizon at step t (every plant's features end with it in the
+  /// per-plant and deep-set architectures), so the policy can act differently near the end of a
+  /// finite-horizon run, as the optimal one does. time_horizon is the training horizon, set by the
+  /// trainer (studies::RunTrainJob) and recorded in the policy file; at other steps the feature
+  /// extrapolates (negative past the horizon).
+  bool time_input = false;
+  int time_horizon = 0;  ///< >= 1 with time_input, else 0
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
@@ -172,6 +180,13 @@ class LearnedPolicy : public AllocationPolicy {
   int state_dim() const { return state_dim_; }
   /// K earlier fading observations among the inputs (SystemLayout::fading_memory).
   int fading_memory() const { return layout_.fading_memory; }
+  /// Rows of the fading input of Logits/Features: [h_obs; h_past] ((1 + K) m rows), then one row of
+  /// TimeToGo(t) with config().time_input.
+  int fading_rows() const { return m_ * (1 + layout_.fading_memory) + (config_.time_input ? 1 : 0); }
+  /// The time input at step t: (time_horizon - t) / time_horizon (0 without time_input).
+  double TimeToGo(int t) const {
+    return config_.time_input ? static_cast<double>(config_.time_horizon - t) / config_.time_horizon : 0.0;
+  }
   double p_max() const { return p_max_; }
   /// Number of logits k (m, or m + 1 with the unused-power logit).
   int k() const { return head_.k(); }
@@ -195,7 +210,9 @@ class LearnedPolicy : public AllocationPolicy {
   const Vector& normalisation_scale() const { return scale_; }
 
   /// Logits mu (k x N) for a batch of observations; h_obs is [h_obs; Observation::h_past]
-  /// ((1 + K) m x N) with fading memory K = layout.fading_memory (rl::Environment::policy_fading); kept in ws->logits for BackwardLogits. With
+  /// ((1 + K) m x N) with fading memory K = layout.fading_memory (rl::Environment::policy_fading),
+  /// then the row of TimeToGo(t) with time_input: fading_rows() rows in all (FitNormalisation
+  /// takes the same); kept in ws->logits for BackwardLogits. With
   /// `sink`, the network's activations (its input included) are written there instead of to
   /// ws->mlp (Mlp::ForwardInto; network columns = N, or N x m per plant), for a later
   /// BackwardLogits from those views; the logits are the same to the bit. The deep-set
