@@ -35,6 +35,10 @@ test: {episodes: 2000, horizon: 40}
 
 # The learner for this instance (wcs train; `--preset paper` ignores it): the tuned defaults with
 # scaled-cost returns, 1.0-6.9% cheaper than with the default log-cost returns for each of 5
-# training seeds (paired intervals); see docs/optimality.md, "Learned policies and the optimum".
+# training seeds (paired intervals), and the time input (the optimal policy of this finite
+# horizon is time-varying): 0.947-1.000 of the cost without it for the same 5 seeds; see
+# docs/optimality.md, "Learned policies and the optimum".
 learner:
   returns: scaled-cost
+  policy:
+    time_input: true

@@ -21,6 +21,9 @@ mkdir -p "$out"
 growth="--architecture deep-set --set learner.policy.plant_growth=true"
 ac="--set learner.algorithm=actor-critic --set learner.returns=log-cost"
 ppo="--set learner.algorithm=ppo --set learner.returns=log-cost"
+# Every configuration is stationary (--set learner.policy.time_input=false): the table of
+# docs/training.md was measured before dp2's learner section turned the time input on.
+stationary="--set learner.policy.time_input=false"
 configs=(
   "REINFORCE, central|2000|"
   "REINFORCE, per-plant|789|--architecture per-plant"
@@ -47,7 +50,7 @@ for i in "${!configs[@]}"; do
     echo "ablation [$i] $name, training seed $seed" >&2
     start=$(date +%s.%N)
     # shellcheck disable=SC2086  # $flags is a list of arguments
-    build/wcs train scenarios/dp2.yaml --seed "$seed" --threads 1 --iterations "$iterations" $flags \
+    build/wcs train scenarios/dp2.yaml --seed "$seed" --threads 1 --iterations "$iterations" $stationary $flags \
       --quiet --no-figures --force --out "$dir/train"
     end=$(date +%s.%N)
     build/wcs evaluate scenarios/dp2.yaml --policy-file "$dir/train/policy.json" \

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# dp2 with and without the time input (docs/optimality.md, "The time input"): trains
-# scenarios/dp2.yaml with its own learner section (`wcs train` with no learner flags) and with
-# `--set learner.policy.time_input=true`, each on one thread, for every seed, and evaluates both
+# dp2 with and without the time input (docs/optimality.md, "Stationary policies and the time
+# input"): trains scenarios/dp2.yaml with its own learner section (`wcs train` with no learner
+# flags: the time input is on) and with `--set learner.policy.time_input=false` (a stationary
+# policy), each on one thread, for every seed, and evaluates both
 # against the exact optimum (the DP policy of `wcs dp`) on the same test episodes (evaluation
 # seed 1, common random numbers). Prints a Markdown table of the paired ratios learned / dp and
 # time-input / stationary with their 95% intervals (scripts/paired_ratio.py), and the training
@@ -33,7 +34,7 @@ for s in $seeds; do
   row="| $s |"
   for v in stationary time; do
     flags=()
-    [[ $v == time ]] && flags=(--set learner.policy.time_input=true)
+    [[ $v == stationary ]] && flags=(--set learner.policy.time_input=false)
     d=$out/$v-$s
     if [[ ! -f $d/policy.json ]]; then
       t0=$(date +%s.%N)

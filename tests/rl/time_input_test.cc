@@ -36,7 +36,10 @@ policy::LearnedPolicyConfig Timed(int horizon) {
 
 TEST(TimeInput, LearnerSectionAndTrainJobSetTheTrainingHorizon) {
   studies::TrainJob job;
-  job.scenario = formats::LoadScenario(std::string(WCS_SOURCE_DIR) + "/scenarios/dp2.yaml", {"learner.policy.time_input=true"});
+  const std::string dp2 = std::string(WCS_SOURCE_DIR) + "/scenarios/dp2.yaml";
+  EXPECT_FALSE(formats::ParseLearner(formats::LoadScenario(dp2, {"learner.policy.time_input=false"}), TunedLearner())
+                   .policy.time_input);
+  job.scenario = formats::LoadScenario(dp2);  // its learner section sets the time input
   job.learner = formats::ParseLearner(job.scenario, TunedLearner());
   EXPECT_TRUE(job.learner.policy.time_input);
   EXPECT_EQ(job.learner.policy.time_horizon, 0);  // not known before the horizon is resolved
@@ -49,7 +52,7 @@ TEST(TimeInput, LearnerSectionAndTrainJobSetTheTrainingHorizon) {
   EXPECT_TRUE(r.policy->config().time_input);
   EXPECT_EQ(r.policy->config().time_horizon, 40);  // dp2's test horizon, the tuned default
   try {
-    job.scenario = formats::LoadScenario(std::string(WCS_SOURCE_DIR) + "/scenarios/dp2.yaml", {"learner.policy.time_input=3"});
+    job.scenario = formats::LoadScenario(dp2, {"learner.policy.time_input=3"});
     formats::ParseLearner(job.scenario, TunedLearner());
     FAIL() << "expected an InputError";
   } catch (const InputError& e) {
