@@ -105,17 +105,38 @@ struct V<float> {
 #error "policy/gemm_kernels.cc: the target has neither AVX-512 nor AVX2 + FMA"
 #endif
 
-// One block of C: `rows` <= 2 vectors of rows, NR columns, the whole inner dimension.
+// Where a block's sums start and end when the inner dimension is split into chunks (Multiply
+// for long k): the partial sums of a chunk are stored in `partial` (column j of the block at
+// partial + j * 2L, full vectors) and the next chunk continues from them, so every entry is still
+// one chain of fused multiply-adds in increasing p from 0; the epilogue is applied after the last.
+template <typename T>
+struct Chunk {
+  T* partial = nullptr;  ///< null: the whole inner dimension in one go
+  bool first = true;     ///< start from 0 (else from partial)
+  bool last = true;      ///< apply the epilogue and store to C (else store to partial)
+};
+
+// One block of C: `rows` <= 2 vectors of rows, NR columns, the whole inner dimension (or one
+// chunk of it).
 template <typename T, int NR>
 void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c, T* c,
-           std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0) {
+           std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0, const Chunk<T>& chunk = {}) {
   using W = V<T>;
   using R = typename W::R;
   constexpr int L = W::kLanes;
   const auto m0 = W::FirstLanes(rows), m1 = W::FirstLanes(rows - L);
+  const auto all = W::FirstLanes(L);
   R acc0[NR], acc1[NR];
+  if (chunk.first) {
 #pragma GCC unroll 8
-  for (int j = 0; j < NR; ++j) acc0[j] = acc1[j] = W::Zero();
+    for (int j = 0; j < NR; ++j) acc0[j] = acc1[j] = W::Zero();
+  } else {
+#pragma GCC unroll 8
+    for (int j = 0; j < NR; ++j) {
+      acc0[j] = W::Load(chunk.partial + j * 2 * L, all);
+      acc1[j] = W::Load(chunk.partial + j * 2 * L + L, all);
+    }
+  }
   const T* ap = a;
   const T* bp = b;
   if (rows > L) {
@@ -134,6 +155,14 @@ void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptr
 #pragma GCC unroll 8
       for (int j = 0; j < NR; ++j) acc0[j] = W::Fma(a0, W::Set1(bp[j * bs_c]), acc0[j]);
     }
+  }
+  if (!chunk.last) {
+#pragma GCC unroll 8
+    for (int j = 0; j < NR; ++j) {
+      W::Store(chunk.partial + j * 2 * L, acc0[j], all);
+      W::Store(chunk.partial + j * 2 * L + L, acc1[j], all);
+    }
+    return;
   }
 #pragma GCC unroll 8
   for (int j = 0; j < NR; ++j) {
@@ -169,12 +198,63 @@ void Columns(int m, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrd
     Block<T, NR>(Min(MR, m - i0), k, a + i0, lda, b, bs_r, bs_c, c + i0, ldc, ep, i0, j0);
 }
 
+// A block of nr <= kColumns columns (run-time nr) for the chunked path.
+template <typename T>
+void AnyBlock(int nr, int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r,
+              std::ptrdiff_t bs_c, T* c, std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0, const Chunk<T>& ch) {
+  switch (nr) {
+    case 8: Block<T, 8>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 7: Block<T, 7>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 6: Block<T, 6>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 5: Block<T, 5>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 4: Block<T, 4>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 3: Block<T, 3>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 2: Block<T, 2>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    case 1: Block<T, 1>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, ch); break;
+    default: break;
+  }
+}
+
+// Long inner dimension (the weight gradients, k = the batch's samples): for each 2-vector row
+// block, the columns in groups of kGroup and the inner dimension in chunks of kChunk, so that the
+// block's rows of A for one chunk stay in the first-level cache while every column block of the
+// group reads them (the unsplit kernel streamed all of A once per column block). The sums are
+// the same chains as unsplit (Chunk), so the result is the same to the bit.
+constexpr int kChunk = 64;
+constexpr int kGroup = 64;
+
+template <typename T>
+void MultiplyChunked(int m, int n, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r,
+                     std::ptrdiff_t bs_c, T* c, std::ptrdiff_t ldc, const Epilogue<T>& ep) {
+  constexpr int L = V<T>::kLanes, MR = 2 * L, NR = kColumns;
+  alignas(64) T partial[MR * kGroup];
+  for (int i0 = 0; i0 < m; i0 += MR) {
+    const int rows = Min(MR, m - i0);
+    for (int g0 = 0; g0 < n; g0 += kGroup) {
+      const int gn = Min(kGroup, n - g0);
+      for (int p0 = 0; p0 < k; p0 += kChunk) {
+        Chunk<T> ch;
+        ch.first = p0 == 0;
+        ch.last = p0 + kChunk >= k;
+        const int kc = Min(kChunk, k - p0);
+        for (int j = 0; j < gn; j += NR) {
+          const int j0 = g0 + j;
+          ch.partial = partial + j * MR;
+          AnyBlock<T>(Min(NR, gn - j), rows, kc, a + i0 + p0 * lda, lda, b + p0 * bs_r + j0 * bs_c, bs_r, bs_c,
+                      c + i0 + j0 * ldc, ldc, ep, i0, j0, ch);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 template <typename T>
 void Multiply(int m, int n, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t b_row_step,
               std::ptrdiff_t b_col_step, T* c, std::ptrdiff_t ldc, const Epilogue<T>& ep) {
   constexpr int NR = kColumns;
+  if (k > 2 * kChunk) return MultiplyChunked<T>(m, n, k, a, lda, b, b_row_step, b_col_step, c, ldc, ep);
   int j0 = 0;
   for (; j0 + NR <= n; j0 += NR)
     Columns<T, NR>(m, k, a, lda, b + j0 * b_col_step, b_row_step, b_col_step, c + j0 * ldc, ldc, ep, j0);

@@ -6,6 +6,7 @@
 
 #include "policy/gemm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -84,12 +85,16 @@ void AllShapes() {
   const std::uint64_t seed = sizeof(T);
   for (int m : {1, 7, 8, 9, 10, 16, 17, 21, 31, 32, 33, 64, 65})
     for (int n : {1, 3, 7, 8, 9, 16, 21, 64, 67})
-      for (int k : {1, 2, 21, 64, 130})
+      for (int k : {1, 2, 21, 64, 130, 257})
         for (int bt = 0; bt < 2; ++bt) CheckShape<T>(m, n, k, bt == 1, false, false, false, false, seed, &worst);
   for (int m : {10, 21, 64})
     for (int n : {5, 64})
       for (int mask = 1; mask < 16; ++mask)
         CheckShape<T>(m, n, 64, mask % 3 == 0, mask & 1, mask & 2, mask & 4, mask & 8, seed, &worst);
+  for (int m : {10, 21})  // every epilogue with an inner dimension the kernel splits into chunks
+    for (int n : {5, 67})
+      for (int mask = 1; mask < 16; ++mask)
+        CheckShape<T>(m, n, 300, mask % 3 == 0, mask & 1, mask & 2, mask & 4, mask & 8, seed, &worst);
   CheckShape<T>(64, 64, 500, true, true, false, false, false, seed, &worst);  // the trainer's gradient blocks
   std::printf("[ measure  ] %s: largest error / rounding bound %.3f (target %s, %s)\n", sizeof(T) == 8 ? "double" : "float",
               worst, simd::ActiveName(), Vectorised() ? "vector kernel" : "scalar loop");
@@ -145,6 +150,46 @@ void TargetsAgree() {
           }
         }
 }
+
+// The vector kernels' arithmetic, against std::fma written out: each entry is one chain of fused
+// multiply-adds in increasing p from 0 (also where the kernel splits a long inner dimension into
+// chunks and continues each chain from stored partial sums), then c_old + sum, + bias, max(0, .),
+// * (gate > 0 ? 1 : 0), bit for bit, on every vector target this CPU runs.
+template <typename T>
+void OneFusedChainPerEntry() {
+  for (simd::Target t : simd::Available()) {
+    if (t == simd::Target::kScalar) continue;
+    for (int m : {5, 16, 64})
+      for (int n : {6, 67})
+        for (int k : {21, 64, 129, 300, 700})
+          for (bool bt : {false, true}) {
+            const std::vector<T> c = ProductOn<T>(t, m, n, k, bt);
+            random::RandomStream rs(3, random::Purpose::kTest, m * 1000 + n, k);  // ProductOn's operands
+            std::vector<T> a(static_cast<std::size_t>(m) * k), b(static_cast<std::size_t>(k) * n), c0(c.size());
+            std::vector<T> g(c.size()), bs(m);
+            for (auto* v : {&a, &b, &c0, &g, &bs})
+              for (auto& x : *v) x = static_cast<T>(rs.Normal());
+            for (int j = 0; j < n; ++j)
+              for (int i = 0; i < m; ++i) {
+                T acc = 0;
+                for (int p = 0; p < k; ++p) {
+                  const T bpj = bt ? b[j + static_cast<std::size_t>(p) * n] : b[p + static_cast<std::size_t>(j) * k];
+                  acc = std::fma(a[i + static_cast<std::size_t>(p) * m], bpj, acc);
+                }
+                const std::size_t at = i + static_cast<std::size_t>(j) * m;
+                T v = c0[at] + acc;
+                v = v + bs[i];
+                v = std::max(T(0), v);
+                v = v * (g[at] > 0 ? T(1) : T(0));
+                ASSERT_EQ(c[at], v) << simd::Name(t) << ": m " << m << " n " << n << " k " << k << " bt " << bt
+                                    << " entry (" << i << ", " << j << ")";
+              }
+          }
+  }
+}
+
+TEST(Gemm, VectorKernelsAreOneFusedChainPerEntryInDouble) { OneFusedChainPerEntry<double>(); }
+TEST(Gemm, VectorKernelsAreOneFusedChainPerEntryInFloat) { OneFusedChainPerEntry<float>(); }
 
 TEST(Gemm, VectorTargetsAgreeBitForBitInDouble) { TargetsAgree<double>(); }
 TEST(Gemm, VectorTargetsAgreeBitForBitInFloat) { TargetsAgree<float>(); }
