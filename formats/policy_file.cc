@@ -64,6 +64,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   if (c.interference_graph) j["graph"] = "interference";  // absent: none, as in earlier files
   if (c.plant_growth) j["plant_growth"] = true;  // absent: false, as in earlier files
   if (c.time_input) j["time_horizon"] = c.time_horizon;  // absent: no time input, as in earlier files
+  if (c.log_fading) j["log_fading"] = true;              // absent: false, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
@@ -138,6 +139,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       const json& g = get("plant_growth");
       WCS_REQUIRE(g.is_boolean(), path << ": plant_growth: expected true or false, got " << OneLineJson(g));
       c.plant_growth = g.get<bool>();
+    }
+    if (j.contains("log_fading")) {
+      const json& g = get("log_fading");
+      WCS_REQUIRE(g.is_boolean(), path << ": log_fading: expected true or false, got " << OneLineJson(g));
+      c.log_fading = g.get<bool>();
     }
     if (j.contains("time_horizon")) {
       c.time_input = true;

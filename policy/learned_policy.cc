@@ -243,6 +243,10 @@ void LearnedPolicy::set_normalisation(Vector offset, Vector scale) {
   scale_ = std::move(scale);
 }
 
+namespace {
+inline double LogFading(double h) { return std::log(std::max(h, kLogFadingFloor)); }
+}  // namespace
+
 void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
                              Matrix* features) const {
   const Eigen::Index N = x_obs.cols();
@@ -250,6 +254,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
   const int tt = config_.time_input ? 1 : 0;
   WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == fading_rows() && h_obs.cols() == N, "observation shapes");
   const bool invariant = config_.features == InputFeatures::kScaleInvariant;
+  const bool log_h = config_.log_fading;
   const int f = feature_dim();
   if (config_.architecture == Architecture::kCentral) {
     features->resize(f, N);
@@ -268,6 +273,8 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         col.head(state_dim_) = x_obs.col(e);
         col.tail(m_ * (1 + K) + tt) = h_obs.col(e);
       }
+      if (log_h)  // the fading rows, not the time row
+        for (int j = 0; j < m_ * (1 + K); ++j) col[f - tt - m_ * (1 + K) + j] = LogFading(h_obs(j, e));
     }
   } else {
     // Column e * m + i holds plant i of sample e.
@@ -289,7 +296,10 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         }
         if (invariant) col[d] = log_s;
         if (config_.plant_growth) col[d + (invariant ? 1 : 0)] = p.growth;
-        for (int j = 0; j <= K; ++j) col[f - 1 - tt - K + j] = h_obs(j * m_ + i, e);
+        for (int j = 0; j <= K; ++j) {
+          const double h = h_obs(j * m_ + i, e);
+          col[f - 1 - tt - K + j] = log_h ? LogFading(h) : h;
+        }
         if (tt) col[f - 1] = h_obs(m_ * (1 + K), e);
       }
     }

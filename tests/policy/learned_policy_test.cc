@@ -204,6 +204,71 @@ TEST(LearnedPolicy, TimeInputIsTheFractionOfTheHorizonStillToGo) {
   }
 }
 
+// policy.log_fading: the features of every architecture are those without it but for the fading
+// entries, which are ln(max(h_obs, kLogFadingFloor)) computed here by hand (with and without the
+// time input, whose row stays as it is, and for observations <= 0, which a noisy channel estimate
+// can give); the allocation is the head's mean action of those logits.
+// Row of plant i's (current) fading in column c of the features, and the column, for sample e.
+struct Slot {
+  Eigen::Index row, col;
+};
+Slot FadingSlot(const LearnedPolicy& pol, Architecture a, int m, int i, int e, bool timed) {
+  const int f = pol.feature_dim(), tt = timed ? 1 : 0;
+  if (a == Architecture::kCentral) return {f - tt - m + i, e};
+  return {f - 1 - tt, Eigen::Index{e} * m + i};
+}
+
+TEST(LogFading, FeaturesAreTheLogOfTheObservedFadingAndNothingElseChanges) {
+  const int m = 3, N = 5;
+  const Matrix X = TestNormals(m, N, 31, 2.0);
+  Matrix H = TestNormals(m, N, 32, 1.0).cwiseAbs();
+  H(0, 1) = 0.0;    // a noisy estimate can be 0 ...
+  H(2, 3) = -0.25;  // ... or negative: both enter as ln(floor)
+  for (Architecture a : {Architecture::kCentral, Architecture::kPerPlant, Architecture::kDeepSet})
+    for (bool timed : {false, true}) {
+      SCOPED_TRACE(std::string(ToString(a)) + (timed ? " with the time input" : ""));
+      LearnedPolicyConfig cfg;
+      cfg.architecture = a;
+      cfg.hidden = {8};
+      cfg.time_input = timed;
+      cfg.time_horizon = timed ? 20 : 0;
+      LearnedPolicyConfig logged = cfg;
+      logged.log_fading = true;
+      LearnedPolicy plain(PlantLayout(m, 1), cfg), pol(PlantLayout(m, 1), logged);
+      plain.Initialize(6);
+      pol.Initialize(6);
+      pol.set_params(pol.params() + 0.5 * TestNormals(static_cast<int>(pol.num_params()), 1, 33, 1.0));
+      ASSERT_EQ(pol.feature_dim(), plain.feature_dim());
+      Matrix Hs(pol.fading_rows(), N);
+      Hs.topRows(m) = H;
+      if (timed) Hs.row(m).setConstant(0.35);
+      LearnedPolicyWorkspace wp, wl;
+      plain.Logits(X, Hs, &wp);
+      pol.Logits(X, Hs, &wl);
+      Matrix expected = wp.features;
+      for (int e = 0; e < N; ++e)
+        for (int i = 0; i < m; ++i) {
+          const Slot s = FadingSlot(pol, a, m, i, e, timed);
+          ASSERT_EQ(wp.features(s.row, s.col), H(i, e));  // the slot holds this fading
+          expected(s.row, s.col) = std::log(std::max(H(i, e), kLogFadingFloor));
+        }
+      EXPECT_EQ(wl.features, expected);
+      const Slot zero = FadingSlot(pol, a, m, 0, 1, timed);
+      EXPECT_EQ(wl.features(zero.row, zero.col), std::log(1e-6));
+      if (timed) {
+        EXPECT_EQ(wl.features(pol.feature_dim() - 1, 0), 0.35);
+      }
+      // Allocate at step 7: the mean action of the logits of these features (the time row then
+      // holds (20 - 7) / 20).
+      Matrix P(m, N), ref(m, N);
+      pol.Allocate(Observation(X, H, 7), P);
+      if (timed) Hs.row(m).setConstant((20.0 - 7.0) / 20.0);
+      LearnedPolicyWorkspace w2;
+      pol.head().MeanPower(pol.Logits(X, Hs, &w2), ref);
+      EXPECT_EQ(P, ref);
+    }
+}
+
 TEST(LearnedPolicy, TimeInputNeedsTheTrainingHorizonAndNothingElseSetsIt) {
   LearnedPolicyConfig cfg;
   cfg.time_input = true;  // horizon 0: not set by a trainer

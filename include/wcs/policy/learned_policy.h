@@ -84,6 +84,10 @@ inline constexpr int kMaxHiddenLayers = 16;
 inline constexpr int kMaxLayerWidth = 4096;
 inline constexpr long long kMaxPolicyParams = 10000000;
 
+/// The floor of the log-fading feature: observed fadings at or below it (a noisy observation
+/// can be <= 0) enter as ln(kLogFadingFloor).
+inline constexpr double kLogFadingFloor = 1e-6;
+
 struct LearnedPolicyConfig {
   Architecture architecture = Architecture::kCentral;
   InputFeatures features = InputFeatures::kScaleInvariant;
@@ -109,6 +113,11 @@ struct LearnedPolicyConfig {
   /// extrapolates (negative past the horizon).
   bool time_input = false;
   int time_horizon = 0;  ///< >= 1 with time_input, else 0
+  /// Log fading (`policy.log_fading`): every observed fading entry (and its remembered past
+  /// values) enters the network as ln(max(h_obs, kLogFadingFloor)) instead of h_obs, so that the
+  /// ratio of two plants' channels, which decides where power buys most success (1 - e^{-h p} is
+  /// about h p for a weak channel), is a difference of inputs. Then the fixed normalisation.
+  bool log_fading = false;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
