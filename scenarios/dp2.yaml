@@ -34,11 +34,15 @@ train: {episodes: 300, horizon: 10}
 test: {episodes: 2000, horizon: 40}
 
 # The learner for this instance (wcs train; `--preset paper` ignores it): the tuned defaults with
-# scaled-cost returns, 1.0-6.9% cheaper than with the default log-cost returns for each of 5
-# training seeds (paired intervals), and the time input (the optimal policy of this finite
-# horizon is time-varying): 0.947-1.000 of the cost without it for the same 5 seeds; see
-# docs/optimality.md, "Learned policies and the optimum".
+# scaled-cost returns (1.0-6.9% cheaper than the default log-cost returns for each of 5 training
+# seeds), the time input (the optimal policy of this finite horizon is time-varying), the log of
+# the fading as input (the choice between the plants turns on the ratio of their channels),
+# training initial states up to 50 times the test's scale and a final exploration std of 0.2;
+# see docs/optimality.md, "Learned policies and the optimum".
 learner:
   returns: scaled-cost
+  initial_scale: [0.5, 50]
+  exploration_std: [2.0, 0.2]
   policy:
     time_input: true
+    log_fading: true

@@ -21,9 +21,11 @@ mkdir -p "$out"
 growth="--architecture deep-set --set learner.policy.plant_growth=true"
 ac="--set learner.algorithm=actor-critic --set learner.returns=log-cost"
 ppo="--set learner.algorithm=ppo --set learner.returns=log-cost"
-# Every configuration is stationary (--set learner.policy.time_input=false): the table of
-# docs/training.md was measured before dp2's learner section turned the time input on.
-stationary="--set learner.policy.time_input=false"
+# Every configuration is stationary (--set learner.policy.time_input=false) and runs with the
+# rest of dp2's learner section as it was then: the table of docs/training.md was measured before
+# dp2's learner section turned the time input, the log fading, the wider initial scale and the
+# larger final exploration std on.
+stationary="--set learner.policy.time_input=false --set learner.policy.log_fading=false --set learner.initial_scale=[0.5,20] --set learner.exploration_std=[2.0,0.1]"
 configs=(
   "REINFORCE, central|2000|"
   "REINFORCE, per-plant|789|--architecture per-plant"

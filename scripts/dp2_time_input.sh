@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # dp2 with and without the time input (docs/optimality.md, "Stationary policies and the time
-# input"): trains scenarios/dp2.yaml with its own learner section (`wcs train` with no learner
-# flags: the time input is on) and with `--set learner.policy.time_input=false` (a stationary
-# policy), each on one thread, for every seed, and evaluates both
+# input"): trains scenarios/dp2.yaml with its learner section as it was when that table was
+# measured (the time input on; `log_fading`, `initial_scale` and `exploration_std` set back to
+# what they were before the log-fading feature, see $before below) and with
+# `--set learner.policy.time_input=false` too (a stationary policy), each on one thread, for
+# every seed, and evaluates both
 # against the exact optimum (the DP policy of `wcs dp`) on the same test episodes (evaluation
 # seed 1, common random numbers). Prints a Markdown table of the paired ratios learned / dp and
 # time-input / stationary with their 95% intervals (scripts/paired_ratio.py), and the training
@@ -17,6 +19,10 @@ episodes=${3:-200000}
 py=/usr/bin/python3
 [[ -x $py ]] || py=python3
 mkdir -p "$out"
+# dp2's learner section before the log-fading feature (docs/optimality.md, "The log-fading
+# feature"), which this table predates.
+before=(--set learner.policy.log_fading=false --set 'learner.initial_scale=[0.5, 20]'
+        --set 'learner.exploration_std=[2.0, 0.1]')
 if [[ ! -f $out/dp/dp-table.txt ]]; then
   echo "dp2_time_input: the DP optimum (wcs dp)" >&2
   build/wcs dp scenarios/dp2.yaml --threads 2 --no-error-bound --force --out "$out/dp" > "$out/dp.log"
@@ -33,8 +39,8 @@ echo "|---|---|---|---|---|---|"
 for s in $seeds; do
   row="| $s |"
   for v in stationary time; do
-    flags=()
-    [[ $v == stationary ]] && flags=(--set learner.policy.time_input=false)
+    flags=("${before[@]}")
+    [[ $v == stationary ]] && flags+=(--set learner.policy.time_input=false)
     d=$out/$v-$s
     if [[ ! -f $d/policy.json ]]; then
       t0=$(date +%s.%N)
