@@ -36,6 +36,8 @@ struct V<double> {
   static constexpr int kLanes = 8;
   static Mask FirstLanes(int n) { return n >= 8 ? Mask(0xff) : n <= 0 ? Mask(0) : static_cast<Mask>((1u << n) - 1u); }
   static R Load(const double* p, Mask m) { return _mm512_maskz_loadu_pd(m, p); }
+  static R LoadU(const double* p) { return _mm512_loadu_pd(p); }
+  static void StoreU(double* p, R v) { _mm512_storeu_pd(p, v); }
   static void Store(double* p, R v, Mask m) { _mm512_mask_storeu_pd(p, m, v); }
   static R Set1(double x) { return _mm512_set1_pd(x); }
   static R Zero() { return _mm512_setzero_pd(); }
@@ -54,6 +56,8 @@ struct V<float> {
   static constexpr int kLanes = 16;
   static Mask FirstLanes(int n) { return n >= 16 ? Mask(0xffff) : n <= 0 ? Mask(0) : static_cast<Mask>((1u << n) - 1u); }
   static R Load(const float* p, Mask m) { return _mm512_maskz_loadu_ps(m, p); }
+  static R LoadU(const float* p) { return _mm512_loadu_ps(p); }
+  static void StoreU(float* p, R v) { _mm512_storeu_ps(p, v); }
   static void Store(float* p, R v, Mask m) { _mm512_mask_storeu_ps(p, m, v); }
   static R Set1(float x) { return _mm512_set1_ps(x); }
   static R Zero() { return _mm512_setzero_ps(); }
@@ -74,6 +78,8 @@ struct V<double> {
   static constexpr int kLanes = 4;
   static Mask FirstLanes(int n) { return _mm256_cmpgt_epi64(_mm256_set1_epi64x(n), _mm256_setr_epi64x(0, 1, 2, 3)); }
   static R Load(const double* p, Mask m) { return _mm256_maskload_pd(p, m); }
+  static R LoadU(const double* p) { return _mm256_loadu_pd(p); }
+  static void StoreU(double* p, R v) { _mm256_storeu_pd(p, v); }
   static void Store(double* p, R v, Mask m) { _mm256_maskstore_pd(p, m, v); }
   static R Set1(double x) { return _mm256_set1_pd(x); }
   static R Zero() { return _mm256_setzero_pd(); }
@@ -92,6 +98,8 @@ struct V<float> {
   static constexpr int kLanes = 8;
   static Mask FirstLanes(int n) { return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)); }
   static R Load(const float* p, Mask m) { return _mm256_maskload_ps(p, m); }
+  static R LoadU(const float* p) { return _mm256_loadu_ps(p); }
+  static void StoreU(float* p, R v) { _mm256_storeu_ps(p, v); }
   static void Store(float* p, R v, Mask m) { _mm256_maskstore_ps(p, m, v); }
   static R Set1(float x) { return _mm256_set1_ps(x); }
   static R Zero() { return _mm256_setzero_ps(); }
@@ -118,14 +126,15 @@ struct Chunk {
 
 // One block of C: `rows` <= 2 vectors of rows, NR columns, the whole inner dimension (or one
 // chunk of it).
-template <typename T, int NR>
-void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c, T* c,
-           std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0, const Chunk<T>& chunk = {}) {
+// kFull: rows == 2 vectors, so that A and C are read and written with plain (unmasked) loads
+// and stores; AVX2's masked ones (vmaskmov) cost more. The arithmetic is the same.
+template <typename T, int NR, bool kFull>
+void BlockImpl(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c,
+               T* c, std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0, const Chunk<T>& chunk) {
   using W = V<T>;
   using R = typename W::R;
   constexpr int L = W::kLanes;
   const auto m0 = W::FirstLanes(rows), m1 = W::FirstLanes(rows - L);
-  const auto all = W::FirstLanes(L);
   R acc0[NR], acc1[NR];
   if (chunk.first) {
 #pragma GCC unroll 8
@@ -133,15 +142,15 @@ void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptr
   } else {
 #pragma GCC unroll 8
     for (int j = 0; j < NR; ++j) {
-      acc0[j] = W::Load(chunk.partial + j * 2 * L, all);
-      acc1[j] = W::Load(chunk.partial + j * 2 * L + L, all);
+      acc0[j] = W::LoadU(chunk.partial + j * 2 * L);
+      acc1[j] = W::LoadU(chunk.partial + j * 2 * L + L);
     }
   }
   const T* ap = a;
   const T* bp = b;
   if (rows > L) {
     for (int p = 0; p < k; ++p, ap += lda, bp += bs_r) {
-      const R a0 = W::Load(ap, m0), a1 = W::Load(ap + L, m1);
+      const R a0 = kFull ? W::LoadU(ap) : W::Load(ap, m0), a1 = kFull ? W::LoadU(ap + L) : W::Load(ap + L, m1);
 #pragma GCC unroll 8
       for (int j = 0; j < NR; ++j) {
         const R bj = W::Set1(bp[j * bs_c]);
@@ -159,8 +168,8 @@ void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptr
   if (!chunk.last) {
 #pragma GCC unroll 8
     for (int j = 0; j < NR; ++j) {
-      W::Store(chunk.partial + j * 2 * L, acc0[j], all);
-      W::Store(chunk.partial + j * 2 * L + L, acc1[j], all);
+      W::StoreU(chunk.partial + j * 2 * L, acc0[j]);
+      W::StoreU(chunk.partial + j * 2 * L + L, acc1[j]);
     }
     return;
   }
@@ -169,12 +178,12 @@ void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptr
     T* cj = c + j * ldc;
     R v0 = acc0[j], v1 = acc1[j];
     if (ep.accumulate) {
-      v0 = W::Add(W::Load(cj, m0), v0);
-      v1 = W::Add(W::Load(cj + L, m1), v1);
+      v0 = W::Add(kFull ? W::LoadU(cj) : W::Load(cj, m0), v0);
+      v1 = W::Add(kFull ? W::LoadU(cj + L) : W::Load(cj + L, m1), v1);
     }
     if (ep.bias != nullptr) {
-      v0 = W::Add(v0, W::Load(ep.bias + i0, m0));
-      v1 = W::Add(v1, W::Load(ep.bias + i0 + L, m1));
+      v0 = W::Add(v0, kFull ? W::LoadU(ep.bias + i0) : W::Load(ep.bias + i0, m0));
+      v1 = W::Add(v1, kFull ? W::LoadU(ep.bias + i0 + L) : W::Load(ep.bias + i0 + L, m1));
     }
     if (ep.relu) {
       v0 = W::Relu(v0);
@@ -182,12 +191,26 @@ void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptr
     }
     if (ep.gate != nullptr) {
       const T* g = ep.gate + i0 + (j0 + j) * ep.ldg;
-      v0 = W::Mul(v0, W::Step(W::Load(g, m0)));
-      v1 = W::Mul(v1, W::Step(W::Load(g + L, m1)));
+      v0 = W::Mul(v0, W::Step(kFull ? W::LoadU(g) : W::Load(g, m0)));
+      v1 = W::Mul(v1, W::Step(kFull ? W::LoadU(g + L) : W::Load(g + L, m1)));
     }
-    W::Store(cj, v0, m0);
-    if (rows > L) W::Store(cj + L, v1, m1);
+    if (kFull) {
+      W::StoreU(cj, v0);
+      W::StoreU(cj + L, v1);
+    } else {
+      W::Store(cj, v0, m0);
+      if (rows > L) W::Store(cj + L, v1, m1);
+    }
   }
+}
+
+template <typename T, int NR>
+void Block(int rows, int k, const T* a, std::ptrdiff_t lda, const T* b, std::ptrdiff_t bs_r, std::ptrdiff_t bs_c, T* c,
+           std::ptrdiff_t ldc, const Epilogue<T>& ep, int i0, int j0, const Chunk<T>& chunk = {}) {
+  if (rows == 2 * V<T>::kLanes)
+    BlockImpl<T, NR, true>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, chunk);
+  else
+    BlockImpl<T, NR, false>(rows, k, a, lda, b, bs_r, bs_c, c, ldc, ep, i0, j0, chunk);
 }
 
 template <typename T, int NR>
