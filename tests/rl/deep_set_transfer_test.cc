@@ -191,7 +191,9 @@ TEST(DeepSetTransfer, StateFeaturesOfMorePlantsAreClippedToTheTrainingSizesRange
       EXPECT_EQ(wb.features(0, 0), 2.0);         // clipped to sqrt(4)
       EXPECT_EQ(wb.features.row(1), wp.features.row(1));  // log s untouched
       for (Eigen::Index col = 1; col < wb.features.cols(); ++col)
-        if (wp.features(0, col) <= 2.0) EXPECT_EQ(wb.features(0, col), wp.features(0, col)) << col;
+        if (wp.features(0, col) <= 2.0) {
+          EXPECT_EQ(wb.features(0, col), wp.features(0, col)) << col;
+        }
     }
   }
 }

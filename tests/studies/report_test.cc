@@ -52,7 +52,9 @@ TEST(WriteRunReport, WritesASelfContainedPageWithTheRunTablesAndScenario) {
        at = html.find("src=\"data:image/png;base64,", at + 1))
     ++images;
   EXPECT_EQ(images, drawn.size());
-  if (GnuplotAvailable()) EXPECT_EQ(drawn.size(), 3u);
+  if (GnuplotAvailable()) {
+    EXPECT_EQ(drawn.size(), 3u);
+  }
   // The ECDF data: 1000 quantiles per policy plus the header, one row per plant.
   const std::string costs = Read(tmp / "fig-costs.csv");
   EXPECT_EQ(costs.rfind("fraction,equal,control-aware\n", 0), 0u);

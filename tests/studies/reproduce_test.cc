@@ -29,7 +29,9 @@ TEST(FindScenario, LooksInTheWorkingDirectoryThenTheInstalledThenTheSourceTreeSc
   ASSERT_GE(dirs.size(), 2u);
   EXPECT_EQ(dirs.front(), "scenarios");
   EXPECT_EQ(fs::weakly_canonical(dirs.back()), fs::weakly_canonical(wcs::testing::SourcePath("scenarios")));
-  if (dirs.size() == 3) EXPECT_NE(dirs[1].find("/../share/wcs/scenarios"), std::string::npos) << dirs[1];
+  if (dirs.size() == 3) {
+    EXPECT_NE(dirs[1].find("/../share/wcs/scenarios"), std::string::npos) << dirs[1];
+  }
   const std::string found = FindScenario("paper-noisy");
   EXPECT_TRUE(fs::exists(found)) << found;
   EXPECT_EQ(fs::path(found).filename(), "paper-noisy.yaml");
