@@ -46,9 +46,9 @@ int RunEvaluate(const Args& args) {
       ("out", po::value(&out_dir), "write eval.csv, trajectory-POLICY.csv, summary.json, scenario.yaml, figures and report.html here")
       ("action", po::value(&action_arg)->default_value(action_arg),
        "the trained policy's actions: mean (its mean action) or sample (draws of its head from the policy streams of "
-       "the evaluation seed; gaussian-softmax with the file's exploration_std)")
+       "the evaluation seed; gaussian-softmax and water-fill with the file's exploration_std)")
       ("action-std", po::value(&action_std),
-       "with --action sample: the std of a gaussian-softmax policy's sampled logits [default: the policy file's exploration_std]")
+       "with --action sample: the std of a gaussian-softmax or water-fill policy's sampled logits [default: the policy file's exploration_std]")
       ("allow-other-scenario", "evaluate a policy trained on another scenario of the same shape")
       ("force", "overwrite the results of an earlier run in --out")
       ("quiet", "no progress display (shown on a terminal for runs longer than a second)")
@@ -134,8 +134,10 @@ int RunEvaluate(const Args& args) {
     ev = rl::EvaluateNamedPolicies(system, learned.get(), names, so, rl::PolicyRegistry::Global(), stats_flags.reference,
                                    stats);
   } catch (const NumericalError& e) {
-    // Only the learned policy has a softmax: name its file and the likely cause.
-    if (!learned || (std::string(e.what()).rfind("softmax:", 0) != 0 && std::string(e.what()).rfind("dirichlet:", 0) != 0)) throw;
+    // Only the learned policy has a head (softmax, Dirichlet or water-fill): name its file and the likely cause.
+    if (!learned || (std::string(e.what()).rfind("softmax:", 0) != 0 && std::string(e.what()).rfind("dirichlet:", 0) != 0 &&
+                     std::string(e.what()).rfind("water-fill:", 0) != 0))
+      throw;
     throw NumericalError(policy_file + ": params: the policy's outputs are not finite (" + e.what() +
                          "): its weights overflow the network (largest |parameter| " +
                          formats::FormatDouble(learned->params().cwiseAbs().maxCoeff()) + ")");

@@ -103,6 +103,9 @@ class LearnerReader {
         R_.Fail(head, "expected gaussian-softmax with channel.channels = " + std::to_string(channels_) + " < m = " +
                           std::to_string(m_) + " (the scheduling head's power split is Gaussian-softmax), got dirichlet");
     }
+    if (s->policy.head == policy::PolicyHead::kWaterFill && channels_ > 0 && channels_ < m_)
+      R_.Fail(HeadSource(m), "expected gaussian-softmax with channel.channels = " + std::to_string(channels_) + " < m = " +
+                                 std::to_string(m_) + " (the scheduling head's power split is Gaussian-softmax), got water-fill");
     try {
       s->train.Validate();
       s->policy.Validate();
@@ -228,7 +231,7 @@ class LearnerReader {
       } else if (e.key == "unused_power_logit") {
         c->unused_power_logit = R_.Bool(x);
       } else if (e.key == "head") {
-        policy::ParsePolicyHead(R_.OneOf(x, {"gaussian-softmax", "dirichlet"}), &c->head);
+        policy::ParsePolicyHead(R_.OneOf(x, {"gaussian-softmax", "dirichlet", "water-fill"}), &c->head);
       } else if (e.key == "plant_growth") {
         c->plant_growth = R_.Bool(x);
       } else if (e.key == "time_input") {

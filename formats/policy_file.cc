@@ -67,7 +67,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   if (c.log_fading) j["log_fading"] = true;              // absent: false, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
-  if (info.exploration_std > 0 && c.head == policy::PolicyHead::kGaussianSoftmax) j["exploration_std"] = info.exploration_std;
+  if (info.exploration_std > 0 && c.head != policy::PolicyHead::kDirichlet) j["exploration_std"] = info.exploration_std;
   j["plants"] = p.m();
   if (p.trained_plants() != p.m()) j["trained_plants"] = p.trained_plants();  // absent: plants
   j["state_dim"] = p.state_dim();
@@ -157,7 +157,7 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
     if (j.contains("head")) {  // absent in files written before the option existed: gaussian-softmax
       const json& h = get("head");
       WCS_REQUIRE(h.is_string() && policy::ParsePolicyHead(h.get<std::string>(), &c.head),
-                  path << ": head: expected gaussian-softmax or dirichlet, got " << OneLineJson(h));
+                  path << ": head: expected gaussian-softmax, dirichlet or water-fill, got " << OneLineJson(h));
     }
     const long long plants = integer("plants", 1, 1000000000);
     const long long state_dim = integer("state_dim", 1, 1000000000);

@@ -7,13 +7,21 @@
 
 #include "wcs/common/check.h"
 #include "wcs/common/random.h"
+#include "wcs/policy/water_fill_head.h"
 
 namespace wcs::policy {
 
-const char* ToString(PolicyHead h) { return h == PolicyHead::kDirichlet ? "dirichlet" : "gaussian-softmax"; }
+const char* ToString(PolicyHead h) {
+  switch (h) {
+    case PolicyHead::kGaussianSoftmax: return "gaussian-softmax";
+    case PolicyHead::kDirichlet: return "dirichlet";
+    case PolicyHead::kWaterFill: return "water-fill";
+  }
+  return "?";
+}
 
 bool ParsePolicyHead(const std::string& name, PolicyHead* h) {
-  for (PolicyHead c : {PolicyHead::kGaussianSoftmax, PolicyHead::kDirichlet})
+  for (PolicyHead c : {PolicyHead::kGaussianSoftmax, PolicyHead::kDirichlet, PolicyHead::kWaterFill})
     if (name == ToString(c)) {
       *h = c;
       return true;
@@ -65,6 +73,9 @@ void LearnedPolicyConfig::Validate() const {
   WCS_REQUIRE(embedding_dim >= 0 && embedding_dim <= 64, "policy.embedding_dim must be in [0, 64], got " << embedding_dim);
   WCS_REQUIRE(!(architecture == Architecture::kPerPlant && unused_power_logit),
               "policy.unused_power_logit is only available with the central and deep-set architectures");
+  WCS_REQUIRE(!(head == PolicyHead::kWaterFill && unused_power_logit),
+              "policy.unused_power_logit: expected false with policy.head = water-fill (the water-filling spends all of "
+              "p_max), got true");
   // The horizon is set by the trainer after the learner section is read (0 until then).
   WCS_REQUIRE(time_horizon >= 0 && (time_input || time_horizon == 0),
               "policy.time_input: expected a time horizon >= 0, and 0 without the time input, got " << time_horizon);
@@ -157,10 +168,10 @@ LearnedPolicy::LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig con
   if (layout.scheduled()) {
     WCS_REQUIRE(!config_.unused_power_logit, "policy.unused_power_logit: expected false with channel.channels = "
                                                  << layout.channels << " < m (the scheduling head spends all of p_max), got true");
-    WCS_REQUIRE(config_.head != PolicyHead::kDirichlet,
+    WCS_REQUIRE(config_.head == PolicyHead::kGaussianSoftmax,
                 "policy.head: expected gaussian-softmax with channel.channels = "
                     << layout.channels << " < m = " << m_
-                    << " (the scheduling head's power split is Gaussian-softmax), got dirichlet");
+                    << " (the scheduling head's power split is Gaussian-softmax), got " << ToString(config_.head));
     sched_.emplace(m_, layout.channels, p_max_);
   }
   if (config_.head == PolicyHead::kDirichlet) {
@@ -399,7 +410,7 @@ void LearnedPolicy::DirichletAlpha(const Eigen::Ref<const Matrix>& u, Eigen::Ref
 
 void LearnedPolicy::set_action(ActionMode mode, double std) {
   WCS_REQUIRE(mode == ActionMode::kMean || dirichlet_ || (std > 0 && std::isfinite(std)),
-              "action: expected an exploration std > 0 for sampled actions of a gaussian-softmax policy, got " << std);
+              "action: expected an exploration std > 0 for sampled actions of a gaussian-softmax or water-fill policy, got " << std);
   action_mode_ = mode;
   action_std_ = mode == ActionMode::kSample && !dirichlet_ ? std : 0.0;
 }
@@ -432,7 +443,11 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
       alpha.resize(mu.rows(), mu.cols());
       DirichletAlpha(mu, alpha);
       dirichlet_->MeanPower(alpha, p);
-    } else head_.MeanPower(mu, p);
+    } else if (config_.head == PolicyHead::kWaterFill) {
+      WaterFillPower(mu, h_obs, p_max_, p);
+    } else {
+      head_.MeanPower(mu, p);
+    }
     return;
   }
   // Sampled actions: one policy stream per (seed, episode, step), column e is episode
@@ -465,6 +480,8 @@ void LearnedPolicy::Allocate(const Observation& obs, Eigen::Ref<Matrix> p) const
     random::Exponentials(keys.data(), step + (std::uint64_t{1} << 32), static_cast<int>(n), m_, E.data(), E.outerStride());
     sched_->Choose(mu, E, c);
     sched_->Power(draw, c, p);
+  } else if (config_.head == PolicyHead::kWaterFill) {
+    WaterFillPower(draw, h_obs, p_max_, p);
   } else {
     head_.Power(draw, p);
   }

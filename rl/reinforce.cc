@@ -13,6 +13,7 @@
 #include "wcs/policy/baselines.h"
 #include "wcs/policy/dirichlet.h"
 #include "wcs/policy/scheduling_baselines.h"
+#include "wcs/policy/water_fill_head.h"
 
 namespace wcs::rl {
 
@@ -313,6 +314,9 @@ IterationStats Trainer::Iterate(int it) {
   // With learner.policy.head = dirichlet: y ~ Dir(alpha(mu)), p = p_max y; Z_ then stores log y
   // and sigma is not used.
   const policy::DirichletHead* dir = policy_.dirichlet();
+  // With learner.policy.head = water-fill: the same Gaussian logits a, water-filled on the
+  // observed fading (gains exp(a)) instead of the softmax.
+  const bool water_fill = policy_.water_fill();
   auto finite = [](double v) { return std::isfinite(v) ? v : 0.0; };
 
   // Rollouts. Episode e of iteration it is global episode it * N + e of the training streams.
@@ -422,6 +426,8 @@ IterationStats Trainer::Iterate(int it) {
         auto c_store = C_.middleCols(col, n);
         sched->Choose(mu.unaryExpr(finite), E, c_store);
         sched->Power(a, c_store, p);
+      } else if (water_fill) {
+        policy::WaterFillPower(a, env.h_obs(), sys_.spec().p_max, p);
       } else {
         head.Power(a, p);
       }

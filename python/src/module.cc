@@ -82,7 +82,7 @@ Policy WithAction(const Policy& p, const std::string& mode, py::object std_arg) 
   if (!policy::ParseActionMode(mode, &a)) throw py::value_error("with_action: expected mode 'mean' or 'sample', got '" + mode + "'");
   const double sigma = std_arg.is_none() ? p.exploration_std : std_arg.cast<double>();
   if (a == policy::ActionMode::kSample && !p.learned->dirichlet() && !(sigma > 0 && std::isfinite(sigma)))
-    throw py::value_error("with_action: expected std > 0 for sampled actions of a gaussian-softmax policy (the policy records none), got " +
+    throw py::value_error("with_action: expected std > 0 for sampled actions of a gaussian-softmax or water-fill policy (the policy records none), got " +
                           Readable(sigma));
   auto copy = std::make_shared<policy::LearnedPolicy>(*p.learned);
   copy->set_action(a, sigma);

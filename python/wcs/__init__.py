@@ -172,7 +172,7 @@ class Policy:
 
     @property
     def head(self):
-        """A trained policy's head, "gaussian-softmax" or "dirichlet"; None for a built-in one."""
+        """A trained policy's head, "gaussian-softmax", "dirichlet" or "water-fill"; None for a built-in one."""
         return self._core.head
 
     @property

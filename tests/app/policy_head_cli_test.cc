@@ -124,7 +124,7 @@ TEST(PolicyHeadCli, BadHeadsAndActionsExitTwoWithOneLineNamingFileLineKeyExpecte
     std::string learner, extra, expected;
   };
   const Case cases[] = {
-      {"learner:\n  policy:\n    head: beta\n", "", ":36: learner.policy.head: expected one of gaussian-softmax, dirichlet, got 'beta'"},
+      {"learner:\n  policy:\n    head: beta\n", "", ":36: learner.policy.head: expected one of gaussian-softmax, dirichlet, water-fill, got 'beta'"},
       {"learner:\n  algorithm: ppo\n  policy:\n    head: dirichlet\n", "",
        ":35: learner.algorithm: expected reinforce or actor-critic with learner.policy.head = dirichlet"},
       {"learner:\n  policy:\n    head: dirichlet\n", " --set channel.channels=3",
@@ -159,7 +159,7 @@ TEST(PolicyHeadCli, BadHeadsAndActionsExitTwoWithOneLineNamingFileLineKeyExpecte
   const CommandResult h = RunWcs("evaluate " + Noisy() + " --policy-file '" + tmp / "beta.json" + "' --episodes 5");
   EXPECT_EQ(h.exit_code, 2);
   EXPECT_EQ(Lines(h.err), 1) << h.err;
-  EXPECT_NE(h.err.find(tmp / "beta.json" + ": head: expected gaussian-softmax or dirichlet, got \"beta\""), std::string::npos)
+  EXPECT_NE(h.err.find(tmp / "beta.json" + ": head: expected gaussian-softmax, dirichlet or water-fill, got \"beta\""), std::string::npos)
       << h.err;
 }
 

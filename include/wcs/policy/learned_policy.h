@@ -55,6 +55,10 @@ enum class PolicyHead {
   /// y ~ Dir(alpha), alpha = softplus(u) + 1e-3, p = p_max y (DirichletHead). Mean action
   /// p_max alpha / alpha_0.
   kDirichlet,
+  /// Gaussian logits a ~ N(u, sigma^2 I) as kGaussianSoftmax, p = the water-filling allocation
+  /// with gains exp(a) on the observed fading (WaterFillPower, water_fill_head.h). Mean action
+  /// WaterFillPower(u, h_obs). Not with the unused-power logit nor the scheduling head.
+  kWaterFill,
 };
 
 /// What Allocate returns.
@@ -64,7 +68,7 @@ enum class ActionMode {
 };
 
 const char* ToString(PolicyHead h);
-/// "gaussian-softmax" or "dirichlet"; false for any other name.
+/// "gaussian-softmax", "dirichlet" or "water-fill"; false for any other name.
 bool ParsePolicyHead(const std::string& name, PolicyHead* h);
 const char* ToString(ActionMode a);
 /// "mean" or "sample"; false for any other name.
@@ -94,7 +98,8 @@ struct LearnedPolicyConfig {
   std::vector<int> hidden = {64, 64};
   int embedding_dim = 4;            ///< per-plant architecture only
   bool unused_power_logit = false;  ///< central and deep-set architectures
-  /// The action distribution. Dirichlet: not with the scheduling head (channels < m).
+  /// The action distribution. Dirichlet and water-fill: not with the scheduling head (channels < m);
+  /// water-fill: not with the unused-power logit.
   PolicyHead head = PolicyHead::kGaussianSoftmax;
   /// Deep-set architecture only: rho also sees each plant's neighbourhood pool over the
   /// interference graph, W = G / (mean row sum of G) (DeepSetNetwork, graph_pool); needs a
@@ -138,7 +143,8 @@ struct LearnedPolicyWorkspace {
 
 /// theta = [network parameters; embeddings (m x embedding_dim, column-major)], one vector for the
 /// optimiser. Allocation for evaluation is the mean action p = p_max softmax(mu) (Dirichlet head:
-/// p = p_max alpha / alpha_0), or with set_action(kSample, ...) a draw of the head.
+/// p = p_max alpha / alpha_0; water-fill head: WaterFillPower(mu, h_obs)), or with
+/// set_action(kSample, ...) a draw of the head.
 class LearnedPolicy : public AllocationPolicy {
  public:
   LearnedPolicy(const SystemLayout& layout, LearnedPolicyConfig config);
@@ -151,6 +157,9 @@ class LearnedPolicy : public AllocationPolicy {
   const GaussianSoftmaxHead& head() const { return head_; }
   /// The Dirichlet head (config().head == kDirichlet), else null. Its k() equals k().
   const DirichletHead* dirichlet() const { return dirichlet_ ? &*dirichlet_ : nullptr; }
+  /// True with the water-fill head (config().head == kWaterFill): Gaussian logits as
+  /// head(), their allocation by WaterFillPower on the observed fading instead of the softmax.
+  bool water_fill() const { return config_.head == PolicyHead::kWaterFill; }
 
   /// What Allocate returns from now on: the mean action (the default), or with kSample one draw
   /// of the head per column e from RandomStream(obs.seed, Purpose::kPolicy, obs.first_episode + e,
