@@ -131,7 +131,7 @@ class LearnerReader {
         {"policy.hidden", "policy.hidden"}, {"policy.embedding_dim", "policy.embedding_dim"},
         {"policy.unused_power_logit", "policy.unused_power_logit"}, {"policy.graph", "policy.graph"},
         {"policy.plant_growth", "policy.plant_growth"}, {"policy.time_input", "policy.time_input"},
-        {"policy.log_fading", "policy.log_fading"},
+        {"policy.log_fading", "policy.log_fading"}, {"policy.log_state", "policy.log_state"},
         {"policy.architecture", "policy.architecture"},
         {"learner.returns", "returns"}, {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
@@ -211,7 +211,7 @@ class LearnerReader {
   void ParsePolicy(const Src& v, policy::LearnedPolicyConfig* c) const {
     static const std::vector<std::string> keys = {"architecture", "features", "hidden", "embedding_dim",
                                                   "unused_power_logit", "precision", "head", "graph",
-                                                  "plant_growth", "time_input", "log_fading"};
+                                                  "plant_growth", "time_input", "log_fading", "log_state"};
     const YamlReader::MapView m = R_.ReadMap(v, &keys);
     for (const Entry& e : m.entries) {
       const Src x = R_.ValueOf(m, e);
@@ -238,6 +238,8 @@ class LearnerReader {
         c->time_input = R_.Bool(x);
       } else if (e.key == "log_fading") {
         c->log_fading = R_.Bool(x);
+      } else if (e.key == "log_state") {
+        c->log_state = R_.Bool(x);
       } else if (e.key == "graph") {
         c->interference_graph = R_.OneOf(x, {"none", "interference"}) == "interference";
       } else {
@@ -316,6 +318,7 @@ std::string LearnerYaml(const LearnerSpec& s) {
   if (s.policy.plant_growth) os << "    plant_growth: true\n";  // only when set: sections as before
   if (s.policy.time_input) os << "    time_input: true\n";      // only when set: sections as before
   if (s.policy.log_fading) os << "    log_fading: true\n";      // only when set: sections as before
+  if (s.policy.log_state) os << "    log_state: true\n";        // only when set: sections as before
   if (t.average_power > 0)  // only when set: the section of a run without it is as before
     os << "  constraint:\n"
        << "    average_power: " << FormatDouble(t.average_power) << "\n"

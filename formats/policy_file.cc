@@ -65,6 +65,7 @@ std::string PolicyJson(const policy::LearnedPolicy& p, const PolicyFileInfo& inf
   if (c.plant_growth) j["plant_growth"] = true;  // absent: false, as in earlier files
   if (c.time_input) j["time_horizon"] = c.time_horizon;  // absent: no time input, as in earlier files
   if (c.log_fading) j["log_fading"] = true;              // absent: false, as in earlier files
+  if (c.log_state) j["log_state"] = true;                // absent: false, as in earlier files
   j["precision"] = policy::ToString(c.precision);
   j["head"] = policy::ToString(c.head);
   if (info.exploration_std > 0 && c.head != policy::PolicyHead::kDirichlet) j["exploration_std"] = info.exploration_std;
@@ -144,6 +145,11 @@ std::unique_ptr<policy::LearnedPolicy> LoadPolicy(const std::string& path, const
       const json& g = get("log_fading");
       WCS_REQUIRE(g.is_boolean(), path << ": log_fading: expected true or false, got " << OneLineJson(g));
       c.log_fading = g.get<bool>();
+    }
+    if (j.contains("log_state")) {
+      const json& g = get("log_state");
+      WCS_REQUIRE(g.is_boolean(), path << ": log_state: expected true or false, got " << OneLineJson(g));
+      c.log_state = g.get<bool>();
     }
     if (j.contains("time_horizon")) {
       c.time_input = true;

@@ -256,6 +256,7 @@ void LearnedPolicy::set_normalisation(Vector offset, Vector scale) {
 
 namespace {
 inline double LogFading(double h) { return std::log(std::max(h, kLogFadingFloor)); }
+inline double LogState(double v) { return std::log(std::max(std::abs(v), kLogStateFloor)); }
 }  // namespace
 
 void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen::Ref<const Matrix>& h_obs,
@@ -265,7 +266,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
   const int tt = config_.time_input ? 1 : 0;
   WCS_CHECK(x_obs.rows() == state_dim_ && h_obs.rows() == fading_rows() && h_obs.cols() == N, "observation shapes");
   const bool invariant = config_.features == InputFeatures::kScaleInvariant;
-  const bool log_h = config_.log_fading;
+  const bool log_h = config_.log_fading, log_x = config_.log_state;
   const int f = feature_dim();
   if (config_.architecture == Architecture::kCentral) {
     features->resize(f, N);
@@ -276,13 +277,16 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         for (const PlantSlot& p : layout_.plants)
           for (int j = 0; j < p.dim; ++j) {
             const double v = x_obs(p.offset + j, e) / s;
-            col[p.offset + j] = p.dim == 1 ? std::abs(v) : v;
+            col[p.offset + j] = p.dim == 1 ? (log_x ? LogState(v) : std::abs(v)) : v;
           }
         col[state_dim_] = std::log(s);
         col.tail(m_ * (1 + K) + tt) = h_obs.col(e);
       } else {
         col.head(state_dim_) = x_obs.col(e);
         col.tail(m_ * (1 + K) + tt) = h_obs.col(e);
+        if (log_x)
+          for (const PlantSlot& p : layout_.plants)
+            if (p.dim == 1) col[p.offset] = LogState(x_obs(p.offset, e));
       }
       if (log_h)  // the fading rows, not the time row
         for (int j = 0; j < m_ * (1 + K); ++j) col[f - tt - m_ * (1 + K) + j] = LogFading(h_obs(j, e));
@@ -303,7 +307,7 @@ void LearnedPolicy::Features(const Eigen::Ref<const Matrix>& x_obs, const Eigen:
         for (int j = 0; j < d; ++j) {
           double v = x_obs(p.offset + j, e) / s;
           if (bound > 0) v = std::clamp(v, -bound, bound);
-          col[j] = (invariant && d == 1) ? std::abs(v) : v;
+          col[j] = d == 1 && log_x ? LogState(v) : (invariant && d == 1) ? std::abs(v) : v;
         }
         if (invariant) col[d] = log_s;
         if (config_.plant_growth) col[d + (invariant ? 1 : 0)] = p.growth;

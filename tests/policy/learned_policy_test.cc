@@ -269,6 +269,66 @@ TEST(LogFading, FeaturesAreTheLogOfTheObservedFadingAndNothingElseChanges) {
     }
 }
 
+// learner.policy.log_state: the features are the plain ones except each scalar plant's state
+// entry, which is ln(max(|plain entry|, kLogStateFloor)) computed here by hand (|x_i| / s with the
+// scale-invariant features, x_i with the raw ones; a state of 0 enters as ln(floor)); a vector
+// plant's entries are left as they are.
+TEST(LogState, ScalarPlantsStateFeaturesAreTheirLogAndNothingElseChanges) {
+  const int m = 3, N = 4;
+  Matrix X = TestNormals(m, N, 41, 2.0);
+  X(1, 2) = 0.0;
+  const Matrix H = TestNormals(m, N, 42, 1.0).cwiseAbs();
+  for (Architecture a : {Architecture::kCentral, Architecture::kPerPlant, Architecture::kDeepSet})
+    for (InputFeatures feat : {InputFeatures::kScaleInvariant, InputFeatures::kRaw}) {
+      SCOPED_TRACE(std::string(ToString(a)) + " " + ToString(feat));
+      LearnedPolicyConfig cfg;
+      cfg.architecture = a;
+      cfg.features = feat;
+      cfg.hidden = {8};
+      LearnedPolicyConfig logged = cfg;
+      logged.log_state = true;
+      LearnedPolicy plain(PlantLayout(m, 1), cfg), pol(PlantLayout(m, 1), logged);
+      plain.Initialize(6);
+      pol.Initialize(6);
+      ASSERT_EQ(pol.feature_dim(), plain.feature_dim());
+      LearnedPolicyWorkspace wp, wl;
+      plain.Logits(X, H, &wp);
+      pol.Logits(X, H, &wl);
+      Matrix expected = wp.features;
+      for (int e = 0; e < N; ++e)
+        for (int i = 0; i < m; ++i) {
+          const Eigen::Index row = a == Architecture::kCentral ? i : 0, col = a == Architecture::kCentral ? e : e * m + i;
+          // The slot holds this plant's state: x_i, or |x_i| / s with s the (RMS for the deep set) norm.
+          const double s = feat == InputFeatures::kRaw ? 1.0
+                                                       : X.col(e).norm() / (a == Architecture::kDeepSet ? std::sqrt(3.0) : 1.0);
+          const double plain_entry = feat == InputFeatures::kRaw ? X(i, e) : std::abs(X(i, e)) / s;
+          ASSERT_NEAR(wp.features(row, col), plain_entry, 1e-15 * (1 + std::abs(plain_entry)));
+          expected(row, col) = std::log(std::max(std::abs(wp.features(row, col)), kLogStateFloor));
+        }
+      EXPECT_EQ(wl.features, expected);
+      const Eigen::Index zero_col = a == Architecture::kCentral ? 2 : 2 * m + 1, zero_row = a == Architecture::kCentral ? 1 : 0;
+      EXPECT_EQ(wl.features(zero_row, zero_col), std::log(1e-6));
+    }
+  // A vector plant beside a scalar one (central): its entries as they are, the scalar one's log.
+  SystemLayout l = PlantLayout(2, 1);
+  l.plants[1].dim = 2;
+  l.plants[1].x_op = Vector::Zero(2);
+  l.plants[1].Q = Matrix::Identity(2, 2);
+  l.state_dim = 3;
+  LearnedPolicyConfig cfg;
+  cfg.hidden = {8};
+  LearnedPolicyConfig logged = cfg;
+  logged.log_state = true;
+  LearnedPolicy plain(l, cfg), pol(l, logged);
+  const Matrix Xv = TestNormals(3, 2, 43, 1.0), Hv = TestNormals(2, 2, 44, 1.0).cwiseAbs();
+  LearnedPolicyWorkspace wp, wl;
+  plain.Logits(Xv, Hv, &wp);
+  pol.Logits(Xv, Hv, &wl);
+  Matrix expected = wp.features;
+  for (int e = 0; e < 2; ++e) expected(0, e) = std::log(std::abs(wp.features(0, e)));
+  EXPECT_EQ(wl.features, expected);
+}
+
 TEST(LearnedPolicy, TimeInputNeedsTheTrainingHorizonAndNothingElseSetsIt) {
   LearnedPolicyConfig cfg;
   cfg.time_input = true;  // horizon 0: not set by a trainer

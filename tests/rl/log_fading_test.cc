@@ -3,7 +3,7 @@
 // Checked here along the training path: the pre-training normalisation of the fading rows against
 // the closed form for Exp(1) fading (ln h has mean -Euler's gamma and standard deviation
 // pi / sqrt(6)), within its standard error; the learner section and the policy file keep the
-// option, and a loaded policy allocates as the trained one.
+// option, and a loaded policy allocates as the trained one. The same for learner.policy.log_state.
 
 #include <cmath>
 #include <cstdio>
@@ -110,6 +110,67 @@ TEST(LogFading, LearnerSectionPolicyFileAndTrainingKeepIt) {
   policy::LearnedPolicy plain(sys.layout(), raw);
   plain.Initialize(3);
   EXPECT_EQ(formats::PolicyJson(plain, info).find("log_fading"), std::string::npos);
+}
+
+// learner.policy.log_state (the features: tests/policy/learned_policy_test.cc): the learner
+// section and the policy file keep it, and a loaded policy allocates as the trained one.
+TEST(LogState, LearnerSectionPolicyFileAndTrainingKeepIt) {
+  const std::string clean = std::string(WCS_SOURCE_DIR) + "/scenarios/paper-clean.yaml";
+  const auto on = formats::ParseLearner(formats::LoadScenario(clean, {"learner.policy.log_state=true"}), TunedLearner());
+  EXPECT_TRUE(on.policy.log_state);
+  EXPECT_NE(formats::LearnerYaml(on).find("    log_state: true\n"), std::string::npos);
+  const auto off = formats::ParseLearner(formats::LoadScenario(clean, {"learner.policy.log_state=false"}), TunedLearner());
+  EXPECT_FALSE(off.policy.log_state);
+  EXPECT_EQ(formats::LearnerYaml(off).find("log_state"), std::string::npos);
+  try {
+    formats::ParseLearner(formats::LoadScenario(clean, {"learner.policy.log_state=2"}), TunedLearner());
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("learner.policy.log_state: expected true or false"), std::string::npos) << e.what();
+  }
+
+  const ScenarioSpec spec = PaperScenario(PaperExperiment::kClean, 4);
+  const System sys(spec);
+  policy::LearnedPolicyConfig c;
+  c.architecture = policy::Architecture::kPerPlant;
+  c.hidden = {8, 8};
+  c.log_state = true;
+  c.head = policy::PolicyHead::kWaterFill;
+  policy::LearnedPolicy pol(sys.layout(), c);
+  pol.Initialize(3);
+  TrainOptions o = ShortTraining(2);
+  o.horizon = 5;
+  o.iterations = 3;
+  o.pretrain_iterations = 5;
+  Trainer(sys, pol, o).Run();
+  EXPECT_TRUE(pol.params().allFinite());
+  formats::PolicyFileInfo info;
+  info.scenario_name = spec.name;
+  info.scenario_hash = formats::ScenarioHash(spec);
+  info.seed = 3;
+  info.iterations = o.iterations;
+  const std::string text = formats::PolicyJson(pol, info);
+  EXPECT_NE(text.find("\"log_state\": true"), std::string::npos);
+  const std::string path = ::testing::TempDir() + "/log_state_policy.json";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  }
+  const auto loaded = formats::LoadPolicy(path, sys, /*allow_other_scenario=*/false);
+  EXPECT_TRUE(loaded->config().log_state);
+  Matrix X(4, 3), H(4, 3);
+  X << 1, -2, 3, 0.5, 4, -1, 2, 2, 0.1, -3, 1, 5;
+  H << 0.2, 1.5, 0.7, 2.0, 0.3, 1.1, 0.9, 0.4, 2.2, 1.3, 0.6, 0.8;
+  Matrix P(4, 3), Q(4, 3);
+  pol.Allocate(policy::Observation(X, H, 0), P);
+  loaded->Allocate(policy::Observation(X, H, 0), Q);
+  EXPECT_EQ(P, Q);
+  c.log_state = false;
+  policy::LearnedPolicy plain(sys.layout(), c);
+  plain.Initialize(3);
+  EXPECT_EQ(formats::PolicyJson(plain, info).find("log_state"), std::string::npos);
 }
 
 }  // namespace

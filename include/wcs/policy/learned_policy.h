@@ -91,6 +91,9 @@ inline constexpr long long kMaxPolicyParams = 10000000;
 /// The floor of the log-fading feature: observed fadings at or below it (a noisy observation
 /// can be <= 0) enter as ln(kLogFadingFloor).
 inline constexpr double kLogFadingFloor = 1e-6;
+/// The floor of the log-state feature (a scalar plant's state feature at or below it enters as
+/// ln(kLogStateFloor)).
+inline constexpr double kLogStateFloor = 1e-6;
 
 struct LearnedPolicyConfig {
   Architecture architecture = Architecture::kCentral;
@@ -123,6 +126,12 @@ struct LearnedPolicyConfig {
   /// ratio of two plants' channels, which decides where power buys most success (1 - e^{-h p} is
   /// about h p for a weak channel), is a difference of inputs. Then the fixed normalisation.
   bool log_fading = false;
+  /// Log state (`policy.log_state`): every scalar plant's state feature (|x_i| / s with the
+  /// scale-invariant features, x_i with the raw ones) enters the network as
+  /// ln(max(that, kLogStateFloor)), so that the log of the myopic gain, ln D_i = 2 ln |x_i| +
+  /// const, which the water-fill head takes as its logits, is linear in the input. The entries
+  /// of vector plants, whose signs matter, are left as they are. Then the fixed normalisation.
+  bool log_state = false;
   /// Arithmetic of the network's passes (parameters and optimiser stay double; see MlpPrecision).
   MlpPrecision precision = MlpPrecision::kFloat64;
 
