@@ -101,12 +101,19 @@ ScenarioSpec PaperScenario(PaperExperiment experiment, int m) {
 
 LearnerSpec PaperTunedLearner(PaperExperiment experiment) {
   // Both experiments: the per-plant network on 300 episodes per iteration (for paper-noisy the
-  // scenario's own train.episodes).
-  static_cast<void>(experiment);
+  // scenario's own train.episodes). paper-clean: its logits water-filled on the (exact) observed
+  // fading, logarithmic state features, a narrower exploration and scaled-cost returns
+  // (docs/reproducing-the-paper.md).
   LearnerSpec s = TunedLearner();
   s.train.episodes = 300;
   s.policy.architecture = policy::Architecture::kPerPlant;
   s.policy.hidden = {32, 32};
+  if (experiment == PaperExperiment::kClean) {
+    s.train.std_initial = 1.0;
+    s.train.returns = ReturnKind::kScaledCost;
+    s.policy.head = policy::PolicyHead::kWaterFill;
+    s.policy.log_state = true;
+  }
   return s;
 }
 

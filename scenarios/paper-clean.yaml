@@ -32,7 +32,11 @@ train: {episodes: 1000, horizon: 5}
 test: {episodes: 2000, horizon: 30}
 
 # Tuned learner for this experiment (wcs train / reproduce; `--preset paper` ignores it): the
-# per-plant shared network on 300 episodes per iteration; see docs/reproducing-the-paper.md.
+# per-plant shared network on 300 episodes per iteration, its logits water-filled on the observed
+# fading (the water-fill head) and its state features logarithmic, a narrower exploration and
+# scaled-cost returns; see docs/reproducing-the-paper.md.
 learner:
   episodes: 300
-  policy: {architecture: per-plant, hidden: [32, 32]}
+  exploration_std: [1.0, 0.1]
+  returns: scaled-cost
+  policy: {architecture: per-plant, hidden: [32, 32], head: water-fill, log_state: true}

@@ -4,31 +4,39 @@
 # baselines on the same test episodes (common random numbers), and prints Markdown tables with
 # paired 95% intervals (percentile bootstrap, docs/statistics.md) of the ratio of means against
 # the control-aware heuristic and against myopic-optimal.
-#   scripts/paper_results.sh OUTDIR [SEEDS] [TEST_EPISODES] [THREADS]
+#   scripts/paper_results.sh OUTDIR [SEEDS] [TEST_EPISODES] [THREADS] [CONFIGS]
 # SEEDS is a list such as "1 2 3 4 5" (default); TEST_EPISODES (default 100000) are the episodes
-# of the paired comparison, drawn from the scenario's test seed. Needs build/wcs and Debian's
-# python3. About 2-3 minutes per seed on a 2-core machine.
+# of the paired comparison, drawn from the scenario's test seed; CONFIGS a list of indices into
+# `configs` below (default: all). A run whose OUTDIR/I-seedS/train/policy.json exists is not
+# trained again. Needs build/wcs and Debian's python3. About 2-3 minutes per seed on a 2-core
+# machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:?usage: scripts/paper_results.sh OUTDIR [SEEDS] [TEST_EPISODES] [THREADS]}
+out=${1:?usage: scripts/paper_results.sh OUTDIR [SEEDS] [TEST_EPISODES] [THREADS] [CONFIGS]}
 seeds=${2:-1 2 3 4 5}
 episodes=${3:-100000}
 threads=${4:-2}
+only=${5:-}
 py=/usr/bin/python3
 [[ -x $py ]] || py=python3
 mkdir -p "$out"
 
+# paper-clean's learner section before the water-fill head (the softmax head, linear state
+# features, log-cost returns, exploration std 2.0 -> 0.1).
+softmax="--set learner.policy.head=gaussian-softmax --set learner.policy.log_state=false --set learner.returns=log-cost --set learner.exploration_std=[2.0,0.1]"
 # experiment | label | train flags
 configs=(
   "paper-noisy|per-plant 2 x 32 (default)|"
   "paper-noisy|central 2 x 64|--architecture central --hidden 64,64"
   "paper-noisy|per-plant 2 x 32, 750 iterations|--architecture per-plant --hidden 32,32 --iterations 750"
-  "paper-clean|per-plant 2 x 32 (default)|"
-  "paper-clean|central 2 x 64|--architecture central --hidden 64,64"
+  "paper-clean|per-plant 2 x 32, water-fill head (default)|"
+  "paper-clean|per-plant 2 x 32, softmax head (earlier default)|$softmax"
+  "paper-clean|central 2 x 64, softmax head|--architecture central --hidden 64,64 $softmax"
 )
 
 rows=()
 for i in "${!configs[@]}"; do
+  if [[ -n $only && " $only " != *" $i "* ]]; then continue; fi
   IFS='|' read -r experiment label flags <<<"${configs[$i]}"
   for seed in $seeds; do
     dir="$out/$i-seed$seed"

@@ -65,7 +65,8 @@ ScenarioSpec PaperScenario(PaperExperiment experiment, int m);
 
 /// The learner `wcs train` uses on the experiment's scenario file with the tuned preset:
 /// TunedLearner() with the file's `learner:` section applied: for both experiments 300 episodes
-/// per iteration and the per-plant network with hidden layers [32, 32].
+/// per iteration and the per-plant network with hidden layers [32, 32]; for paper-clean also the
+/// water-fill head, the log-state features, exploration std 1.0 -> 0.1 and scaled-cost returns.
 LearnerSpec PaperTunedLearner(PaperExperiment experiment);
 
 }  // namespace wcs::rl
