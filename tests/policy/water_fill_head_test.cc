@@ -16,18 +16,10 @@
 #include "wcs/common/check.h"
 #include "wcs/policy/learned_policy.h"
 #include "wcs/policy/myopic_optimal.h"
+#include "policy_fixtures.h"
 
 namespace wcs::policy {
 namespace {
-
-Matrix Normal(int rows, int cols, std::uint64_t seed, double scale) {
-  std::mt19937_64 gen(seed);
-  std::normal_distribution<double> normal;
-  Matrix M(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) M(i, j) = scale * normal(gen);
-  return M;
-}
 
 Matrix ExpFading(int rows, int cols, std::uint64_t seed) {
   std::mt19937_64 gen(seed);
@@ -63,7 +55,7 @@ void ExpectKkt(const Vector& a, const Vector& h, const Vector& p, double p_max) 
 TEST(WaterFillHead, PowersMeetTheOptimalityConditionsAndAgreeWithBisection) {
   for (int m : {1, 2, 5, 15, 40}) {
     const int N = 64;
-    const Matrix a = Normal(m, N, 10 + m, 2.0), h = ExpFading(m, N, 20 + m);
+    const Matrix a = TestNormals(m, N, 10 + m, 2.0), h = ExpFading(m, N, 20 + m);
     const double p_max = 0.4 * m;
     Matrix p(m, N);
     WaterFillPower(a, h, p_max, p);
@@ -81,7 +73,7 @@ TEST(WaterFillHead, PowersMeetTheOptimalityConditionsAndAgreeWithBisection) {
 
 TEST(WaterFillHead, ACommonShiftOfTheLogitsChangesNothing) {
   const int m = 10, N = 32;
-  const Matrix a = Normal(m, N, 3, 1.5), h = ExpFading(m, N, 4);
+  const Matrix a = TestNormals(m, N, 3, 1.5), h = ExpFading(m, N, 4);
   Matrix p(m, N), q(m, N);
   WaterFillPower(a, h, 4.0, p);
   WaterFillPower((a.array() + 300.0).matrix(), h, 4.0, q);
@@ -127,18 +119,7 @@ TEST(WaterFillHead, NonFiniteLogitsAreRefusedNamingTheColumn) {
 }
 
 SystemLayout Layout(int m, int channels = 0) {
-  SystemLayout l;
-  for (int i = 0; i < m; ++i) {
-    PlantSlot s;
-    s.name = "p" + std::to_string(i);
-    s.offset = i;
-    s.dim = 1;
-    s.x_op = Vector::Zero(1);
-    s.Q = Matrix::Identity(1, 1);
-    l.plants.push_back(s);
-  }
-  l.state_dim = m;
-  l.p_max = 2.5;
+  SystemLayout l = PlantLayout(m, 1, 2.5);
   l.channels = channels;
   return l;
 }
@@ -165,10 +146,10 @@ TEST_P(WaterFillPolicy, MeanAndSampledActionsWaterFillTheLogits) {
   EXPECT_TRUE(wf.water_fill());
   EXPECT_FALSE(soft.water_fill());
   wf.Initialize(11);
-  const Vector theta = wf.params() + 0.4 * Normal(static_cast<int>(wf.num_params()), 1, 12, 1.0);
+  const Vector theta = wf.params() + 0.4 * TestNormals(static_cast<int>(wf.num_params()), 1, 12, 1.0);
   wf.set_params(theta);
   soft.set_params(theta);
-  const Matrix x = Normal(m, N, 13, 2.0), h = ExpFading(m, N, 14);
+  const Matrix x = TestNormals(m, N, 13, 2.0), h = ExpFading(m, N, 14);
   LearnedPolicyWorkspace ws;
   const Matrix mu = wf.Logits(x, h, &ws);
   Matrix expected(m, N), p(m, N);

@@ -24,23 +24,6 @@ policy::LearnedPolicyConfig DirichletNet(policy::Architecture a = policy::Archit
   return c;
 }
 
-void ExpectSameRun(const System& sys, const policy::LearnedPolicyConfig& cfg, TrainOptions oa, TrainOptions ob) {
-  policy::LearnedPolicy a(sys.layout(), cfg), b(sys.layout(), cfg);
-  a.Initialize(1);
-  b.Initialize(1);
-  const auto ha = Trainer(sys, a, oa).Run();
-  const auto hb = Trainer(sys, b, ob).Run();
-  ASSERT_EQ(a.params().size(), b.params().size());
-  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
-  ASSERT_EQ(ha.size(), hb.size());
-  for (std::size_t i = 0; i < ha.size(); ++i) {
-    EXPECT_EQ(ha[i].mean_cost, hb[i].mean_cost);
-    EXPECT_EQ(ha[i].grad_norm, hb[i].grad_norm);
-    EXPECT_GT(ha[i].grad_norm, 0.0);
-    EXPECT_EQ(ha[i].skipped, 0);
-  }
-}
-
 TEST(DirichletTrainer, GivesBitwiseIdenticalParametersForOneAndTwoThreads) {
   const System sys(FourPlantScenario());
   TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);

@@ -19,6 +19,7 @@
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
 #include "wcs/studies/training.h"
+#include "policy_file_round_trip.h"
 #include "small_training.h"
 
 namespace wcs::rl {
@@ -81,29 +82,10 @@ TEST(LogFading, LearnerSectionPolicyFileAndTrainingKeepIt) {
   Trainer(sys, pol, o).Run();
   EXPECT_TRUE(pol.params().allFinite());
   EXPECT_GT((pol.params() - before).cwiseAbs().maxCoeff(), 0.0);
-  formats::PolicyFileInfo info;
-  info.scenario_name = spec.name;
-  info.scenario_hash = formats::ScenarioHash(spec);
-  info.seed = 3;
-  info.iterations = o.iterations;
-  const std::string text = formats::PolicyJson(pol, info);
-  EXPECT_NE(text.find("\"log_fading\": true"), std::string::npos);
-  const std::string path = ::testing::TempDir() + "/log_fading_policy.json";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    std::fputs(text.c_str(), f);
-    std::fclose(f);
-  }
-  const auto loaded = formats::LoadPolicy(path, sys, /*allow_other_scenario=*/false);
+  const formats::PolicyFileInfo info = TestPolicyInfo(spec, o.iterations);
+  const auto loaded = ExpectPolicyFileRoundTrip(pol, sys, info, "log_fading_policy.json", "\"log_fading\": true");
+  ASSERT_NE(loaded, nullptr);
   EXPECT_TRUE(loaded->config().log_fading);
-  Matrix X(4, 3), H(4, 3);
-  X << 1, -2, 3, 0.5, 4, -1, 2, 2, 0.1, -3, 1, 5;
-  H << 0.2, 1.5, 0.7, 2.0, 0.3, 1.1, 0.9, 0.4, 2.2, 1.3, 0.6, 0.8;
-  Matrix P(4, 3), Q(4, 3);
-  pol.Allocate(policy::Observation(X, H, 0), P);
-  loaded->Allocate(policy::Observation(X, H, 0), Q);
-  EXPECT_EQ(P, Q);
   // Without the key (a file of an earlier version) the fading enters as it is.
   policy::LearnedPolicyConfig raw = c;
   raw.log_fading = false;
@@ -144,29 +126,10 @@ TEST(LogState, LearnerSectionPolicyFileAndTrainingKeepIt) {
   o.pretrain_iterations = 5;
   Trainer(sys, pol, o).Run();
   EXPECT_TRUE(pol.params().allFinite());
-  formats::PolicyFileInfo info;
-  info.scenario_name = spec.name;
-  info.scenario_hash = formats::ScenarioHash(spec);
-  info.seed = 3;
-  info.iterations = o.iterations;
-  const std::string text = formats::PolicyJson(pol, info);
-  EXPECT_NE(text.find("\"log_state\": true"), std::string::npos);
-  const std::string path = ::testing::TempDir() + "/log_state_policy.json";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    std::fputs(text.c_str(), f);
-    std::fclose(f);
-  }
-  const auto loaded = formats::LoadPolicy(path, sys, /*allow_other_scenario=*/false);
+  const formats::PolicyFileInfo info = TestPolicyInfo(spec, o.iterations);
+  const auto loaded = ExpectPolicyFileRoundTrip(pol, sys, info, "log_state_policy.json", "\"log_state\": true");
+  ASSERT_NE(loaded, nullptr);
   EXPECT_TRUE(loaded->config().log_state);
-  Matrix X(4, 3), H(4, 3);
-  X << 1, -2, 3, 0.5, 4, -1, 2, 2, 0.1, -3, 1, 5;
-  H << 0.2, 1.5, 0.7, 2.0, 0.3, 1.1, 0.9, 0.4, 2.2, 1.3, 0.6, 0.8;
-  Matrix P(4, 3), Q(4, 3);
-  pol.Allocate(policy::Observation(X, H, 0), P);
-  loaded->Allocate(policy::Observation(X, H, 0), Q);
-  EXPECT_EQ(P, Q);
   c.log_state = false;
   policy::LearnedPolicy plain(sys.layout(), c);
   plain.Initialize(3);

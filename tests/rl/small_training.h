@@ -5,7 +5,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "wcs/policy/learned_policy.h"
 #include "wcs/rl/presets.h"
@@ -73,6 +76,26 @@ inline PairedGain TrainAndMeasureGain(const System& sys, policy::LearnedPolicy& 
   std::printf("[ measure  ] %s: mean test cost before %.1f, after %.1f (paired SE %.1f)\n", label.c_str(), g.before,
               g.after, g.se);
   return g;
+}
+
+/// Trains two copies of a `cfg` policy (initialised from seed 1) with `oa` and `ob` (e.g. one and
+/// two threads) and expects the same parameters to the bit and the same training history, with a
+/// non-zero gradient and no skipped update at every iteration.
+inline void ExpectSameRun(const System& sys, const policy::LearnedPolicyConfig& cfg, TrainOptions oa, TrainOptions ob) {
+  policy::LearnedPolicy a(sys.layout(), cfg), b(sys.layout(), cfg);
+  a.Initialize(1);
+  b.Initialize(1);
+  const auto ha = Trainer(sys, a, oa).Run();
+  const auto hb = Trainer(sys, b, ob).Run();
+  ASSERT_EQ(a.params().size(), b.params().size());
+  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
+  ASSERT_EQ(ha.size(), hb.size());
+  for (std::size_t i = 0; i < ha.size(); ++i) {
+    EXPECT_EQ(ha[i].mean_cost, hb[i].mean_cost);
+    EXPECT_EQ(ha[i].grad_norm, hb[i].grad_norm);
+    EXPECT_GT(ha[i].grad_norm, 0.0);
+    EXPECT_EQ(ha[i].skipped, 0);
+  }
 }
 
 }  // namespace wcs::rl

@@ -17,6 +17,7 @@
 #include "wcs/policy/learned_policy.h"
 #include "wcs/rl/presets.h"
 #include "wcs/rl/reinforce.h"
+#include "policy_file_round_trip.h"
 #include "small_training.h"
 
 namespace wcs::rl {
@@ -28,22 +29,6 @@ policy::LearnedPolicyConfig WaterFillNet(policy::Architecture a = policy::Archit
   c.hidden = {32, 32};
   c.head = policy::PolicyHead::kWaterFill;
   return c;
-}
-
-void ExpectSameRun(const System& sys, const policy::LearnedPolicyConfig& cfg, TrainOptions oa, TrainOptions ob) {
-  policy::LearnedPolicy a(sys.layout(), cfg), b(sys.layout(), cfg);
-  a.Initialize(1);
-  b.Initialize(1);
-  const auto ha = Trainer(sys, a, oa).Run();
-  const auto hb = Trainer(sys, b, ob).Run();
-  ASSERT_EQ(a.params().size(), b.params().size());
-  EXPECT_EQ(0, std::memcmp(a.params().data(), b.params().data(), sizeof(double) * a.params().size()));
-  ASSERT_EQ(ha.size(), hb.size());
-  for (std::size_t i = 0; i < ha.size(); ++i) {
-    EXPECT_EQ(ha[i].mean_cost, hb[i].mean_cost);
-    EXPECT_EQ(ha[i].grad_norm, hb[i].grad_norm);
-    EXPECT_GT(ha[i].grad_norm, 0.0);
-  }
 }
 
 TEST(WaterFillTrainer, GivesBitwiseIdenticalParametersForOneAndTwoThreads) {
@@ -111,33 +96,18 @@ TEST(WaterFillTrainer, LearnerSectionAndPolicyFileKeepTheHead) {
   o.horizon = 5;
   o.iterations = 3;
   Trainer(sys, pol, o).Run();
-  formats::PolicyFileInfo info;
-  info.scenario_name = spec.name;
-  info.scenario_hash = formats::ScenarioHash(spec);
-  info.seed = 3;
-  info.iterations = o.iterations;
+  formats::PolicyFileInfo info = TestPolicyInfo(spec, o.iterations);
   info.exploration_std = 0.2;
-  const std::string text = formats::PolicyJson(pol, info);
-  EXPECT_NE(text.find("\"head\": \"water-fill\""), std::string::npos);
-  EXPECT_NE(text.find("\"exploration_std\": 0.2"), std::string::npos);
-  const std::string path = ::testing::TempDir() + "/water_fill_policy.json";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    std::fputs(text.c_str(), f);
-    std::fclose(f);
-  }
   formats::PolicyFileInfo loaded_info;
-  const auto loaded = formats::LoadPolicy(path, sys, /*allow_other_scenario=*/false, &loaded_info);
+  const auto loaded =
+      ExpectPolicyFileRoundTrip(pol, sys, info, "water_fill_policy.json", "\"head\": \"water-fill\"", &loaded_info);
+  ASSERT_NE(loaded, nullptr);
   EXPECT_TRUE(loaded->water_fill());
+  EXPECT_NE(formats::PolicyJson(pol, info).find("\"exploration_std\": 0.2"), std::string::npos);
   EXPECT_EQ(loaded_info.exploration_std, 0.2);
-  Matrix X(4, 3), H(4, 3);
-  X << 1, -2, 3, 0.5, 4, -1, 2, 2, 0.1, -3, 1, 5;
-  H << 0.2, 1.5, 0.7, 2.0, 0.3, 1.1, 0.9, 0.4, 2.2, 1.3, 0.6, 0.8;
-  Matrix P(4, 3), Q(4, 3);
+  Matrix X = Matrix::Constant(4, 2, 1.5), H = Matrix::Constant(4, 2, 0.7), P(4, 2);
+  X(2, 1) = -3.0;
   pol.Allocate(policy::Observation(X, H, 0), P);
-  loaded->Allocate(policy::Observation(X, H, 0), Q);
-  EXPECT_EQ(P, Q);
   EXPECT_NEAR(P.colwise().sum().maxCoeff(), spec.p_max, 1e-12);
 }
 
