@@ -196,7 +196,7 @@ struct CvodeBatchIntegrator::Impl {
   };
   std::vector<Pendulum> pendulums;
   bool only_pendulums = false;  // every plant a pendulum, at x offset 2k and input offset k
-  std::vector<double> pend_g_over_l, pend_damping_over_ml2, pend_inv_ml2;  // per pendulum
+  std::vector<double> pend_g_over_l, pend_damping_over_ml2, pend_inv_ml2;  // per pendulum and column
   std::vector<int> generic;          // indices of the other plants
   std::vector<double> angle, sine;   // per pendulum and column
   Matrix dfdx, dfdu;
@@ -229,38 +229,49 @@ struct CvodeBatchIntegrator::Impl {
     double* angle = self->angle.data();
     double* sine = self->sine.data();
     if (np > 0) {
-      for (int c = 0; c < C; ++c) {
-        const double* xc = x + static_cast<std::size_t>(c) * nx;
-        double* ac = angle + static_cast<std::size_t>(c) * np;
-        if (self->only_pendulums)
-          for (int k = 0; k < np; ++k) ac[k] = xc[2 * k];
-        else
+      if (self->only_pendulums) {  // [angle, rate] pairs throughout: one flat loop
+        const std::size_t total = static_cast<std::size_t>(C) * np;
+        for (std::size_t j = 0; j < total; ++j) angle[j] = x[2 * j];
+      } else {
+        for (int c = 0; c < C; ++c) {
+          const double* xc = x + static_cast<std::size_t>(c) * nx;
+          double* ac = angle + static_cast<std::size_t>(c) * np;
           for (int k = 0; k < np; ++k) ac[k] = xc[pds[k].x_off];
+        }
       }
       SinArray(angle, sine, static_cast<int>(self->angle.size()));  // padded: see SinArray
     }
     if (self->only_pendulums) {
-      // Columns of pendulums only, [angle, rate] pairs: fixed offsets, no indirection.
+      // Columns of pendulums only, [angle, rate] pairs and one input each (nx = 2 np, nu = np):
+      // every run of active columns is one flat loop over its pendulums, with the parameters
+      // repeated per column (pend_*), which the compiler vectorises across columns; a loop per
+      // column of np = 10 pendulums left a scalar remainder and alias checks in every column.
+      // The same expression as before, entry by entry, so the same bits.
       const double* gl = self->pend_g_over_l.data();
       const double* dm = self->pend_damping_over_ml2.data();
       const double* im = self->pend_inv_ml2.data();
+      const double* u = self->u;
       std::uint64_t bad = 0;  // the check of AllFinite, on the values as they are computed
-      for (int c = 0; c < C; ++c) {
-        double* __restrict dxc = dx + static_cast<std::size_t>(c) * nx;
-        if (!self->active[c]) {
+      for (int c0 = 0; c0 < C;) {
+        if (!self->active[c0]) {
+          double* dxc = dx + static_cast<std::size_t>(c0) * nx;
           for (int j = 0; j < nx; ++j) dxc[j] = 0.0;
+          ++c0;
           continue;
         }
-        const double* __restrict xc = x + static_cast<std::size_t>(c) * nx;
-        const double* __restrict uc = self->u + static_cast<std::size_t>(c) * nu;
-        const double* __restrict sc = sine + static_cast<std::size_t>(c) * np;
-        for (int k = 0; k < np; ++k) {
-          const double omega = xc[2 * k + 1];
-          const double alpha = gl[k] * sc[k] - dm[k] * omega + im[k] * uc[k];
-          dxc[2 * k] = omega;
-          dxc[2 * k + 1] = alpha;
+        int c1 = c0 + 1;
+        while (c1 < C && self->active[c1]) ++c1;
+        const std::size_t j0 = static_cast<std::size_t>(c0) * np, j1 = static_cast<std::size_t>(c1) * np;
+        const double* __restrict xr = x;
+        double* __restrict dxr = dx;
+        for (std::size_t j = j0; j < j1; ++j) {
+          const double omega = xr[2 * j + 1];
+          const double alpha = gl[j] * sine[j] - dm[j] * omega + im[j] * u[j];
+          dxr[2 * j] = omega;
+          dxr[2 * j + 1] = alpha;
           bad |= NonFinite(omega) | NonFinite(alpha);
         }
+        c0 = c1;
       }
       return bad == 0 ? 0 : 1;
     }
@@ -297,9 +308,9 @@ struct CvodeBatchIntegrator::Impl {
     const Pendulum pd{x_off, u_off, pp.g / pp.length, pp.damping / ml2, 1.0 / ml2};
     const double samples[][3] = {{0.3, -0.7, 0.9}, {2.5, 1.3, -1.9}, {-1.2, 0.4, 0.0}, {-3.0, -2.2, 4.1}};
     for (const auto& xu : samples) {
-      double ref[2], sine = 0.0;
+      double ref[2];
       plant.Rhs(xu, xu + 2, ref);
-      SinArray(xu, &sine, 1);
+      const double sine = std::sin(xu[0]);  // what SinArray gives for a single entry
       const double fast[2] = {xu[1], pd.g_over_l * sine - pd.damping_over_ml2 * xu[1] + pd.inv_ml2 * xu[2]};
       for (int j = 0; j < 2; ++j)
         if (!(std::abs(fast[j] - ref[j]) <= 1e-12 * (1.0 + std::abs(ref[j])))) return false;
@@ -417,9 +428,14 @@ CvodeBatchIntegrator::CvodeBatchIntegrator(std::vector<const Plant*> plants, int
   for (std::size_t k = 0; k < s.pendulums.size(); ++k) {
     const Impl::Pendulum& pd = s.pendulums[k];
     s.only_pendulums = s.only_pendulums && pd.x_off == static_cast<int>(2 * k) && pd.u_off == static_cast<int>(k);
-    s.pend_g_over_l.push_back(pd.g_over_l);
-    s.pend_damping_over_ml2.push_back(pd.damping_over_ml2);
-    s.pend_inv_ml2.push_back(pd.inv_ml2);
+  }
+  if (s.only_pendulums) {  // the parameters once per pendulum and column (the Rhs's flat loop)
+    for (int c = 0; c < copies; ++c)
+      for (const Impl::Pendulum& pd : s.pendulums) {
+        s.pend_g_over_l.push_back(pd.g_over_l);
+        s.pend_damping_over_ml2.push_back(pd.damping_over_ml2);
+        s.pend_inv_ml2.push_back(pd.inv_ml2);
+      }
   }
   const std::size_t angles = static_cast<std::size_t>(copies) * s.pendulums.size();
   s.angle.assign((angles + kSinPadding - 1) / kSinPadding * kSinPadding, 0.0);
