@@ -13,10 +13,11 @@ Keys::Keys(int capacity) {
   for (auto* k : {&fading, &observe_state, &observe_fading, &packet, &innovation, &shadowing}) k->resize(capacity);
 }
 
-void Keys::Reset(std::uint64_t seed, std::uint64_t first_episode, int n) {
+void Keys::Reset(std::uint64_t seed, std::uint64_t first_episode, int n, int repeat) {
   WCS_CHECK(n > 0 && n <= capacity(), "channel keys: " << n << " episodes do not fit capacity " << capacity());
+  WCS_CHECK(repeat >= 1, "channel keys: repeat must be >= 1, got " << repeat);
   for (int e = 0; e < n; ++e) {
-    const std::uint64_t ep = first_episode + e;
+    const std::uint64_t ep = first_episode + static_cast<std::uint64_t>(e / repeat);
     fading[e] = random::EpisodeKey(seed, Purpose::kFading, ep);
     observe_state[e] = random::EpisodeKey(seed, Purpose::kObserveState, ep);
     observe_fading[e] = random::EpisodeKey(seed, Purpose::kObserveFading, ep);

@@ -26,12 +26,13 @@ namespace {
 class LearnerReader {
  public:
   LearnerReader(const YamlReader& reader, const rl::ScenarioSpec& spec)
-      : R_(reader), p_max_(spec.p_max), m_(static_cast<int>(spec.plants.size())), channels_(spec.channels) {}
+      : R_(reader), p_max_(spec.p_max), m_(static_cast<int>(spec.plants.size())), channels_(spec.channels),
+        train_episodes_(spec.train_episodes) {}
 
   void Parse(const Src& root, LearnerSpec* s) const {
     static const std::vector<std::string> keys = {
         "iterations", "episodes", "horizon", "exploration_std", "learning_rate", "initial_scale", "returns",
-        "state_scale_baseline", "normalise_advantages", "discount_weighting", "grad_clip", "pretrain_iterations",
+        "state_scale_baseline", "normalise_advantages", "baseline", "discount_weighting", "grad_clip", "pretrain_iterations",
         "pretrain_learning_rate", "policy", "algorithm", "gae_lambda", "critic_hidden", "critic_learning_rate",
         "critic_epochs", "critic_minibatches", "ppo_epochs", "ppo_minibatches", "ppo_clip", "constraint"};
     if (!root.node.IsMap()) R_.Fail(root, "expected a map of learner options, got " + Describe(root.node));
@@ -65,6 +66,8 @@ class LearnerReader {
                                                 : rl::ReturnKind::kLogCost;
       } else if (key == "state_scale_baseline") s->train.state_scale_baseline = R_.Bool(v);
       else if (key == "normalise_advantages") s->train.normalise_advantages = R_.Bool(v);
+      else if (key == "baseline")
+        s->train.baseline = R_.OneOf(v, {"batch", "paired"}) == "paired" ? rl::Baseline::kPaired : rl::Baseline::kBatch;
       else if (key == "discount_weighting") s->train.discount_weighting = R_.Bool(v);
       else if (key == "grad_clip") s->train.grad_clip = R_.Number(v);
       else if (key == "pretrain_iterations") s->train.pretrain_iterations = Int(v, 10000000);
@@ -106,6 +109,19 @@ class LearnerReader {
     if (s->policy.head == policy::PolicyHead::kWaterFill && channels_ > 0 && channels_ < m_)
       R_.Fail(HeadSource(m), "expected gaussian-softmax with channel.channels = " + std::to_string(channels_) + " < m = " +
                                  std::to_string(m_) + " (the scheduling head's power split is Gaussian-softmax), got water-fill");
+    // Paired rollouts need an even batch: learner.episodes, or the scenario's train.episodes.
+    if (s->train.baseline == rl::Baseline::kPaired && s->train.episodes % 2 != 0) {
+      const Entry* ep = m.Find("episodes");
+      R_.Fail(ep ? R_.ValueOf(m, *ep) : root,
+              "expected an even number with learner.baseline = paired (the episodes run in pairs), got " +
+                  std::to_string(s->train.episodes));
+    }
+    if (s->train.baseline == rl::Baseline::kPaired && s->train.episodes == 0 && train_episodes_ % 2 != 0) {
+      const Entry* b = m.Find("baseline");
+      R_.Fail(b ? R_.ValueOf(m, *b) : root,
+              "expected an even number of episodes per iteration with learner.baseline = paired (the episodes run in "
+              "pairs), got the scenario's train.episodes = " + std::to_string(train_episodes_) + "; set learner.episodes");
+    }
     try {
       s->train.Validate();
       s->policy.Validate();
@@ -133,7 +149,7 @@ class LearnerReader {
         {"policy.plant_growth", "policy.plant_growth"}, {"policy.time_input", "policy.time_input"},
         {"policy.log_fading", "policy.log_fading"}, {"policy.log_state", "policy.log_state"},
         {"policy.architecture", "policy.architecture"},
-        {"learner.returns", "returns"}, {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
+        {"learner.returns", "returns"}, {"learner.baseline", "baseline"}, {"learner.constraint.average_power", "constraint"}, {"learner.constraint.dual_step", "constraint"}};
     for (const auto& [said, key] : kOptions) {
       if (message.find(said) == std::string::npos) continue;
       const std::string k = key;
@@ -251,7 +267,7 @@ class LearnerReader {
 
   const YamlReader& R_;
   double p_max_;
-  int m_ = 0, channels_ = 0;
+  int m_ = 0, channels_ = 0, train_episodes_ = 0;
 };
 
 }  // namespace
@@ -284,6 +300,7 @@ std::string LearnerYaml(const LearnerSpec& s) {
      << "  returns: " << rl::ToString(t.returns) << "\n"
      << "  state_scale_baseline: " << (t.state_scale_baseline ? "true" : "false") << "\n"
      << "  normalise_advantages: " << (t.normalise_advantages ? "true" : "false") << "\n"
+     << (t.baseline == rl::Baseline::kPaired ? "  baseline: paired\n" : "")
      << "  discount_weighting: " << (t.discount_weighting ? "true" : "false") << "\n"
      << "  grad_clip: " << FormatDouble(t.grad_clip) << "\n"
      << "  pretrain_iterations: " << t.pretrain_iterations << "\n"

@@ -196,7 +196,7 @@ plants::IntegratorStats Environment::integrator_stats() const {
 }
 
 void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
-                        const Vector* initial_scale) {
+                        const Vector* initial_scale, int repeat) {
   WCS_CHECK(n > 0 && n <= capacity_, "batch of " << n << " episodes does not fit capacity " << capacity_);
   WCS_CHECK(initial_scale == nullptr || initial_scale->size() == n,
             "initial_scale: expected " << n << " entries, got " << initial_scale->size());
@@ -205,14 +205,16 @@ void Environment::Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
   observed_ = -1;
   seed_ = seed;
   first_ = first_episode;
+  WCS_CHECK(repeat >= 1, "Environment::Reset: repeat must be >= 1, got " << repeat);
+  repeat_ = repeat;
   if (batch_) batch_->ForgetHistory();
   const int nx = sys_.state_dim();
   Vector z(nx);
-  keys_.Reset(seed, first_, n);
+  keys_.Reset(seed, first_, n, repeat);
   sys_.channel().StartEpisodes(keys_, n);
-  for (int e = 0; e < n; ++e) key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, first_ + e);
+  for (int e = 0; e < n; ++e) key_noise_[e] = random::EpisodeKey(seed, Purpose::kProcessNoise, Episode(e));
   for (int e = 0; e < n; ++e) {
-    RandomStream(seed, Purpose::kInitialState, first_ + e, 0).Normals(z.data(), nx);
+    RandomStream(seed, Purpose::kInitialState, Episode(e), 0).Normals(z.data(), nx);
     const double s = initial_scale ? (*initial_scale)[e] : 1.0;
     for (const PlantModel& pm : sys_.plants()) {
       x_.col(e).segment(pm.offset, pm.n) = pm.x_op + s * (pm.S0_factor * z.segment(pm.offset, pm.n));
@@ -288,7 +290,7 @@ void Environment::CheckLeader(bool stepped) const {
   // The leader's draws of step t_ are in its buffers from its Observe of step t_ until its next
   // Observe; its Step of t_ (which draws the packets and noise) must come before ours.
   WCS_CHECK(&leader_->sys_ == &sys_ && leader_->capacity_ == capacity_ && leader_->n_ == n_ &&
-                leader_->first_ == first_ && leader_->seed_ == seed_ && leader_->observed_ == t_ &&
+                leader_->first_ == first_ && leader_->repeat_ == repeat_ && leader_->seed_ == seed_ && leader_->observed_ == t_ &&
                 (!stepped || leader_->t_ == t_ + 1),
             "FollowDraws: the leader is not at the same episodes and step");
 }
@@ -388,7 +390,7 @@ void Environment::Step(const Eigen::Ref<const Matrix>& p) {
           integrators_[i].Integrate(t0, spec.sample_period, u_applied_.col(e).data() + pm.input_offset, xe);
         } catch (const NumericalError& err) {
           std::ostringstream os;
-          os << err.what() << " (episode " << first_ + e << ", step " << t_ << ")";
+          os << err.what() << " (episode " << Episode(e) << ", step " << t_ << ")";
           throw NumericalError(os.str());
         }
       }

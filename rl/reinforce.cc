@@ -24,6 +24,7 @@ namespace {
 
 // Work items have fixed sizes, so that sums never depend on the number of threads.
 constexpr int kChunk = 50;         // episodes per rollout work item
+static_assert(kChunk % 2 == 0, "paired rollouts (learner.baseline = paired) never straddle two work items");
 constexpr int kGradBlock = 500;    // samples (episode-steps) per gradient work item
 constexpr int kPretrainBlock = 256;  // samples per pre-training work item (a minibatch is 4 of them)
 
@@ -60,6 +61,8 @@ const char* ToString(ReturnKind r) {
   return "?";
 }
 
+const char* ToString(Baseline b) { return b == Baseline::kPaired ? "paired" : "batch"; }
+
 void TrainOptions::Validate() const {
   WCS_REQUIRE(iterations >= 0, "train.iterations must be >= 0, got " << iterations);
   WCS_REQUIRE(episodes >= 0, "train.episodes must be >= 0, got " << episodes);
@@ -80,6 +83,12 @@ void TrainOptions::Validate() const {
   WCS_REQUIRE(returns != ReturnKind::kScaledCost || ac.algorithm == Algorithm::kReinforce,
               "expected learner.returns = cost or log-cost with learner.algorithm = "
                   << ToString(ac.algorithm) << " (the critic's targets are sums of per-step signals), got scaled-cost");
+  WCS_REQUIRE(baseline == Baseline::kBatch || ac.algorithm == Algorithm::kReinforce,
+              "expected learner.baseline = batch with learner.algorithm = " << ToString(ac.algorithm)
+                                                                            << " (its baseline is the critic), got paired");
+  WCS_REQUIRE(baseline == Baseline::kBatch || episodes % 2 == 0,
+              "expected an even learner.episodes with learner.baseline = paired (the episodes run in pairs), got "
+                  << episodes);
   ac.Validate();
 }
 
@@ -96,6 +105,8 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
     : sys_(system), policy_(policy), o_((options.Validate(), options)), adam_(policy.num_params()) {
   N_ = o_.episodes > 0 ? o_.episodes : sys_.spec().train_episodes;
   T_ = o_.horizon > 0 ? o_.horizon : sys_.spec().train_horizon;
+  WCS_REQUIRE(o_.baseline == Baseline::kBatch || N_ % 2 == 0,
+              "expected an even learner.episodes with learner.baseline = paired (the episodes run in pairs), got " << N_);
   train_seed_ = TrainingSeed(o_.seed);
   WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim() &&
                 policy.fading_memory() == sys_.layout().fading_memory,
@@ -295,7 +306,7 @@ PretrainStats Trainer::Prepare() {
 // the gradient over the stored batch and the Adam step, sharing the workspaces of the batch (the
 // stored activations, per-chunk environments and policy workspaces); its phases are commented
 // in order below.
-IterationStats Trainer::Iterate(int it) {
+IterationStats Trainer::Iterate(int it, Eigen::VectorXd* gradient_only) {
   const auto start = std::chrono::steady_clock::now();
   const int m = sys_.m(), k = policy_.k(), N = N_, T = T_;
   const double gamma = sys_.spec().discount;
@@ -364,10 +375,22 @@ IterationStats Trainer::Iterate(int it) {
   const Eigen::Index per = deep_set ? 1 : k / policy_.network().output_dim();
   Matrix &Z = Z_, &R = R_, &L = L_;
   std::vector<unsigned char> diverged(N, 0);
+  // Paired rollouts: columns 2j and 2j + 1 are two copies of environment episode
+  // (first_global + first) / 2 + j (the same initial state and scale, fading, observation noise,
+  // packet draws and process noise); their policy streams stay those of their own columns.
+  const bool paired = o_.baseline == Baseline::kPaired;
   ForChunks(N, o_.threads, [&](int c, int first, int n) {
     Environment& env = envs_[c];
-    const Vector scales = InitialScales(train_seed_, first_global + first, n, o_.initial_scale_min, o_.initial_scale_max);
-    env.Reset(train_seed_, first_global + first, n, &scales);
+    if (paired) {
+      const std::uint64_t pair0 = (first_global + first) / 2;
+      const Vector pair_scales = InitialScales(train_seed_, pair0, n / 2, o_.initial_scale_min, o_.initial_scale_max);
+      Vector scales(n);
+      for (int e = 0; e < n; ++e) scales[e] = pair_scales[e / 2];
+      env.Reset(train_seed_, pair0, n, &scales, 2);
+    } else {
+      const Vector scales = InitialScales(train_seed_, first_global + first, n, o_.initial_scale_min, o_.initial_scale_max);
+      env.Reset(train_seed_, first_global + first, n, &scales);
+    }
     policy::LearnedPolicyWorkspace& ws = rollout_ws_[c];
     Matrix a(k, n), p(m, n), alpha(dir ? k : 0, n);
     policy::Mlp::ActivationSink sink;
@@ -510,17 +533,35 @@ IterationStats Trainer::Iterate(int it) {
     }
   }
   if (critic_ && alive > 1) CriticAdvantages(it, diverged, kChunk);
-  if (alive > 1) {
+  // Paired rollouts: each member's baseline is its partner's return at the same step, so the
+  // pair's advantages are +-(A_2j - A_2j+1) (their mean is exactly 0, and the per-step batch
+  // mean below subtracts nothing; unnormalised, each is an unbiased estimate on its own). A pair with a diverged member is left out whole: the other's
+  // baseline is gone.
+  std::vector<unsigned char> skip = diverged;
+  if (paired) {
+    for (int e = 0; e < N; e += 2) {
+      const bool out = diverged[e] || diverged[e + 1];
+      skip[e] = skip[e + 1] = out ? 1 : 0;
+      for (int t = 0; t < T; ++t) {
+        const double d = out ? 0.0 : A(e, t) - A(e + 1, t);
+        A(e, t) = d;
+        A(e + 1, t) = -d;
+      }
+    }
+  }
+  int used = 0;  // episodes with a weight (alive without pairs)
+  for (int e = 0; e < N; ++e) used += skip[e] ? 0 : 1;
+  if (used > 1) {
     for (int t = 0; t < T; ++t) {
       double mean = 0.0;
-      for (int e = 0; e < N; ++e) if (!diverged[e]) mean += A(e, t);
-      mean /= alive;
+      for (int e = 0; e < N; ++e) if (!skip[e]) mean += A(e, t);
+      mean /= used;
       double var = 0.0;
-      for (int e = 0; e < N; ++e) if (!diverged[e]) var += (A(e, t) - mean) * (A(e, t) - mean);
-      const double sd = std::sqrt(var / (alive - 1));
+      for (int e = 0; e < N; ++e) if (!skip[e]) var += (A(e, t) - mean) * (A(e, t) - mean);
+      const double sd = std::sqrt(var / (used - 1));
       const double w = o_.discount_weighting ? std::pow(gamma, t) : 1.0;
       for (int e = 0; e < N; ++e) {
-        if (diverged[e]) continue;
+        if (skip[e]) continue;
         double adv = A(e, t) - mean;
         if (o_.normalise_advantages) adv /= (sd + 1e-8);
         A(e, t) = w * adv;
@@ -533,13 +574,14 @@ IterationStats Trainer::Iterate(int it) {
   // Gradient of the surrogate  (1 / (N T)) sum A log pi(a | s), through the Gaussian head's
   // log-probability gradient and the network, in fixed blocks of stored samples summed in block
   // order. The per-sample weight of column first * T + t * n + e (chunk-major) is A(first+e, t).
-  const double norm = 1.0 / (static_cast<double>(std::max(alive, 1)) * T);
+  const double norm = 1.0 / (static_cast<double>(std::max(used, 1)) * T);
   for (int c = 0; c < chunks; ++c) {
     const int first = c * kChunk, n = std::min(kChunk, N - first);
     for (int t = 0; t < T; ++t)
       for (int e = 0; e < n; ++e) W_[Eigen::Index{first} * T + Eigen::Index{t} * n + e] = norm * A(first + e, t);
   }
   if (o_.ac.algorithm == Algorithm::kPpo) {
+    WCS_CHECK(gradient_only == nullptr, "Trainer::Iterate: PPO takes several steps per iteration, not one gradient");
     PpoUpdate(it, diverged, kChunk, sigma, st);
     if (constrained) dual_ = DualUpdate(dual_, o_.dual_step, st.mean_power, o_.average_power);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -595,6 +637,11 @@ IterationStats Trainer::Iterate(int it) {
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(policy_.num_params());
   for (const auto& g : parts) grad += g;
   st.grad_norm = grad.norm();
+  if (gradient_only) {  // the estimate alone: no step, no dual update
+    *gradient_only = std::move(grad);
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return st;
+  }
   if (std::isfinite(st.grad_norm) && st.grad_norm > 0) {
     if (o_.grad_clip > 0 && st.grad_norm > o_.grad_clip) grad *= o_.grad_clip / st.grad_norm;
     Eigen::VectorXd theta = policy_.params();

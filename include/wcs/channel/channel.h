@@ -71,8 +71,10 @@ class Keys {
   Keys() = default;
   explicit Keys(int capacity);
 
-  /// Sets the keys of n <= capacity() episodes starting at global index first_episode.
-  void Reset(std::uint64_t seed, std::uint64_t first_episode, int n);
+  /// Sets the keys of n <= capacity() episodes starting at global index first_episode. With
+  /// repeat = r > 1, r consecutive columns share one episode's keys (column e is global episode
+  /// first_episode + e / r): the paired rollouts of learner.baseline = paired.
+  void Reset(std::uint64_t seed, std::uint64_t first_episode, int n, int repeat = 1);
 
   int capacity() const { return static_cast<int>(fading.size()); }
 

@@ -93,8 +93,12 @@ class Environment {
 
   /// Starts `n` episodes (n <= capacity) at global index `first_episode`, drawing x_0 ~ N(x*, S0).
   /// If `initial_scale` is given (n entries), episode e starts at x* + s_e (x_0 - x*).
+  /// With repeat = r > 1, r consecutive columns are copies of one episode's randomness (column e
+  /// is global episode first_episode + e / r: the same x_0, fading, observation noise, packet
+  /// draws and process noise), common random numbers for the paired rollouts of the trainer
+  /// (learner.baseline = paired); their trajectories part only where their allocations do.
   void Reset(std::uint64_t seed, std::uint64_t first_episode, int n,
-             const Vector* initial_scale = nullptr);
+             const Vector* initial_scale = nullptr, int repeat = 1);
   /// Draws this step's fading and observation noise.
   void Observe();
   /// Applies the allocation p (m x n, columns = episodes) and advances one sample period.
@@ -164,6 +168,8 @@ class Environment {
   int t_ = 0;
   std::uint64_t seed_ = 0;
   std::uint64_t first_ = 0;
+  int repeat_ = 1;  // columns per episode (Reset)
+  std::uint64_t Episode(int column) const { return first_ + static_cast<std::uint64_t>(column / repeat_); }
   Matrix x_, x_obs_, h_, h_obs_, success_, u_cmd_, u_applied_, u_last_, dx_, next_;
   Matrix packet_draw_;   // this step's Exp(1) packet draws, m x n
   Matrix obs_noise_x_;   // this step's standard normal observation noise of the states, nx x n

@@ -28,6 +28,19 @@ enum class ReturnKind {
 
 const char* ToString(ReturnKind r);
 
+/// The baseline subtracted from each step's return (REINFORCE).
+enum class Baseline {
+  kBatch,  ///< the per-step mean over the batch
+  /// Episodes run in pairs on common random numbers: both members of a pair share the initial
+  /// state, the initial scale, the fading, the observation noise, the packet draws and the
+  /// process noise, and only their exploration noise differs; each member's baseline at step t
+  /// is its partner's return at t. Unbiased: the partner's return does not depend on this
+  /// member's exploration noise at t (docs/training.md, "Paired rollouts").
+  kPaired,
+};
+
+const char* ToString(Baseline b);
+
 /// Every option of the learner. The presets `wcs train` starts from are rl::TunedLearner() and
 /// rl::PaperLearner() (wcs/rl/presets.h); these defaults are neither. None of the options carries
 /// plant, gain or channel knowledge.
@@ -48,6 +61,7 @@ struct TrainOptions {
   /// the return before the per-step batch mean (log returns only).
   bool state_scale_baseline = true;
   bool normalise_advantages = true;  ///< per step over the batch
+  Baseline baseline = Baseline::kBatch;  ///< kPaired needs REINFORCE and an even batch
   bool discount_weighting = false;   ///< weight step t by gamma^t (Algorithm 1 literally)
 
   // Optimiser: Adam with cosine decay from learning_rate to final_learning_rate.
@@ -111,8 +125,11 @@ class Trainer {
 
   /// Normalisation and pre-training; called by Run, public for tests.
   PretrainStats Prepare();
-  /// One REINFORCE iteration (0-based index k).
-  IterationStats Iterate(int k);
+  /// One REINFORCE iteration (0-based index k). With `gradient_only`, the iteration's gradient
+  /// estimate of the surrogate (before clipping) is written there and nothing is updated: the
+  /// parameters, the optimiser and the dual variable stay as they are (for tests of the
+  /// estimator).
+  IterationStats Iterate(int k, Eigen::VectorXd* gradient_only = nullptr);
   /// Prepare, then every iteration.
   std::vector<IterationStats> Run(const std::function<void(const IterationStats&)>& progress = {});
 
