@@ -26,8 +26,7 @@ namespace {
 class LearnerReader {
  public:
   LearnerReader(const YamlReader& reader, const rl::ScenarioSpec& spec)
-      : R_(reader), p_max_(spec.p_max), m_(static_cast<int>(spec.plants.size())), channels_(spec.channels),
-        train_episodes_(spec.train_episodes) {}
+      : R_(reader), p_max_(spec.p_max), m_(static_cast<int>(spec.plants.size())), channels_(spec.channels) {}
 
   void Parse(const Src& root, LearnerSpec* s) const {
     static const std::vector<std::string> keys = {
@@ -109,19 +108,6 @@ class LearnerReader {
     if (s->policy.head == policy::PolicyHead::kWaterFill && channels_ > 0 && channels_ < m_)
       R_.Fail(HeadSource(m), "expected gaussian-softmax with channel.channels = " + std::to_string(channels_) + " < m = " +
                                  std::to_string(m_) + " (the scheduling head's power split is Gaussian-softmax), got water-fill");
-    // Paired rollouts need an even batch: learner.episodes, or the scenario's train.episodes.
-    if (s->train.baseline == rl::Baseline::kPaired && s->train.episodes % 2 != 0) {
-      const Entry* ep = m.Find("episodes");
-      R_.Fail(ep ? R_.ValueOf(m, *ep) : root,
-              "expected an even number with learner.baseline = paired (the episodes run in pairs), got " +
-                  std::to_string(s->train.episodes));
-    }
-    if (s->train.baseline == rl::Baseline::kPaired && s->train.episodes == 0 && train_episodes_ % 2 != 0) {
-      const Entry* b = m.Find("baseline");
-      R_.Fail(b ? R_.ValueOf(m, *b) : root,
-              "expected an even number of episodes per iteration with learner.baseline = paired (the episodes run in "
-              "pairs), got the scenario's train.episodes = " + std::to_string(train_episodes_) + "; set learner.episodes");
-    }
     try {
       s->train.Validate();
       s->policy.Validate();
@@ -267,7 +253,7 @@ class LearnerReader {
 
   const YamlReader& R_;
   double p_max_;
-  int m_ = 0, channels_ = 0, train_episodes_ = 0;
+  int m_ = 0, channels_ = 0;
 };
 
 }  // namespace

@@ -101,13 +101,16 @@ ScenarioSpec PaperScenario(PaperExperiment experiment, int m) {
 
 LearnerSpec PaperTunedLearner(PaperExperiment experiment) {
   // Both experiments: the per-plant network on 300 episodes per iteration (for paper-noisy the
-  // scenario's own train.episodes). paper-clean: its logits water-filled on the (exact) observed
+  // scenario's own train.episodes); paper-noisy's run in pairs on common random numbers, each
+  // one's baseline the other's return. paper-clean: its logits water-filled on the (exact) observed
   // fading, logarithmic state features, a narrower exploration and scaled-cost returns
   // (docs/reproducing-the-paper.md).
   LearnerSpec s = TunedLearner();
   s.train.episodes = 300;
   s.policy.architecture = policy::Architecture::kPerPlant;
   s.policy.hidden = {32, 32};
+  // paper-noisy: paired rollouts on common random numbers (learner.baseline = paired).
+  if (experiment == PaperExperiment::kNoisy) s.train.baseline = Baseline::kPaired;
   if (experiment == PaperExperiment::kClean) {
     s.train.std_initial = 1.0;
     s.train.returns = ReturnKind::kScaledCost;

@@ -86,9 +86,6 @@ void TrainOptions::Validate() const {
   WCS_REQUIRE(baseline == Baseline::kBatch || ac.algorithm == Algorithm::kReinforce,
               "expected learner.baseline = batch with learner.algorithm = " << ToString(ac.algorithm)
                                                                             << " (its baseline is the critic), got paired");
-  WCS_REQUIRE(baseline == Baseline::kBatch || episodes % 2 == 0,
-              "expected an even learner.episodes with learner.baseline = paired (the episodes run in pairs), got "
-                  << episodes);
   ac.Validate();
 }
 
@@ -105,8 +102,6 @@ Trainer::Trainer(const System& system, policy::LearnedPolicy& policy, TrainOptio
     : sys_(system), policy_(policy), o_((options.Validate(), options)), adam_(policy.num_params()) {
   N_ = o_.episodes > 0 ? o_.episodes : sys_.spec().train_episodes;
   T_ = o_.horizon > 0 ? o_.horizon : sys_.spec().train_horizon;
-  WCS_REQUIRE(o_.baseline == Baseline::kBatch || N_ % 2 == 0,
-              "expected an even learner.episodes with learner.baseline = paired (the episodes run in pairs), got " << N_);
   train_seed_ = TrainingSeed(o_.seed);
   WCS_CHECK(policy.m() == sys_.m() && policy.state_dim() == sys_.state_dim() &&
                 policy.fading_memory() == sys_.layout().fading_memory,
@@ -383,7 +378,8 @@ IterationStats Trainer::Iterate(int it, Eigen::VectorXd* gradient_only) {
     Environment& env = envs_[c];
     if (paired) {
       const std::uint64_t pair0 = (first_global + first) / 2;
-      const Vector pair_scales = InitialScales(train_seed_, pair0, n / 2, o_.initial_scale_min, o_.initial_scale_max);
+      // With an odd batch the last episode has no partner (its baseline is the others' mean).
+      const Vector pair_scales = InitialScales(train_seed_, pair0, (n + 1) / 2, o_.initial_scale_min, o_.initial_scale_max);
       Vector scales(n);
       for (int e = 0; e < n; ++e) scales[e] = pair_scales[e / 2];
       env.Reset(train_seed_, pair0, n, &scales, 2);
@@ -538,8 +534,20 @@ IterationStats Trainer::Iterate(int it, Eigen::VectorXd* gradient_only) {
   // mean below subtracts nothing; unnormalised, each is an unbiased estimate on its own). A pair with a diverged member is left out whole: the other's
   // baseline is gone.
   std::vector<unsigned char> skip = diverged;
+  if (paired && N % 2 == 1 && !diverged[N - 1]) {
+    // An odd batch: the last episode has no partner; its baseline is the per-step mean of the
+    // other live episodes' returns (which do not depend on its exploration either).
+    int others = 0;
+    for (int e = 0; e + 1 < N; ++e) others += diverged[e] ? 0 : 1;
+    for (int t = 0; t < T; ++t) {
+      double mean = 0.0;
+      for (int e = 0; e + 1 < N; ++e) if (!diverged[e]) mean += A(e, t);
+      A(N - 1, t) = others > 0 ? A(N - 1, t) - mean / others : 0.0;
+    }
+    if (others == 0) skip[N - 1] = 1;
+  }
   if (paired) {
-    for (int e = 0; e < N; e += 2) {
+    for (int e = 0; e + 1 < N; e += 2) {
       const bool out = diverged[e] || diverged[e + 1];
       skip[e] = skip[e + 1] = out ? 1 : 0;
       for (int t = 0; t < T; ++t) {
@@ -553,9 +561,13 @@ IterationStats Trainer::Iterate(int it, Eigen::VectorXd* gradient_only) {
   for (int e = 0; e < N; ++e) used += skip[e] ? 0 : 1;
   if (used > 1) {
     for (int t = 0; t < T; ++t) {
+      // Paired: the advantages are already centred (a pair's sum is exactly 0), so nothing is
+      // subtracted (an odd batch's unpaired last episode would shift every pair otherwise).
       double mean = 0.0;
-      for (int e = 0; e < N; ++e) if (!skip[e]) mean += A(e, t);
-      mean /= used;
+      if (!paired) {
+        for (int e = 0; e < N; ++e) if (!skip[e]) mean += A(e, t);
+        mean /= used;
+      }
       double var = 0.0;
       for (int e = 0; e < N; ++e) if (!skip[e]) var += (A(e, t) - mean) * (A(e, t) - mean);
       const double sd = std::sqrt(var / (used - 1));

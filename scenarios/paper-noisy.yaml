@@ -33,7 +33,9 @@ train: {episodes: 300, horizon: 10}
 test: {episodes: 2000, horizon: 40}
 learner:                    # the tuned learner of this experiment (wcs train / reproduce)
   episodes: 300
+  baseline: paired
   policy: {architecture: per-plant, hidden: [32, 32]}
-# `--preset paper` ignores the section. The per-plant shared network, as for paper-clean: 0.88-0.92
-# of myopic-optimal's cost for training seeds 1-5, where the central network is 1.06-1.08; see
-# docs/reproducing-the-paper.md.
+# `--preset paper` ignores the section. The per-plant shared network, as for paper-clean, on
+# paired rollouts (pairs of episodes on common random numbers, each one's baseline the other's
+# return): 0.87-0.91 of myopic-optimal's cost for training seeds 1-5 (0.88-0.92 with the batch
+# baseline), where the central network is 1.06-1.08; see docs/reproducing-the-paper.md.

@@ -21,7 +21,10 @@ py=/usr/bin/python3
 mkdir -p "$out"
 scen=scenarios/paper-noisy.yaml
 
-# name | iterations | training flags over the scenario's learner (per-plant 2 x 32, REINFORCE)
+# name | iterations | training flags over the scenario's learner (per-plant 2 x 32, REINFORCE),
+# every one with the batch baseline the ablation was measured with (the scenario's learner now
+# takes paired rollouts, which the learners with a critic refuse)
+batch="--set learner.baseline=batch"
 central="--architecture central --hidden 64,64"
 growth="--architecture deep-set --set learner.policy.plant_growth=true"
 ac="--set learner.algorithm=actor-critic"
@@ -42,6 +45,7 @@ results=$out/results.txt
 : > "$results"
 for i in "${!configs[@]}"; do
   IFS='|' read -r name iterations flags <<<"${configs[$i]}"
+  flags="$batch $flags"
   for seed in $seeds; do
     dir=$out/$i-seed$seed
     echo "ablation [$i] $name, training seed $seed" >&2

@@ -26,9 +26,10 @@ mkdir -p "$out"
 softmax="--set learner.policy.head=gaussian-softmax --set learner.policy.log_state=false --set learner.returns=log-cost --set learner.exploration_std=[2.0,0.1]"
 # experiment | label | train flags
 configs=(
-  "paper-noisy|per-plant 2 x 32 (default)|"
-  "paper-noisy|central 2 x 64|--architecture central --hidden 64,64"
-  "paper-noisy|per-plant 2 x 32, 750 iterations|--architecture per-plant --hidden 32,32 --iterations 750"
+  "paper-noisy|per-plant 2 x 32, paired baseline (default)|"
+  "paper-noisy|per-plant 2 x 32, batch baseline (earlier default)|--set learner.baseline=batch"
+  "paper-noisy|central 2 x 64|--architecture central --hidden 64,64 --set learner.baseline=batch"
+  "paper-noisy|per-plant 2 x 32, 750 iterations|--architecture per-plant --hidden 32,32 --iterations 750 --set learner.baseline=batch"
   "paper-clean|per-plant 2 x 32, water-fill head (default)|"
   "paper-clean|per-plant 2 x 32, softmax head (earlier default)|$softmax"
   "paper-clean|central 2 x 64, softmax head|--architecture central --hidden 64,64 $softmax"

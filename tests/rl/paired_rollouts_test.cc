@@ -2,8 +2,8 @@
 // numbers and each member's baseline is its partner's return. The environment's copies are the
 // episode they copy, draw for draw; the estimator has the expectation of plain REINFORCE's
 // (statistically, against the batch-mean baseline's, unnormalised) with a smaller variance on
-// the same work; the run is the same for any thread count, it learns, and it is refused where it
-// cannot apply (library and command line, exit 2).
+// the same work; the run is the same for any thread count, also with an odd batch, it learns,
+// and the learners with a critic refuse it (library and command line, exit 2).
 
 #include <cmath>
 #include <cstdio>
@@ -167,7 +167,19 @@ TEST(PairedRollouts, TrainingBeatsThePolicyItStartsFromOnPairedEpisodes) {
   EXPECT_GT(g.mean, 5 * g.se);
 }
 
-TEST(PairedRollouts, IsRefusedWithACriticAndWithAnOddBatch) {
+// An odd batch: the last episode has no partner and takes the mean of the others' returns as its
+// baseline; the run is the same for one and two threads and differs from the even one's.
+TEST(PairedRollouts, AnOddBatchRunsWithTheLastEpisodeAgainstTheOthersMean) {
+  ScenarioSpec spec = FourPlantScenario();
+  spec.train_episodes = 51;  // a chunk of 50 (25 pairs) and one of 1
+  const System sys(spec);
+  TrainOptions oa = ShortTraining(1), ob = ShortTraining(2);
+  oa.iterations = ob.iterations = 4;
+  oa.baseline = ob.baseline = Baseline::kPaired;
+  ExpectSameRun(sys, SmallNet(), oa, ob);
+}
+
+TEST(PairedRollouts, IsRefusedWithACritic) {
   for (const Algorithm alg : {Algorithm::kActorCritic, Algorithm::kPpo}) {
     TrainOptions o;
     o.baseline = Baseline::kPaired;
@@ -175,31 +187,16 @@ TEST(PairedRollouts, IsRefusedWithACriticAndWithAnOddBatch) {
     o.ac.algorithm = alg;
     EXPECT_THROW(o.Validate(), InputError) << ToString(alg);
   }
-  TrainOptions odd;
-  odd.baseline = Baseline::kPaired;
-  odd.episodes = 7;
-  EXPECT_THROW(odd.Validate(), InputError);
-  // The scenario's own batch size, odd, in the library ...
-  ScenarioSpec spec = FourPlantScenario();
-  spec.train_episodes = 101;
-  const System sys(spec);
-  policy::LearnedPolicy pol(sys.layout(), SmallNet());
-  TrainOptions o = ShortTraining(1);
-  o.baseline = Baseline::kPaired;
-  EXPECT_THROW(Trainer(sys, pol, o), InputError);
-
-  // ... and on the command line: one message naming the key, exit 2, nothing written.
+  // On the command line: one message naming the key, exit 2, nothing written.
   const std::string scenario = "'" + SourcePath("scenarios/paper-clean.yaml") + "'";
   TempDir tmp;
   struct Case {
     std::string sets, message;
   };
   const Case cases[] = {
-      {"--set learner.baseline=paired --set learner.episodes=301",
-       "--set learner.episodes=301: learner.episodes: expected an even number with learner.baseline = paired (the episodes run "
-       "in pairs), got 301"},
       {"--set learner.baseline=paired --set learner.returns=cost --set learner.algorithm=actor-critic",
-       "expected learner.baseline = batch with learner.algorithm = actor-critic (its baseline is the critic), got paired"},
+       "learner.baseline: expected learner.baseline = batch with learner.algorithm = actor-critic (its baseline is the "
+       "critic), got paired"},
       {"--set learner.baseline=mirrored", "learner.baseline: expected one of batch, paired, got 'mirrored'"},
   };
   for (const Case& c : cases) {
@@ -208,12 +205,6 @@ TEST(PairedRollouts, IsRefusedWithACriticAndWithAnOddBatch) {
     EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(tmp / "out")) << c.sets;
   }
-  // The scenario's train.episodes when the learner section does not set learner.episodes.
-  const std::string noisy = "'" + SourcePath("scenarios/paper-noisy.yaml") + "'";
-  const CommandResult r = RunWcs("train " + noisy + " --iterations 1 --quiet --out '" + tmp / "out" +
-                                 "' --set train.episodes=301 --set learner.episodes=0 --set learner.baseline=paired");
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("got the scenario's train.episodes = 301; set learner.episodes"), std::string::npos) << r.err;
 }
 
 TEST(PairedRollouts, LearnerSectionWritesTheBaselineOnlyWhenPaired) {

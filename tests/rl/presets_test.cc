@@ -88,6 +88,7 @@ void ExpectSameLearner(const LearnerSpec& a, const LearnerSpec& b) {
   EXPECT_EQ(x.returns, y.returns);
   EXPECT_EQ(x.state_scale_baseline, y.state_scale_baseline);
   EXPECT_EQ(x.normalise_advantages, y.normalise_advantages);
+  EXPECT_EQ(x.baseline, y.baseline);
   EXPECT_EQ(x.discount_weighting, y.discount_weighting);
   EXPECT_EQ(x.learning_rate, y.learning_rate);
   EXPECT_EQ(x.final_learning_rate, y.final_learning_rate);

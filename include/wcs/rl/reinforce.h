@@ -35,7 +35,8 @@ enum class Baseline {
   /// state, the initial scale, the fading, the observation noise, the packet draws and the
   /// process noise, and only their exploration noise differs; each member's baseline at step t
   /// is its partner's return at t. Unbiased: the partner's return does not depend on this
-  /// member's exploration noise at t (docs/training.md, "Paired rollouts").
+  /// member's exploration noise at t (docs/training.md, "Paired rollouts"). With an odd batch
+  /// the last episode has no partner and its baseline is the mean of the others' returns.
   kPaired,
 };
 
@@ -61,7 +62,7 @@ struct TrainOptions {
   /// the return before the per-step batch mean (log returns only).
   bool state_scale_baseline = true;
   bool normalise_advantages = true;  ///< per step over the batch
-  Baseline baseline = Baseline::kBatch;  ///< kPaired needs REINFORCE and an even batch
+  Baseline baseline = Baseline::kBatch;  ///< kPaired needs REINFORCE
   bool discount_weighting = false;   ///< weight step t by gamma^t (Algorithm 1 literally)
 
   // Optimiser: Adam with cosine decay from learning_rate to final_learning_rate.

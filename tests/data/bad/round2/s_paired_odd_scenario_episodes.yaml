@@ -1,8 +1,0 @@
-sample_period: 0.1
-power_budget: 3
-plants:
-  - {name: a, model: scalar, alpha: 1.2}
-  - {name: b, model: scalar, alpha: 0.8}
-train: {episodes: 301, horizon: 10}
-learner:
-  baseline: paired
