@@ -209,6 +209,31 @@ TEST(TrainResume, ADirichletHeadRunKilledWithSigkillResumesToTheBytesOfAnUninter
   ExpectSameRun(tmp / "whole", dir);
 }
 
+TEST(TrainResume, APairedRolloutsRunKilledWithSigkillResumesToTheBytesOfAnUninterruptedRun) {
+  // learner.baseline = paired (paper-noisy's default): the pairing is a function of the
+  // iteration's episode indices, and the option travels in scenario.yaml (the run's
+  // configuration), so a resumed run pairs its episodes as the uninterrupted one did.
+  TempDir tmp;
+  const std::string scen = QuickScenario(tmp);
+  WriteText(scen, ReadFile(scen) + "  baseline: paired\n");
+  const std::string quick = "'" + scen + "'";
+  const CommandResult whole = RunWcs("train " + quick + kTrainArgs + " --threads 1 --out '" + tmp / "whole" + "'");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  EXPECT_NE(ReadFile(tmp / "whole/scenario.yaml").find("\n  baseline: paired\n"), std::string::npos);
+  const int kill_at = 1 + static_cast<int>(std::random_device{}() % 20);
+  std::printf("[ measure  ] paired: SIGKILL once the checkpoint of iteration %d exists\n", kill_at);
+  const std::string dir = tmp / "killed";
+  const pid_t pid = Spawn(TrainArgv(scen, dir, "--checkpoint-every 1 --threads 2"), tmp / "err");
+  ASSERT_GT(pid, 0);
+  const bool caught = WaitForCheckpoint(pid, dir, kill_at);
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  ASSERT_TRUE(caught) << ReadFile(tmp / "err");
+  const CommandResult resumed = RunWcs("train --resume '" + dir + "' --quiet --threads 1");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  ExpectSameRun(tmp / "whole", dir);
+}
+
 TEST(TrainResume, SigtermCheckpointsExitsWithStatus143AndResumesWithTheGivenScenario) {
   TempDir tmp;
   const std::string scen = QuickScenario(tmp), quick = "'" + scen + "'";
