@@ -141,127 +141,211 @@ struct Ops {
 #error "common/random_kernels.cc: the target has neither AVX-512 F + DQ nor AVX2 + FMA"
 #endif
 
+// K independent vectors of a target as one: every operation is applied to each in turn, so the
+// compiler interleaves K dependency chains. The draws are latency-bound (a word's hash, logarithm,
+// square root and polynomials are one chain of about 80 cycles): a single chain leaves most of
+// the core idle, and two or four side by side overlap. Each lane's operations are unchanged.
+#define WCS_ALWAYS_INLINE inline __attribute__((always_inline))
+
+template <class B, int K>
+struct Multi {
+  struct I { typename B::I v[K]; };
+  struct D { typename B::D v[K]; };
+  static constexpr int kLanes = K * B::kLanes;
+  template <class F> WCS_ALWAYS_INLINE static I MapI(F f) { I r; for (int k = 0; k < K; ++k) r.v[k] = f(k); return r; }
+  template <class F> WCS_ALWAYS_INLINE static D MapD(F f) { D r; for (int k = 0; k < K; ++k) r.v[k] = f(k); return r; }
+  WCS_ALWAYS_INLINE static I Set1(std::uint64_t x) { return MapI([&](int) { return B::Set1(x); }); }
+  WCS_ALWAYS_INLINE static I Add(I a, I b) { return MapI([&](int k) { return B::Add(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static I Sub(I a, I b) { return MapI([&](int k) { return B::Sub(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static I Xor(I a, I b) { return MapI([&](int k) { return B::Xor(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static I And(I a, I b) { return MapI([&](int k) { return B::And(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static I Or(I a, I b) { return MapI([&](int k) { return B::Or(a.v[k], b.v[k]); }); }
+  template <int S> WCS_ALWAYS_INLINE static I Srl(I a) { return MapI([&](int k) { return B::template Srl<S>(a.v[k]); }); }
+  template <int S> WCS_ALWAYS_INLINE static I Sll(I a) { return MapI([&](int k) { return B::template Sll<S>(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static I MulLo(I a, I b) { return MapI([&](int k) { return B::MulLo(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static D U53ToDouble(I a) { return MapD([&](int k) { return B::U53ToDouble(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static D SmallToDouble(I a) { return MapD([&](int k) { return B::SmallToDouble(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static D AsDouble(I a) { return MapD([&](int k) { return B::AsDouble(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static I AsInt(D a) { return MapI([&](int k) { return B::AsInt(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static D C(double c) { return MapD([&](int) { return B::C(c); }); }
+  WCS_ALWAYS_INLINE static D Add(D a, D b) { return MapD([&](int k) { return B::Add(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static D Sub(D a, D b) { return MapD([&](int k) { return B::Sub(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static D Mul(D a, D b) { return MapD([&](int k) { return B::Mul(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static D Div(D a, D b) { return MapD([&](int k) { return B::Div(a.v[k], b.v[k]); }); }
+  WCS_ALWAYS_INLINE static D Sqrt(D a) { return MapD([&](int k) { return B::Sqrt(a.v[k]); }); }
+  WCS_ALWAYS_INLINE static D Fma(D a, D b, D c) { return MapD([&](int k) { return B::Fma(a.v[k], b.v[k], c.v[k]); }); }
+  WCS_ALWAYS_INLINE static D SelectEq(I q, std::uint64_t v, D a, D b) { return MapD([&](int k) { return B::SelectEq(q.v[k], v, a.v[k], b.v[k]); }); }
+};
+
+template <class O> using IOf = typename O::I;
+template <class O> using DOf = typename O::D;
 using I = Ops::I;
 using D = Ops::D;
 constexpr int kLanes = Ops::kLanes;
+using Ops2 = Multi<Ops, 2>;
+using Ops4 = Multi<Ops, 4>;
 
-inline std::uint64_t Mix64(std::uint64_t z) {  // wcs::random::Mix64
+WCS_ALWAYS_INLINE std::uint64_t Mix64(std::uint64_t z) {  // wcs::random::Mix64
   z += kGolden;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
 
-// The SplitMix64 finaliser of kLanes counters (RandomStream::NextU64 without the increment).
-inline I Finalise(I z) {
-  z = Ops::MulLo(Ops::Xor(z, Ops::Srl<30>(z)), Ops::Set1(0xbf58476d1ce4e5b9ULL));
-  z = Ops::MulLo(Ops::Xor(z, Ops::Srl<27>(z)), Ops::Set1(0x94d049bb133111ebULL));
-  return Ops::Xor(z, Ops::Srl<31>(z));
+// The SplitMix64 finaliser of the lanes' counters (RandomStream::NextU64 without the increment).
+template <class O = Ops>
+WCS_ALWAYS_INLINE IOf<O> Finalise(IOf<O> z) {
+  z = O::MulLo(O::Xor(z, O::template Srl<30>(z)), O::Set1(0xbf58476d1ce4e5b9ULL));
+  z = O::MulLo(O::Xor(z, O::template Srl<27>(z)), O::Set1(0x94d049bb133111ebULL));
+  return O::Xor(z, O::template Srl<31>(z));
 }
 
 // The words at counter state + offsets[j].
-inline I Words(std::uint64_t state, I offsets) { return Finalise(Ops::Add(Ops::Set1(state), offsets)); }
+WCS_ALWAYS_INLINE I Words(std::uint64_t state, I offsets) { return Finalise(Ops::Add(Ops::Set1(state), offsets)); }
 
 // The words `k` increments past kLanes streams' counters `states`.
-inline I WordsAt(I states, std::uint64_t k) { return Finalise(Ops::Add(states, Ops::Set1(k * kGolden))); }
+WCS_ALWAYS_INLINE I WordsAt(I states, std::uint64_t k) { return Finalise(Ops::Add(states, Ops::Set1(k * kGolden))); }
 
-inline I Offsets(std::uint64_t first, std::uint64_t step) {
+// K vectors of words: vector i at `first + i * step` increments past the counters `states`.
+template <int K>
+WCS_ALWAYS_INLINE IOf<Multi<Ops, K>> WordsAtK(I states, std::uint64_t first, std::uint64_t step) {
+  using M = Multi<Ops, K>;
+  return Finalise<M>(M::MapI([&](int i) { return Ops::Add(states, Ops::Set1((first + step * i) * kGolden)); }));
+}
+
+WCS_ALWAYS_INLINE I Offsets(std::uint64_t first, std::uint64_t step) {
   std::uint64_t o[kLanes];
   for (int j = 0; j < kLanes; ++j) o[j] = (first + step * j) * kGolden;
   return Ops::Load(o);
 }
 
-inline D Neg(D x) { return Ops::AsDouble(Ops::Xor(Ops::AsInt(x), Ops::Set1(0x8000000000000000ULL))); }
+template <class O = Ops>
+WCS_ALWAYS_INLINE DOf<O> Neg(DOf<O> x) { return O::AsDouble(O::Xor(O::AsInt(x), O::Set1(0x8000000000000000ULL))); }
 
-inline D AtanhSeriesV(D z) {
+template <class O>
+WCS_ALWAYS_INLINE DOf<O> AtanhSeriesV(DOf<O> z) {
   const double* c = kAtanhSeries;
-  using O = Ops;
-  const D z2 = O::Mul(z, z), z4 = O::Mul(z2, z2), z8 = O::Mul(z4, z4);
-  const D p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
-  const D p47 = O::Fma(O::Fma(O::C(c[7]), z, O::C(c[6])), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
-  const D p811 = O::Fma(O::Fma(O::C(c[11]), z, O::C(c[10])), z2, O::Fma(O::C(c[9]), z, O::C(c[8])));
+  using VD = DOf<O>;
+  const VD z2 = O::Mul(z, z), z4 = O::Mul(z2, z2), z8 = O::Mul(z4, z4);
+  const VD p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
+  const VD p47 = O::Fma(O::Fma(O::C(c[7]), z, O::C(c[6])), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
+  const VD p811 = O::Fma(O::Fma(O::C(c[11]), z, O::C(c[10])), z2, O::Fma(O::C(c[9]), z, O::C(c[8])));
   return O::Fma(p811, z8, O::Fma(p47, z4, p03));
 }
 
-inline D SinSeriesV(D z) {
+template <class O>
+WCS_ALWAYS_INLINE DOf<O> SinSeriesV(DOf<O> z) {
   const double* c = kSinSeries;
-  using O = Ops;
-  const D z2 = O::Mul(z, z), z4 = O::Mul(z2, z2);
-  const D p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
-  const D p46 = O::Fma(O::C(c[6]), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
+  using VD = DOf<O>;
+  const VD z2 = O::Mul(z, z), z4 = O::Mul(z2, z2);
+  const VD p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
+  const VD p46 = O::Fma(O::C(c[6]), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
   return O::Fma(p46, z4, p03);
 }
 
-inline D CosSeriesV(D z) {
+template <class O>
+WCS_ALWAYS_INLINE DOf<O> CosSeriesV(DOf<O> z) {
   const double* c = kCosSeries;
-  using O = Ops;
-  const D z2 = O::Mul(z, z), z4 = O::Mul(z2, z2);
-  const D p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
-  const D p47 = O::Fma(O::Fma(O::C(c[7]), z, O::C(c[6])), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
+  using VD = DOf<O>;
+  const VD z2 = O::Mul(z, z), z4 = O::Mul(z2, z2);
+  const VD p03 = O::Fma(O::Fma(O::C(c[3]), z, O::C(c[2])), z2, O::Fma(O::C(c[1]), z, O::C(c[0])));
+  const VD p47 = O::Fma(O::Fma(O::C(c[7]), z, O::C(c[6])), z2, O::Fma(O::C(c[5]), z, O::C(c[4])));
   return O::Fma(p47, z4, p03);
 }
 
-inline D UniformV(I w) { return Ops::Mul(Ops::Add(Ops::U53ToDouble(Ops::Srl<11>(w)), Ops::C(0.5)), Ops::C(0x1.0p-53)); }
+template <class O = Ops>
+WCS_ALWAYS_INLINE DOf<O> UniformV(IOf<O> w) {
+  return O::Mul(O::Add(O::U53ToDouble(O::template Srl<11>(w)), O::C(0.5)), O::C(0x1.0p-53));
+}
 
-inline D LogV(D u) {
-  using O = Ops;
-  const I bits = O::AsInt(u);
-  const I top = O::And(O::Srl<51>(bits), O::Set1(1));
-  const I exponent = O::Add(O::Sub(O::And(O::Srl<52>(bits), O::Set1(0x7ff)), O::Set1(1023)), top);
-  const I mbits = O::Or(O::And(bits, O::Set1(0x000fffffffffffffULL)), O::Sll<52>(O::Sub(O::Set1(1023), top)));
-  const D m = O::AsDouble(mbits);
-  const D e = O::SmallToDouble(exponent);
-  const D f = O::Sub(m, O::C(1.0));
-  const D s = O::Div(f, O::Add(O::C(2.0), f));
-  const D z = O::Mul(s, s);
-  const D t = O::Mul(z, AtanhSeriesV(z));
-  const D log1p = O::Mul(O::C(2.0), O::Fma(s, t, s));
+template <class O = Ops>
+WCS_ALWAYS_INLINE DOf<O> LogV(DOf<O> u) {
+  using VI = IOf<O>;
+  using VD = DOf<O>;
+  const VI bits = O::AsInt(u);
+  const VI top = O::And(O::template Srl<51>(bits), O::Set1(1));
+  const VI exponent = O::Add(O::Sub(O::And(O::template Srl<52>(bits), O::Set1(0x7ff)), O::Set1(1023)), top);
+  const VI mbits = O::Or(O::And(bits, O::Set1(0x000fffffffffffffULL)), O::template Sll<52>(O::Sub(O::Set1(1023), top)));
+  const VD m = O::AsDouble(mbits);
+  const VD e = O::SmallToDouble(exponent);
+  const VD f = O::Sub(m, O::C(1.0));
+  const VD s = O::Div(f, O::Add(O::C(2.0), f));
+  const VD z = O::Mul(s, s);
+  const VD t = O::Mul(z, AtanhSeriesV<O>(z));
+  const VD log1p = O::Mul(O::C(2.0), O::Fma(s, t, s));
   return O::Fma(e, O::C(kLn2Hi), O::Fma(e, O::C(kLn2Lo), log1p));
 }
 
 // cos and sin of the angle 2 pi (b >> 11) / 2^53, as detail::BoxMuller forms them.
-inline void UnitCircleV(I b, D* cos_out, D* sin_out) {
-  using O = Ops;
-  const I k = O::Srl<11>(b);
-  const I n = O::Srl<51>(O::Add(k, O::Set1(std::uint64_t{1} << 50)));
-  const D phi = O::Mul(O::SmallToDouble(O::Sub(k, O::Sll<51>(n))), O::C(kQuarterTurnPerUnit));
-  const D z = O::Mul(phi, phi);
-  const D sn = O::Fma(O::Mul(phi, z), SinSeriesV(z), phi);
-  const D cs = O::Fma(z, CosSeriesV(z), O::C(1.0));
-  const I q = O::And(n, O::Set1(3));
-  D c = cs, s = sn;
-  c = O::SelectEq(q, 1, Neg(sn), c);
-  c = O::SelectEq(q, 2, Neg(cs), c);
+template <class O = Ops>
+WCS_ALWAYS_INLINE void UnitCircleV(IOf<O> b, DOf<O>* cos_out, DOf<O>* sin_out) {
+  using VI = IOf<O>;
+  using VD = DOf<O>;
+  const VI k = O::template Srl<11>(b);
+  const VI n = O::template Srl<51>(O::Add(k, O::Set1(std::uint64_t{1} << 50)));
+  const VD phi = O::Mul(O::SmallToDouble(O::Sub(k, O::template Sll<51>(n))), O::C(kQuarterTurnPerUnit));
+  const VD z = O::Mul(phi, phi);
+  const VD sn = O::Fma(O::Mul(phi, z), SinSeriesV<O>(z), phi);
+  const VD cs = O::Fma(z, CosSeriesV<O>(z), O::C(1.0));
+  const VI q = O::And(n, O::Set1(3));
+  VD c = cs, s = sn;
+  c = O::SelectEq(q, 1, Neg<O>(sn), c);
+  c = O::SelectEq(q, 2, Neg<O>(cs), c);
   c = O::SelectEq(q, 3, sn, c);
   s = O::SelectEq(q, 1, cs, s);
-  s = O::SelectEq(q, 2, Neg(sn), s);
-  s = O::SelectEq(q, 3, Neg(cs), s);
+  s = O::SelectEq(q, 2, Neg<O>(sn), s);
+  s = O::SelectEq(q, 3, Neg<O>(cs), s);
   *cos_out = c;
   *sin_out = s;
 }
 
-// kLanes Box-Muller pairs (detail::BoxMuller lane by lane): z0 = r cos, z1 = r sin.
-inline void BoxMullerV(I a, I b, D* z0, D* z1) {
-  const D r = Ops::Sqrt(Ops::Mul(Ops::C(-2.0), LogV(UniformV(a))));
-  D c, s;
-  UnitCircleV(b, &c, &s);
-  *z0 = Ops::Mul(r, c);
-  *z1 = Ops::Mul(r, s);
+// The lanes' Box-Muller pairs (detail::BoxMuller lane by lane): z0 = r cos, z1 = r sin.
+template <class O = Ops>
+WCS_ALWAYS_INLINE void BoxMullerV(IOf<O> a, IOf<O> b, DOf<O>* z0, DOf<O>* z1) {
+  const DOf<O> r = O::Sqrt(O::Mul(O::C(-2.0), LogV<O>(UniformV<O>(a))));
+  DOf<O> c, s;
+  UnitCircleV<O>(b, &c, &s);
+  *z0 = O::Mul(r, c);
+  *z1 = O::Mul(r, s);
 }
 
+// -log of the lanes' uniforms: exponential draws.
+template <class O = Ops>
+WCS_ALWAYS_INLINE DOf<O> ExponentialV(IOf<O> w) { return Neg<O>(LogV<O>(UniformV<O>(w))); }
+
 // Counters of kLanes fresh streams RandomStream(keys[e], step), lanes past `lanes` zero.
-inline I StreamStates(const std::uint64_t* keys, std::uint64_t step, int lanes) {
+WCS_ALWAYS_INLINE I StreamStates(const std::uint64_t* keys, std::uint64_t step, int lanes) {
   const I x = Ops::Xor(Ops::LoadFirst(keys, lanes), Ops::Set1(step));
   return Finalise(Ops::Add(x, Ops::Set1(kGolden)));  // Mix64
 }
 
 }  // namespace
 
+// Independent vectors in flight (Multi): 4 measured fastest on Zen 3 (AVX2), 1.2-1.45x the
+// single chain's draws per second (bench/wcs_benchmarks BM_Normals, BM_Exponentials).
+constexpr int kChains = 4;
+
 void StreamNormals(std::uint64_t* state, double* out, int n, double* spare, bool* has_spare) {
   constexpr int kBlock = 2 * kLanes;  // draws per vector pair
   // Pair j of a block takes words 2j + 1 and 2j + 2 past the counter.
   const I odd = Offsets(1, 2), even = Offsets(2, 2);
   int i = 0;
+  // kChains blocks side by side while they fill (block c at state + c kBlock increments).
+  for (; i + kChains * kBlock <= n; i += kChains * kBlock) {
+    using M = Multi<Ops, kChains>;
+    const auto at = [&](I offsets) {
+      return Finalise<M>(M::MapI([&](int c) { return Ops::Add(Ops::Set1(*state + c * kBlock * kGolden), offsets); }));
+    };
+    DOf<M> z0, z1;
+    BoxMullerV<M>(at(odd), at(even), &z0, &z1);
+    for (int c = 0; c < kChains; ++c) {
+      D lo, hi;
+      Ops::Interleave(z0.v[c], z1.v[c], &lo, &hi);
+      Ops::Store(out + i + c * kBlock, lo);
+      Ops::Store(out + i + c * kBlock + kLanes, hi);
+    }
+    *state += kChains * kBlock * kGolden;
+  }
   while (i < n) {
     const int left = n - i;
     D z0, z1, lo, hi;
@@ -291,6 +375,13 @@ void StreamNormals(std::uint64_t* state, double* out, int n, double* spare, bool
 void StreamExponentials(std::uint64_t* state, double* out, int n) {
   const I offsets = Offsets(1, 1);
   int i = 0;
+  for (; i + kChains * kLanes <= n; i += kChains * kLanes) {  // kChains vectors side by side
+    using M = Multi<Ops, kChains>;
+    const DOf<M> x = ExponentialV<M>(
+        Finalise<M>(M::MapI([&](int c) { return Ops::Add(Ops::Set1(*state + c * kLanes * kGolden), offsets); })));
+    for (int c = 0; c < kChains; ++c) Ops::Store(out + i + c * kLanes, x.v[c]);
+    *state += kChains * kLanes * kGolden;
+  }
   for (; i + kLanes <= n; i += kLanes) {
     Ops::Store(out + i, Neg(LogV(UniformV(Words(*state, offsets)))));
     *state += kLanes * kGolden;
@@ -302,8 +393,31 @@ void StreamExponentials(std::uint64_t* state, double* out, int n) {
   }
 }
 
+// Pairs j .. j + K - 1 of kLanes streams with counters `states` into buf: pair j + i's first
+// draws at buf[2 kLanes i], its second at buf[2 kLanes i + kLanes].
+template <int K>
+WCS_ALWAYS_INLINE void NormalPairs(I states, int j, double* buf) {
+  using M = Multi<Ops, K>;
+  DOf<M> z0, z1;
+  const auto first = 2 * static_cast<std::uint64_t>(j);
+  BoxMullerV<M>(WordsAtK<K>(states, first + 1, 2), WordsAtK<K>(states, first + 2, 2), &z0, &z1);
+  for (int i = 0; i < K; ++i) {
+    Ops::Store(buf + 2 * kLanes * i, z0.v[i]);
+    Ops::Store(buf + 2 * kLanes * i + kLanes, z1.v[i]);
+  }
+}
+
+// Draws j .. j + K - 1 (words j + 1 ...) of kLanes streams into buf, draw j + i at buf[kLanes i].
+template <int K>
+WCS_ALWAYS_INLINE void ExponentialDraws(I states, int j, double* buf) {
+  using M = Multi<Ops, K>;
+  const DOf<M> x = ExponentialV<M>(WordsAtK<K>(states, static_cast<std::uint64_t>(j) + 1, 1));
+  for (int i = 0; i < K; ++i) Ops::Store(buf + kLanes * i, x.v[i]);
+}
+
+
 // Many streams of one step: kLanes streams per vector, one lane each, so a stream's few draws do
-// not leave lanes empty; pair j of every stream is one vector operation.
+// not leave lanes empty; kChains pairs (or draws) of every stream are computed side by side.
 void ManyNormals(const std::uint64_t* keys, std::uint64_t step, int n, int len, double* out, std::ptrdiff_t stride) {
   if (n < 4 || len > 64) {  // few streams or long ones: vectorise within each stream instead
     for (int e = 0; e < n; ++e) {
@@ -315,19 +429,23 @@ void ManyNormals(const std::uint64_t* keys, std::uint64_t step, int n, int len, 
     return;
   }
   const int pairs = (len + 1) / 2;
-  double buf[2 * kLanes];
+  double buf[2 * kLanes * kChains];
   for (int e0 = 0; e0 < n; e0 += kLanes) {
     const int lanes = n - e0 < kLanes ? n - e0 : kLanes;
     const I states = StreamStates(keys + e0, step, lanes);
     double* base = out + e0 * stride;
-    for (int j = 0; j < pairs; ++j) {
-      D z0, z1;
-      BoxMullerV(WordsAt(states, 2 * static_cast<std::uint64_t>(j) + 1), WordsAt(states, 2 * static_cast<std::uint64_t>(j) + 2), &z0, &z1);
-      Ops::Store(buf, z0);
-      Ops::Store(buf + kLanes, z1);
-      for (int l = 0; l < lanes; ++l) base[l * stride + 2 * j] = buf[l];
-      if (2 * j + 1 < len)
-        for (int l = 0; l < lanes; ++l) base[l * stride + 2 * j + 1] = buf[kLanes + l];
+    for (int j = 0; j < pairs;) {
+      const int left = pairs - j;
+      const int k = left >= kChains ? kChains : left >= 2 ? 2 : 1;
+      if (k == kChains) NormalPairs<kChains>(states, j, buf);
+      else if (k == 2) NormalPairs<2>(states, j, buf);
+      else NormalPairs<1>(states, j, buf);
+      for (int i = 0; i < k; ++i, ++j) {
+        const double* bi = buf + 2 * kLanes * i;
+        for (int l = 0; l < lanes; ++l) base[l * stride + 2 * j] = bi[l];
+        if (2 * j + 1 < len)
+          for (int l = 0; l < lanes; ++l) base[l * stride + 2 * j + 1] = bi[kLanes + l];
+      }
     }
   }
 }
@@ -341,6 +459,7 @@ void ManyExponentials(const std::uint64_t* keys, std::uint64_t step, int n, int 
     return;
   }
   constexpr int kBlock = 16;  // draws per stream computed before they are stored
+  static_assert(kBlock % kChains == 0, "a block is whole chains");
   double buf[kBlock * kLanes];
   for (int e0 = 0; e0 < n; e0 += kLanes) {
     const int lanes = n - e0 < kLanes ? n - e0 : kLanes;
@@ -348,12 +467,13 @@ void ManyExponentials(const std::uint64_t* keys, std::uint64_t step, int n, int 
     double* base = out + e0 * stride;
     for (int j0 = 0; j0 < len; j0 += kBlock) {
       const int cnt = len - j0 < kBlock ? len - j0 : kBlock;
-      // Independent vector blocks first (they overlap in the out-of-order window), then the
-      // transposed stores.
-      for (int j = 0; j < cnt; ++j)
-        Ops::Store(buf + kLanes * j, Neg(LogV(UniformV(WordsAt(states, static_cast<std::uint64_t>(j0 + j) + 1)))));
+      // The block's vectors first, then the transposed stores.
+      int j = 0;
+      for (; j + kChains <= cnt; j += kChains) ExponentialDraws<kChains>(states, j0 + j, buf + kLanes * j);
+      for (; j + 2 <= cnt; j += 2) ExponentialDraws<2>(states, j0 + j, buf + kLanes * j);
+      for (; j < cnt; ++j) ExponentialDraws<1>(states, j0 + j, buf + kLanes * j);
       for (int l = 0; l < lanes; ++l)
-        for (int j = 0; j < cnt; ++j) base[l * stride + j0 + j] = buf[kLanes * j + l];
+        for (int jj = 0; jj < cnt; ++jj) base[l * stride + j0 + jj] = buf[kLanes * jj + l];
     }
   }
 }
