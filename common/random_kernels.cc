@@ -203,8 +203,6 @@ WCS_ALWAYS_INLINE IOf<O> Finalise(IOf<O> z) {
 // The words at counter state + offsets[j].
 WCS_ALWAYS_INLINE I Words(std::uint64_t state, I offsets) { return Finalise(Ops::Add(Ops::Set1(state), offsets)); }
 
-// The words `k` increments past kLanes streams' counters `states`.
-WCS_ALWAYS_INLINE I WordsAt(I states, std::uint64_t k) { return Finalise(Ops::Add(states, Ops::Set1(k * kGolden))); }
 
 // K vectors of words: vector i at `first + i * step` increments past the counters `states`.
 template <int K>
